@@ -249,6 +249,7 @@ inputs = st.tuples(unit, unit, unit)
 # One state per phase of each tree (and the paper tree's hole), always run.
 PHASE_EXAMPLES = [
     ({"distance_m": 0.35, "tilt_deg": 5.0, "yaw_deg": 120.0}, (1.0, -0.3, 0.2)),  # approach
+    ({"distance_m": 0.25, "tilt_deg": 3.0, "yaw_deg": 120.0}, (1.0, -0.3, 0.2)),  # pour.xml's
     ({"distance_m": 0.15, "tilt_deg": 45.0, "yaw_deg": 120.0}, (-0.5, 0.8, 0.0)),  # pour
     ({"distance_m": 0.12, "tilt_deg": 10.0, "yaw_deg": 30.0}, (-1.0, 0.0, 0.0)),  # tip
     ({"distance_m": 0.8, "tilt_deg": 10.0, "yaw_deg": 90.0}, (0.2, 0.4, -0.6)),  # far, upright

@@ -76,29 +76,35 @@ class ArmKinematics:
         self.lower = np.where(limited, self.model.jnt_range[:, 0] + limit_margin, -np.inf)
         self.upper = np.where(limited, self.model.jnt_range[:, 1] - limit_margin, np.inf)
         self._jac = np.zeros((6, self.model.nv))
+        # Views into the Jacobian and into MjData (whose arrays never move), made once: the
+        # servo IK calls fk_jac every control tick.
+        self._jacp = self._jac[:3]
+        self._jacr = self._jac[3:]
+        self._qpos = self.data.qpos
+        self._site_pos = self.data.site_xpos[self.site]
+        self._site_mat = self.data.site_xmat[self.site].reshape(3, 3)
 
     def fk(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Tool position (3,) and rotation matrix (3, 3) for joint angles ``q``."""
-        self.data.qpos[:] = q
+        self._qpos[:] = q
         mujoco.mj_kinematics(self.model, self.data)
-        return (self.data.site_xpos[self.site].copy(),
-                self.data.site_xmat[self.site].reshape(3, 3).copy())
+        return self._site_pos.copy(), self._site_mat.copy()
 
     def fk_jac(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Tool position, rotation matrix and the 6×6 world-frame Jacobian (linear; angular).
 
         The arrays are views into internal buffers, valid until the next call.
         """
-        self.data.qpos[:] = q
-        mujoco.mj_kinematics(self.model, self.data)
-        mujoco.mj_comPos(self.model, self.data)
-        mujoco.mj_jacSite(self.model, self.data, self._jac[:3], self._jac[3:], self.site)
-        return (self.data.site_xpos[self.site],
-                self.data.site_xmat[self.site].reshape(3, 3), self._jac)
+        m, d = self.model, self.data
+        self._qpos[:] = q
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self.site)
+        return self._site_pos, self._site_mat, self._jac
 
 
 def quat_to_mat(quat: Sequence[float] | np.ndarray) -> np.ndarray:
-    m = np.zeros(9)
+    m = np.empty(9)
     mujoco.mju_quat2Mat(m, np.asarray(quat, dtype=float))
     return m.reshape(3, 3)
 
@@ -110,14 +116,18 @@ def mat_to_quat(mat: np.ndarray) -> np.ndarray:
 
 
 def rot_error(r_target: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """Rotation vector (world frame) of ``r_target · rᵀ``: the rotation still to do."""
-    q = mat_to_quat(r_target @ r.T)
-    if q[0] < 0.0:
-        q = -q
-    s = float(np.linalg.norm(q[1:]))
-    if s < 1e-12:
-        return 2.0 * q[1:]
-    return q[1:] * (2.0 * np.arctan2(s, q[0]) / s)
+    """Rotation vector (world frame) of ``r_target · rᵀ``: the rotation still to do.
+
+    ``mju_quat2Vel`` turns the quaternion of ``r_target · rᵀ`` into axis times angle, the
+    angle taken in (-π, π] (the shorter way round).
+    """
+    m = np.empty((3, 3))
+    mujoco.mju_mulMatMatT(m, r_target, r)
+    q = np.empty(4)
+    mujoco.mju_mat2Quat(q, m.reshape(9))
+    rv = np.empty(3)
+    mujoco.mju_quat2Vel(rv, q, 1.0)
+    return rv
 
 
 def pose_error(kin: ArmKinematics, q: np.ndarray, pos: np.ndarray,
@@ -156,7 +166,13 @@ class IKSolver(Protocol):
 
 
 class DlsIK:
-    """Damped-least-squares servo IK with joint clamping (see the module docstring)."""
+    """Damped-least-squares servo IK with joint clamping (see the module docstring).
+
+    The step is computed on preallocated buffers with MuJoCo's own small-matrix routines
+    (``mju_mulMatMatT``, ``mju_cholFactor``/``mju_cholSolve``; ``J Jᵀ + λ² I`` is symmetric
+    positive definite) and plain floats for the 3-vectors: each numpy call on a 6-vector
+    costs about as much as the kinematics itself.
+    """
 
     name = "dls"
 
@@ -169,46 +185,111 @@ class DlsIK:
         self.gain = gain
         self.max_speed = np.asarray(max_speed, dtype=float)
         self._damp_eye = self.damping2 * np.eye(6)
-        self._e = np.zeros(6)
         self._gw = gain * self.w
         self._w_col = self.w[:, None]
+        self._gain_pos = gain * 1.0
+        self._gain_rot = gain * rot_weight
+        self._inv_speed = (1.0 / self.max_speed).tolist()
+        self._lower = self.kin.lower.tolist()
+        self._upper = self.kin.upper.tolist()
+        self._e = np.zeros(6)          # weighted, capped task error
+        self._jw = np.zeros((6, 6))    # weighted Jacobian
+        self._a = np.zeros((6, 6))     # J Jᵀ + λ² I, then its Cholesky factor
+        self._y = np.zeros(6)
+        self._dq = np.zeros(6)
+        self._qn = np.zeros(6)         # q + dq inside the joint limits
+        self._rr = np.zeros((3, 3))    # r_target · rᵀ
+        self._rr9 = self._rr.reshape(9)
+        self._quat = np.zeros(4)
+        self._rv = np.zeros(3)
 
     def delta(self, q: np.ndarray, pos: np.ndarray, rot: np.ndarray) -> np.ndarray:
         """The joint step toward the target, inside the joint limits, no speed limit."""
-        kin = self.kin
-        p, r, jac = kin.fk_jac(q)
-        e = self._e
-        e[:3] = _cap(pos - p, MAX_POS_ERR_M)
-        e[3:] = _cap(rot_error(rot, r), MAX_ROT_ERR_RAD)
-        e *= self._gw
-        jw = self._w_col * jac
-        dq = jw.T @ np.linalg.solve(jw @ jw.T + self._damp_eye, e)
-        qn = q + dq
-        out = (qn < kin.lower) | (qn > kin.upper)
-        if out.any():
-            # Joint clamping: joints the step would carry past a limit are moved onto the
-            # limit and frozen; the other joints are re-solved for what is left of the error.
-            free = ~out
-            for _ in range(len(q)):
-                dq[out] = np.clip(qn, kin.lower, kin.upper)[out] - q[out]
-                free &= ~out
-                if not free.any():
-                    break
-                j = jw[:, free]
-                e_left = e - jw[:, ~free] @ dq[~free]
-                dq[free] = j.T @ np.linalg.solve(j @ j.T + self._damp_eye, e_left)
-                qn = q + dq
-                out = free & ((qn < kin.lower) | (qn > kin.upper))
-                if not out.any():
-                    break
-        return np.clip(q + dq, kin.lower, kin.upper) - q
+        return self._target(q, pos, rot) - q
 
     def step(self, q: np.ndarray, pos: np.ndarray, rot: np.ndarray, dt: float) -> np.ndarray:
-        dq = self.delta(q, pos, rot)
-        ratio = float(np.max(np.abs(dq) / (self.max_speed * dt)))
-        if ratio > 1.0:
-            dq /= ratio
-        return np.clip(q + dq, self.kin.lower, self.kin.upper)
+        qn = self._target(q, pos, rot)
+        # Speed limits: the whole step scaled down uniformly (ratio of the fastest joint).
+        inv = self._inv_speed
+        ratio = 0.0
+        for a, b, k in zip(q.tolist(), qn.tolist(), inv, strict=True):
+            r = abs(b - a) * k
+            if r > ratio:
+                ratio = r
+        ratio /= dt
+        if not ratio > 1.0:
+            return qn.copy()
+        out = qn - q
+        out *= 1.0 / ratio
+        out += q
+        np.maximum(out, self.kin.lower, out=out)
+        return np.minimum(out, self.kin.upper, out=out)
+
+    def _target(self, q: np.ndarray, pos: np.ndarray, rot: np.ndarray) -> np.ndarray:
+        """``q`` plus the damped-least-squares step, inside the joint limits (internal buffer,
+        valid until the next call)."""
+        kin = self.kin
+        p, r, jac = kin.fk_jac(q)
+        # Position error, capped at MAX_POS_ERR_M (hypot does not overflow for huge errors).
+        px, py, pz = p.tolist()
+        tx, ty, tz = pos.tolist()
+        ex, ey, ez = tx - px, ty - py, tz - pz
+        n = math.hypot(ex, ey, ez)
+        if n > MAX_POS_ERR_M:
+            k = MAX_POS_ERR_M / n
+            ex, ey, ez = ex * k, ey * k, ez * k
+        # Orientation error: the rotation vector of r_target · rᵀ (see rot_error), capped.
+        mujoco.mju_mulMatMatT(self._rr, rot, r)
+        mujoco.mju_mat2Quat(self._quat, self._rr9)
+        mujoco.mju_quat2Vel(self._rv, self._quat, 1.0)
+        rx, ry, rz = self._rv.tolist()
+        n = math.hypot(rx, ry, rz)
+        if n > MAX_ROT_ERR_RAD:
+            k = MAX_ROT_ERR_RAD / n
+            rx, ry, rz = rx * k, ry * k, rz * k
+        gp, gr = self._gain_pos, self._gain_rot
+        e = self._e
+        e[0], e[1], e[2] = ex * gp, ey * gp, ez * gp
+        e[3], e[4], e[5] = rx * gr, ry * gr, rz * gr
+        # dq = Jwᵀ (Jw Jwᵀ + λ² I)⁻¹ e with Jw the weighted Jacobian.
+        jw, a, dq = self._jw, self._a, self._dq
+        np.multiply(self._w_col, jac, out=jw)
+        mujoco.mju_mulMatMatT(a, jw, jw)
+        a += self._damp_eye
+        mujoco.mju_cholFactor(a, 0.0)
+        mujoco.mju_cholSolve(self._y, a, e)
+        mujoco.mju_mulMatTVec(dq, jw, self._y)
+        qn = self._qn
+        np.add(q, dq, out=qn)
+        lo, hi = self._lower, self._upper
+        for v, a_, b_ in zip(qn.tolist(), lo, hi, strict=True):
+            if v < a_ or v > b_:
+                return self._clamped(q, dq, e, jw)
+        return qn
+
+    def _clamped(self, q: np.ndarray, dq: np.ndarray, e: np.ndarray,
+                 jw: np.ndarray) -> np.ndarray:
+        """Joint clamping: joints the step would carry past a limit are moved onto the limit
+        and frozen; the other joints are re-solved for what is left of the error."""
+        kin = self.kin
+        dq = dq.copy()
+        qn = q + dq
+        out = (qn < kin.lower) | (qn > kin.upper)
+        free = ~out
+        for _ in range(len(q)):
+            dq[out] = np.clip(qn, kin.lower, kin.upper)[out] - q[out]
+            free &= ~out
+            if not free.any():
+                break
+            j = jw[:, free]
+            e_left = e - jw[:, ~free] @ dq[~free]
+            dq[free] = j.T @ np.linalg.solve(j @ j.T + self._damp_eye, e_left)
+            qn = q + dq
+            out = free & ((qn < kin.lower) | (qn > kin.upper))
+            if not out.any():
+                break
+        np.clip(q + dq, kin.lower, kin.upper, out=self._qn)
+        return self._qn
 
 
 class MinkIK:

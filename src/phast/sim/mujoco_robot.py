@@ -139,9 +139,10 @@ _FAULT_WARNINGS = {
 
 
 def _pose_of(pos: np.ndarray, quat: np.ndarray) -> Pose:
-    q = quat / np.linalg.norm(quat)
-    return Pose((float(pos[0]), float(pos[1]), float(pos[2])),
-                (float(q[0]), float(q[1]), float(q[2]), float(q[3])))
+    x, y, z = pos.tolist()
+    qw, qx, qy, qz = quat.tolist()
+    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    return Pose((x, y, z), (qw / n, qx / n, qy / n, qz / n))
 
 
 class JointReference:
@@ -161,31 +162,48 @@ class JointReference:
         self.amax = np.asarray(max_accel, dtype=float)
         self._inv_vmax = 1.0 / self.vmax
         self._inv_amax = 1.0 / self.amax
+        self._two_amax = 2.0 * self.amax
         self.q = np.zeros(len(self.vmax))
         self.v = np.zeros(len(self.vmax))
+        self._e = np.zeros(len(self.vmax))
+        self._a = np.zeros(len(self.vmax))
+        self._b = np.zeros(len(self.vmax))
 
     def reset(self, q: np.ndarray) -> None:
         self.q = np.array(q, dtype=float)
         self.v = np.zeros_like(self.q)
 
     def advance(self, goal: np.ndarray, goal_vel: np.ndarray, h: float) -> None:
-        e = goal - self.q
-        ae = np.abs(e)
-        close = np.minimum(np.sqrt(2.0 * self.amax * ae), ae / h)
-        v_des = goal_vel + np.sign(e) * close
+        # The arithmetic of e = goal - q, close = min(sqrt(2 a |e|), |e| / h),
+        # v_des = goal_vel + sign(e) close, done in place on preallocated buffers.
+        e, a, b = self._e, self._a, self._b
+        np.subtract(goal, self.q, out=e)
+        np.abs(e, out=a)
+        np.multiply(self._two_amax, a, out=b)
+        np.sqrt(b, out=b)
+        a /= h
+        np.minimum(b, a, out=b)                # close
+        np.sign(e, out=e)
+        e *= b
+        e += goal_vel                          # v_des
         # Both limits scale the whole joint vector (never clip joints one by one), so the
         # reference keeps the direction the IK chose in joint space and the tool its direction
         # in Cartesian space: where a limit binds, the tool falls behind along its path
         # instead of leaving it.
-        over = float(np.max(np.abs(v_des) * self._inv_vmax))
+        np.abs(e, out=a)
+        a *= self._inv_vmax
+        over = max(a.tolist())
         if over > 1.0:
-            v_des = v_des * (1.0 / over)
-        dv = v_des - self.v
-        over = float(np.max(np.abs(dv) * self._inv_amax)) / h
+            e *= 1.0 / over
+        e -= self.v                            # dv
+        np.abs(e, out=a)
+        a *= self._inv_amax
+        over = max(a.tolist()) / h
         if over > 1.0:
-            dv *= 1.0 / over
-        self.v += dv
-        self.q += self.v * h
+            e *= 1.0 / over
+        self.v += e
+        np.multiply(self.v, h, out=a)
+        self.q += a
 
 
 class MujocoRobot:
@@ -211,7 +229,6 @@ class MujocoRobot:
         self._start_ik = DlsIK(self.kin)
         self._ff = np.array(SERVO_KV) / np.array(SERVO_KP)   # velocity feed-forward
         self._q_des = np.array(HOME_QPOS, dtype=float)
-        self._goal_prev: tuple[np.ndarray, np.ndarray] | None = None
         self.reference = JointReference(np.array(MAX_SPEED_RAD_S), np.array(MAX_ACCEL_RAD_S2))
         self._tgt_pos = np.zeros(3)
         self._tgt_rot = np.eye(3)
@@ -220,6 +237,13 @@ class MujocoRobot:
         self._t_goal = 0.0
         self._warn_idx = np.array([int(w) for w in _FAULT_WARNINGS])
         self._warn0 = np.zeros(len(_FAULT_WARNINGS), dtype=int)
+        w0 = int(self._warn_idx[0])
+        if not np.array_equal(self._warn_idx, np.arange(w0, w0 + len(self._warn_idx))):
+            raise RuntimeError("the fault warnings are expected to be consecutive")
+        # Views into MjData (its arrays never move), made once for the per-tick code.
+        d = self.data
+        self._warn_now = d.warning.number[w0:w0 + len(self._warn_idx)]
+        self._warn0_list = self._warn0.tolist()
         a = self.sm.arm_ctrl
         self._ctrl = slice(int(a[0]), int(a[0]) + len(a))
         self._dofs = slice(int(self.sm.arm_dof[0]), int(self.sm.arm_dof[0]) + 6)
@@ -227,14 +251,27 @@ class MujocoRobot:
         self._fric_v = FRICTION_FF_VEL_RAD_S
         self._ki = SERVO_KI
         self._imax = 2.0 * self._fric / np.array(SERVO_KP)
+        self._neg_imax = -self._imax
         self._integral = np.zeros(6)
         if not np.array_equal(a, np.arange(a[0], a[0] + len(a))):
             raise RuntimeError("arm actuators are expected to be consecutive")
+        qa = self.sm.arm_qpos
+        if not np.array_equal(qa, np.arange(qa[0], qa[0] + 6)):
+            raise RuntimeError("arm joint positions are expected to be consecutive")
+        self._ctrl_arm = d.ctrl[self._ctrl]
+        self._qfrc_arm = d.qfrc_applied[self._dofs]
+        self._qpos_arm = d.qpos[int(qa[0]):int(qa[0]) + 6]
+        self._bottle_pos = d.xpos[self.sm.bottle_body]
+        self._bottle_quat = d.xquat[self.sm.bottle_body]
+        self._tmp = np.zeros(6)
+        self._goal = np.zeros(6)
+        self._zeros = np.zeros(6)
+        self._offset_inv: Pose | None = None
         self._fault: str | None = None
         self._renderer: Any = None
         self._renderer_key: tuple[object, ...] = ()
-        self._rep_pos: np.ndarray | None = None
-        self._rep_rot: np.ndarray | None = None
+        self._rep_pose: Pose | None = None
+        self._goal_key: tuple[list[float], list[list[float]]] | None = None
         self.rejected_commands = 0
         self.steps = 0
 
@@ -260,8 +297,10 @@ class MujocoRobot:
         d.ctrl[sm.finger_ctrl] = sm.finger_angle
         self._world = world
         self._offset = None
+        self._offset_inv = None
         if world.grasped is not None:
             self._offset = world.grasp_offset
+            self._offset_inv = pose_inverse(self._offset)
             self._attach(q)
         else:
             d.eq_active[sm.grasp_weld] = 0
@@ -269,12 +308,13 @@ class MujocoRobot:
                 self._place_bottle(world.pose_of("bottle"))
         mujoco.mj_forward(m, d)
         self._q_des = q.copy()
-        self._goal_prev = None
+        self._goal_key = None
         self.reference.reset(q)
         self._integral[:] = 0.0
         self._tgt_pos, self._tgt_rot = pos, rot
         self._t_goal = d.time
         self._warn0 = self._warnings()
+        self._warn0_list = self._warn0.tolist()
         self._fault = None
         self.rejected_commands = 0
         self.steps = 0
@@ -291,23 +331,24 @@ class MujocoRobot:
         if pos is None or rot is None:
             self.rejected_commands += 1
             return
-        if self.commands == "from_reported" and self._rep_pos is not None:
+        if self.commands == "from_reported" and self._rep_pose is not None:
             pos, rot = self._from_reported(pos, rot)
         self._tgt_pos, self._tgt_rot = pos, rot
 
     def _from_reported(self, pos: np.ndarray, rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Apply the motion (reported pose → command) to the target; keep the target within
         :data:`FROM_REPORTED_TOL_M` / ``_RAD`` of the reported pose."""
-        rep_pos, rep_rot = self._rep_pos, self._rep_rot
-        assert rep_pos is not None and rep_rot is not None
+        rep = self._rep_pose
+        assert rep is not None
+        rep_pos, rep_rot = np.array(rep.position), quat_to_mat(rep.quat)
         new_pos = self._tgt_pos + (pos - rep_pos)
         new_rot = (rot @ rep_rot.T) @ self._tgt_rot
         off = new_pos - rep_pos
-        n = float(np.linalg.norm(off))
+        n = math.sqrt(float(off @ off))
         if n > FROM_REPORTED_TOL_M:
             new_pos = rep_pos + off * (FROM_REPORTED_TOL_M / n)
         rv = rot_error(new_rot, rep_rot)
-        a = float(np.linalg.norm(rv))
+        a = math.sqrt(float(rv @ rv))
         if a > FROM_REPORTED_TOL_RAD:
             new_rot = quat_to_mat(_rotvec_quat(rv * (FROM_REPORTED_TOL_RAD / a))) @ rep_rot
         return new_pos, new_rot
@@ -324,45 +365,65 @@ class MujocoRobot:
         # The IK steps from its previous target, but never from farther than IK_LEAD_RAD ahead
         # of the servo reference (which the arm follows within a few mrad): where the
         # acceleration limits hold the reference back, the IK does not run away from the arm.
+        # (np.clip written as maximum/minimum in place: the same numbers, a third of the cost.)
         ref = self.reference
-        q0 = np.clip(ref.q + np.clip(self._q_des - ref.q, -IK_LEAD_RAD, IK_LEAD_RAD),
-                     self.kin.lower, self.kin.upper)
-        target = (self._tgt_pos, self._tgt_rot)
-        prev = self._goal_prev
-        moving = prev is None or not (np.array_equal(prev[0], target[0])
-                                      and np.array_equal(prev[1], target[1]))
-        self._goal_prev = target
+        kin = self.kin
+        q0 = self._q_des - ref.q
+        np.maximum(q0, -IK_LEAD_RAD, out=q0)
+        np.minimum(q0, IK_LEAD_RAD, out=q0)
+        q0 += ref.q
+        np.maximum(q0, kin.lower, out=q0)
+        np.minimum(q0, kin.upper, out=q0)
+        # Whether the target moved since the last step, compared by value.
+        key = (self._tgt_pos.tolist(), self._tgt_rot.tolist())
+        moving = key != self._goal_key
+        self._goal_key = key
         if moving:
             # A target stepped along by the caller: one speed-limited IK step, followed by the
             # reference with its velocity fed forward.
             q1 = self.ik.step(q0, self._tgt_pos, self._tgt_rot, dt)
-            v_goal = (q1 - q0) / dt
+            dq = q1 - q0
+            v_goal = dq / dt
         else:
             # A target at rest: the whole IK step is the goal, approached on the braking curve
             # (no overshoot, no ringing).
             q1 = q0 + self.ik.delta(q0, self._tgt_pos, self._tgt_rot)
-            v_goal = np.zeros(6)
-        if not np.all(np.isfinite(q1)):
+            v_goal = self._zeros
+        if not all(map(math.isfinite, q1.tolist())):
             # Never happens with finite targets; kept as the last line before MuJoCo.
-            q1, v_goal = q0.copy(), np.zeros(6)
+            q1, v_goal, moving = q0.copy(), self._zeros, False
         self._t_goal += dt
-        n = max(1, round((self._t_goal - d.time) / m.opt.timestep))
         h = m.opt.timestep
-        dq = q1 - q0 if moving else np.zeros(6)
-        base = q0 if moving else q1
-        ctrl, sl, ff = d.ctrl, self._ctrl, self._ff
-        qpos, qfrc, dofs, qadr = d.qpos, d.qfrc_applied, self._dofs, self.sm.arm_qpos
-        ki_h, imax, fric, v_eps = self._ki * h, self._imax, self._fric, self._fric_v
-        integ = self._integral
+        n = max(1, round((self._t_goal - d.time) / h))
+        ctrl, ff, qfrc, qpos = self._ctrl_arm, self._ff, self._qfrc_arm, self._qpos_arm
+        ki_h, imax, neg_imax = self._ki * h, self._imax, self._neg_imax
+        fric, v_eps = self._fric, self._fric_v
+        integ, tmp, goal = self._integral, self._tmp, self._goal
         # MuJoCo computes the servo forces from the state at the start of a step, so each step
-        # uses the reference for that instant and advances it afterwards.
+        # uses the reference for that instant and advances it afterwards. Per step:
+        #   integral = clip(integral + ki h (q_ref - q), -imax, imax)
+        #   ctrl = q_ref + ff v_ref + integral,  qfrc = fric tanh(v_ref / v_eps)
+        # in place on MjData's arrays.
         for k in range(1, n + 1):
-            integ += ki_h * (ref.q - qpos[qadr])
-            np.clip(integ, -imax, imax, out=integ)
-            ctrl[sl] = ref.q + ff * ref.v + integ
-            qfrc[dofs] = fric * np.tanh(ref.v / v_eps)
+            np.subtract(ref.q, qpos, out=tmp)
+            tmp *= ki_h
+            integ += tmp
+            np.maximum(integ, neg_imax, out=integ)
+            np.minimum(integ, imax, out=integ)
+            np.multiply(ff, ref.v, out=ctrl)
+            ctrl += ref.q
+            ctrl += integ
+            np.divide(ref.v, v_eps, out=qfrc)
+            np.tanh(qfrc, out=qfrc)
+            qfrc *= fric
             mujoco.mj_step(m, d)
-            ref.advance(base + (k / n) * dq, v_goal, h)
+            if moving:
+                # the goal moves from q0 to q1 over the tick: q0 + (k / n) (q1 - q0)
+                np.multiply(dq, k / n, out=goal)
+                goal += q0
+                ref.advance(goal, v_goal, h)
+            else:
+                ref.advance(q1, v_goal, h)
         self._q_des = q1
         self.steps += 1
         self._check()
@@ -386,8 +447,7 @@ class MujocoRobot:
 
     def bottle_pose(self) -> Pose:
         """The simulated bottle body's pose (origin at its centre, body z up)."""
-        d, b = self.data, self.sm.bottle_body
-        return _pose_of(d.xpos[b], d.xquat[b])
+        return _pose_of(self._bottle_pos, self._bottle_quat)
 
     def joint_positions(self) -> np.ndarray:
         """Measured arm joint angles (rad), base to wrist."""
@@ -433,14 +493,16 @@ class MujocoRobot:
             vals = (float(x), float(y), float(z), float(qw), float(qx), float(qy), float(qz))
         except (TypeError, ValueError):
             return None, None
-        if not all(math.isfinite(v) for v in vals):
+        if not all(map(math.isfinite, vals)):
             return None, None
         if math.hypot(vals[0], vals[1], vals[2]) > MAX_COMMAND_RADIUS_M:
             return None, None
         n = math.hypot(vals[3], vals[4], vals[5], vals[6])
         if not 1e-6 < n < 1e6:
             return None, None
-        return np.array(vals[:3]), quat_to_mat(np.array(vals[3:]) / n)
+        quat = np.array(vals[3:])
+        quat /= n
+        return np.array(vals[:3]), quat_to_mat(quat)
 
     def _attach(self, q: np.ndarray) -> None:
         """Weld the bottle to the hand at the grasp offset and place it there."""
@@ -471,13 +533,13 @@ class MujocoRobot:
 
     def _check(self) -> None:
         d = self.data
-        new = self.data.warning.number[self._warn_idx] - self._warn0
-        if new.any():
+        if self._warn_now.tolist() != self._warn0_list:
+            new = self.data.warning.number[self._warn_idx] - self._warn0
             which = [msg for msg, k in zip(_FAULT_WARNINGS.values(), new, strict=True) if k]
             self._fault = (f"MuJoCo simulation became unstable at t={d.time:.3f} s: "
                            + "; ".join(which))
             raise RobotFault(self._fault)
-        if not math.isfinite(float(d.qpos.sum()) + float(d.qvel.sum())):
+        if not math.isfinite(sum(d.qpos.tolist()) + sum(d.qvel.tolist())):
             self._fault = f"MuJoCo simulation state became non-finite at t={d.time:.3f} s"
             raise RobotFault(self._fault)
 
@@ -485,10 +547,9 @@ class MujocoRobot:
         world = self._world
         if world is None:
             return
-        if self._offset is not None and world.grasped is not None:
-            ee = pose_compose(self.bottle_pose(), pose_inverse(self._offset))
+        if self._offset_inv is not None and world.grasped is not None:
+            ee = pose_compose(_pose_of(self._bottle_pos, self._bottle_quat), self._offset_inv)
         else:
             ee = self.tool_pose()
         world.set_ee_pose(ee)
-        self._rep_pos = np.array(ee.position)
-        self._rep_rot = quat_to_mat(ee.quat)
+        self._rep_pose = ee

@@ -4,6 +4,7 @@
     python benchmarks/mujoco_rtf.py --json           # {"dls@500Hz": {...}, ...}
     python benchmarks/mujoco_rtf.py --ik dls --rate 500 --seconds 20
     python benchmarks/mujoco_rtf.py --particles 40   # also: the bottle filled with spheres
+    python benchmarks/mujoco_rtf.py --breakdown      # also: where a tick's time goes
 
 Workload: the default scene; the bottle is driven along waypoints at 0.1 m/s and 30 deg/s:
 from the start to beside the cup, tilt to 100 degrees, back upright, back to the start,
@@ -13,8 +14,16 @@ largest distance between the simulated bottle and its target; ``waypoints_reache
 waypoints passed. (How the arm does in the runtime's closed loop: ``mujoco_ik.py --pour``.)
 
 Only the robot's ``command`` + ``step`` are timed (IK, servo reference, physics sub-steps at
-2 ms, checks, world update); ``rtf`` = simulated seconds per wall second. Target (issue 4):
-``rtf >= 4`` at 500 Hz.
+2 ms, checks, world update); ``rtf`` = simulated seconds per wall second. Target: ``rtf >= 30``
+at 500 Hz with the DLS IK.
+
+``--breakdown`` runs each configuration once more with a timer around each part of the tick
+and adds ``breakdown_us``, microseconds per tick: ``command`` (validating and reading the
+pose command), ``ik`` (the IK step, MuJoCo's kinematics and Jacobian included), ``physics``
+(``mj_step``), ``reference`` (the servo reference), ``world`` (writing the measured pose into
+the world), ``checks`` (the simulation's health), each less what its timer reads for an empty
+call, and ``other``: the untimed run's mean tick less those parts (the servo inputs, the rest
+of ``step``; the two runs' noise lands here too).
 
 ``--particles N`` measures the alternative to the kinematic liquid model: N free spheres
 (radius 6 mm, water density) inside a hollow bottle welded to the hand, colliding with the
@@ -28,6 +37,7 @@ import json
 import math
 import sys
 import time
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -43,7 +53,7 @@ from phast.sim import mujoco_scene as ms
 from phast.sim.mujoco_robot import MujocoRobot
 from phast.world import World
 
-TARGET_RTF_500 = 4.0
+TARGET_RTF_500 = 30.0
 SPEED_M_S = 0.1
 RATE_DEG_S = 30.0
 
@@ -154,12 +164,75 @@ class ParticleRobot(MujocoRobot):
             ms.build_spec = orig
 
 
-def run(ik: str, rate_hz: float, seconds: float, particles: int = 0) -> dict[str, float]:
+class TickParts:
+    """Wall time per part of the robot's tick: timers wrapped around the parts (benchmark
+    only; :meth:`remove` undoes it)."""
+
+    def __init__(self, robot: MujocoRobot) -> None:
+        self.seconds: dict[str, float] = {}
+        self.calls: dict[str, int] = {}
+        self._undo: list[tuple[object, str, object, bool]] = []
+        self._wrap(robot, "command", "command")
+        self._wrap(robot.ik, "step", "ik")
+        self._wrap(robot.ik, "delta", "ik")
+        self._wrap(robot.reference, "advance_along", "reference")
+        self._wrap(robot, "_write_world", "world")
+        self._wrap(robot, "_check", "checks")
+        self._wrap(mujoco, "mj_step", "physics", module=True)
+        self.timer_s = self._timer_cost()
+
+    def _wrap(self, owner: object, attr: str, part: str, module: bool = False) -> None:
+        fn = getattr(owner, attr)
+        clock = time.perf_counter
+        seconds, calls = self.seconds, self.calls
+        seconds.setdefault(part, 0.0)
+        calls.setdefault(part, 0)
+
+        def timed(*args, **kwargs):  # type: ignore[no-untyped-def]
+            t0 = clock()
+            out = fn(*args, **kwargs)
+            seconds[part] += clock() - t0
+            calls[part] += 1
+            return out
+
+        self._undo.append((owner, attr, fn, module))
+        setattr(owner, attr, timed)
+
+    def _timer_cost(self) -> float:
+        """Seconds a timer reads for a call that does nothing (taken off every part)."""
+        probe = type("Probe", (), {"noop": lambda self, a, b: None})()
+        self._wrap(probe, "noop", "_probe")
+        n = 20000
+        for _ in range(n):
+            probe.noop(1, 2)
+        cost = self.seconds["_probe"] / n
+        for d in (self.seconds, self.calls):
+            del d["_probe"]
+        self._undo.pop()
+        return cost
+
+    def remove(self) -> None:
+        for owner, attr, fn, module in reversed(self._undo):
+            if module:
+                setattr(owner, attr, fn)
+            else:
+                delattr(owner, attr)     # the instance attribute shadowed the method
+        self._undo.clear()
+
+    def per_tick_us(self, ticks: int) -> dict[str, float]:
+        """Microseconds per tick for each part, the timer's own reading taken off."""
+        return {part: round(1e6 * (s - self.calls[part] * self.timer_s) / ticks, 2)
+                for part, s in self.seconds.items()}
+
+
+def run(ik: str, rate_hz: float, seconds: float, particles: int = 0,
+        breakdown: bool = False) -> dict[str, Any]:
     scene = load_scene()
     world = scene.build_world()
     robot = (ParticleRobot(particles, ik, "absolute") if particles
              else MujocoRobot(scene, ik=ik, commands="absolute"))
     robot.reset(world)
+    parts = TickParts(robot) if breakdown else None
     dt = 1.0 / rate_hz
     driver = Driver(world, dt)
     ticks = round(seconds * rate_hz)
@@ -177,7 +250,7 @@ def run(ik: str, rate_hz: float, seconds: float, particles: int = 0) -> dict[str
         busy += lap
         track = max(track, math.dist(world.pose_of("bottle").position, target.position))
     sim_s = robot.time_s
-    out = {
+    out: dict[str, Any] = {
         "rtf": round(sim_s / busy, 2),
         "sim_s": round(sim_s, 3),
         "wall_s": round(busy, 3),
@@ -190,6 +263,9 @@ def run(ik: str, rate_hz: float, seconds: float, particles: int = 0) -> dict[str
     if particles:
         out["particles"] = particles
         out["particles_in_bottle"] = _particles_in_bottle(robot, particles)
+    if parts is not None:
+        parts.remove()
+        out = {"breakdown_us": parts.per_tick_us(ticks)}
     robot.close()
     return out
 
@@ -214,13 +290,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per run")
     ap.add_argument("--particles", type=int, default=0,
                     help="also run with N particle spheres in the bottle")
+    ap.add_argument("--breakdown", action="store_true",
+                    help="also time each part of the tick (a second run per configuration)")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     args = ap.parse_args(argv)
-    results: dict[str, dict[str, float]] = {}
+    results: dict[str, dict[str, Any]] = {}
     for ik in [s.strip() for s in args.ik.split(",") if s.strip()]:
         for rate in [float(s) for s in args.rate.split(",") if s.strip()]:
             key = f"{ik}@{rate:g}Hz"
             results[key] = run(ik, rate, args.seconds)
+            if args.breakdown:
+                # ``other``: the mean tick of the untimed run less the timed parts
+                r = results[key]
+                parts = run(ik, rate, args.seconds, breakdown=True)["breakdown_us"]
+                parts["other"] = round(1e6 * r["wall_s"] / r["ticks"] - sum(parts.values()), 2)
+                r["breakdown_us"] = parts
             if args.particles:
                 results[f"{key}+{args.particles}"] = run(ik, rate, args.seconds, args.particles)
     if args.json:
@@ -235,6 +319,9 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{key:<20} {r['rtf']:>6.1f}x {r['median_tick_us']:>10.0f}us "
                   f"{r['p99_tick_us']:>8.0f}us {r['sim_s']:>7.1f} {r['waypoints_reached']:>9} "
                   f"{r['max_tracking_mm']:>6.1f}mm{flag}")
+            if "breakdown_us" in r:
+                print("    per tick: " + ", ".join(f"{part} {us:.1f}us"
+                                                   for part, us in r["breakdown_us"].items()))
     return 0
 
 

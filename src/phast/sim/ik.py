@@ -16,10 +16,10 @@ Both get the same error caps, speed limits, limit margin (:data:`LIMIT_MARGIN_RA
 and damping. ``benchmarks/mujoco_ik.py`` compares them: they reach reachable targets exactly and
 stop on a joint limit in the same place without overshooting it or chattering; they track the
 benchmark pour trajectory equally well (IK alone, median 0.07 mm at 100 Hz); a DLS step takes
-about 40 µs, a mink step about 115 µs; in the full simulation DLS followed the trajectory more
-closely (median 0.5 mm against 2 mm), and with the runtime pouring (``activities/pour.xml``,
-operators ideal/joystick/bci, seeds 0-2) 8 of 9 trials succeeded with DLS, 3 of 9 with mink.
-Hence :data:`DEFAULT_IK` is ``"dls"``.
+about 6 µs (MuJoCo's kinematics plus one compiled kernel), a mink step about 115 µs; in the
+full simulation DLS followed the trajectory more closely (median 0.7 mm against 1.8 mm); with
+the runtime pouring (``activities/pour.xml``, operators ideal/joystick/bci, seeds 0-9) both
+succeeded in 30 of 30 trials. Hence :data:`DEFAULT_IK` is ``"dls"``.
 
 Errors: position in metres, orientation as the rotation vector (radians) of target ⊖ current,
 both in the world frame. ``rot_weight`` converts radians to "metres" in the least-squares sense
@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -165,13 +165,158 @@ class IKSolver(Protocol):
         ...
 
 
+def _compiled(fn: Callable[..., Any], signature: str) -> Callable[..., Any]:
+    """``fn`` compiled with numba for ``signature`` (once per process, cached on disk).
+
+    The per-tick arithmetic of the arm (the DLS step here; the servo reference and servo
+    inputs in :mod:`phast.sim.mujoco_robot`) is plain loops over six joints: as numpy calls
+    every line of it costs about a microsecond, compiled a whole step costs about one. numba
+    is imported here, when a solver or robot is built, not when the module is imported: the
+    first build in a fresh checkout compiles (about 2 s), later processes load the cache.
+    An explicit ``signature`` (C-contiguous float64 arrays) means nothing compiles later, in
+    the middle of a run: callers pass their own buffers.
+    """
+    key = f"{fn.__module__}.{fn.__qualname__}:{signature}"
+    kernel = _COMPILED.get(key)
+    if kernel is None:
+        import numba
+
+        kernel = numba.njit(signature, cache=True, error_model="numpy")(fn)
+        _COMPILED[key] = kernel
+    return kernel
+
+
+_COMPILED: dict[str, Callable[..., Any]] = {}
+
+
+def _dls_kernel(q: np.ndarray, p: np.ndarray, jac: np.ndarray, pos: np.ndarray,
+                rv: np.ndarray, w: np.ndarray, gain: float, damping2: float,
+                lower: np.ndarray, upper: np.ndarray, max_speed: np.ndarray, dt: float,
+                limit_speed: bool, out: np.ndarray) -> None:
+    """One DLS step (see :class:`DlsIK`), compiled by :func:`_compiled`.
+
+    ``p``, ``jac``: tool position and 6×6 Jacobian (linear; angular) at ``q``; ``pos``: the
+    target position; ``rv``: the orientation error (rotation vector, world frame). ``out``:
+    with ``limit_speed`` the new joint target (the step scaled down uniformly to
+    ``max_speed · dt``), else the whole joint step; inside ``lower``/``upper`` either way.
+    """
+    nj = q.shape[0]
+    # Task error: position and orientation, each capped (as _cap), then weighted.
+    e = np.empty(6)
+    for i in range(3):
+        e[i] = pos[i] - p[i]
+        e[3 + i] = rv[i]
+    for at in (0, 3):
+        limit = MAX_POS_ERR_M if at == 0 else MAX_ROT_ERR_RAD
+        a = max(abs(e[at]), abs(e[at + 1]), abs(e[at + 2]))
+        if not a * _SQRT3 <= limit:
+            u0, u1, u2 = e[at] / a, e[at + 1] / a, e[at + 2] / a
+            n = a * math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+            if n > limit:
+                k = limit * a / n
+                e[at], e[at + 1], e[at + 2] = u0 * k, u1 * k, u2 * k
+    for i in range(6):
+        e[i] *= gain * w[i]
+    jw = np.empty((6, nj))
+    for r in range(6):
+        for j in range(nj):
+            jw[r, j] = w[r] * jac[r, j]
+    # dq[free] = Jfᵀ (Jf Jfᵀ + λ² I)⁻¹ e_left, Jf the free columns of Jw. First all joints
+    # are free. Joint clamping: joints the step would carry past a limit are moved onto the
+    # limit and frozen; the other joints are re-solved for what is left of the error.
+    dq = np.zeros(nj)
+    qn = np.empty(nj)
+    free = np.ones(nj, dtype=np.bool_)
+    out_of = np.zeros(nj, dtype=np.bool_)
+    e_left = e.copy()
+    a_mat = np.empty((6, 6))
+    y = np.empty(6)
+    for _ in range(nj + 1):
+        # A = Jf Jfᵀ + λ² I (lower triangle), symmetric positive definite for λ > 0: solved
+        # by its Cholesky factor A = L Lᵀ, L y' = e_left, Lᵀ y = y'.
+        for r in range(6):
+            for c in range(r + 1):
+                acc = 0.0
+                for j in range(nj):
+                    if free[j]:
+                        acc += jw[r, j] * jw[c, j]
+                a_mat[r, c] = acc
+            a_mat[r, r] += damping2
+        for c in range(6):
+            acc = a_mat[c, c]
+            for k in range(c):
+                acc -= a_mat[c, k] * a_mat[c, k]
+            diag = math.sqrt(acc)
+            a_mat[c, c] = diag
+            for r in range(c + 1, 6):
+                acc = a_mat[r, c]
+                for k in range(c):
+                    acc -= a_mat[r, k] * a_mat[c, k]
+                a_mat[r, c] = acc / diag
+        for r in range(6):
+            acc = e_left[r]
+            for k in range(r):
+                acc -= a_mat[r, k] * y[k]
+            y[r] = acc / a_mat[r, r]
+        for r in range(5, -1, -1):
+            acc = y[r]
+            for k in range(r + 1, 6):
+                acc -= a_mat[k, r] * y[k]
+            y[r] = acc / a_mat[r, r]
+        any_out = False
+        for j in range(nj):
+            if free[j]:
+                acc = 0.0
+                for r in range(6):
+                    acc += jw[r, j] * y[r]
+                dq[j] = acc
+            qn[j] = q[j] + dq[j]
+            out_of[j] = free[j] and (qn[j] < lower[j] or qn[j] > upper[j])
+            any_out = any_out or out_of[j]
+        if not any_out:
+            break
+        any_free = False
+        for j in range(nj):
+            if out_of[j]:
+                dq[j] = min(max(qn[j], lower[j]), upper[j]) - q[j]
+                free[j] = False
+            any_free = any_free or free[j]
+        if not any_free:
+            break
+        for r in range(6):
+            acc = e[r]
+            for j in range(nj):
+                if not free[j]:
+                    acc -= jw[r, j] * dq[j]
+            e_left[r] = acc
+    # The step inside the limits; for a step, scaled down uniformly to the speed limits
+    # (the ratio of the fastest joint; NaN propagates as in np.max).
+    ratio = 0.0
+    for j in range(nj):
+        dq[j] = min(max(q[j] + dq[j], lower[j]), upper[j]) - q[j]
+        r_j = abs(dq[j]) / (max_speed[j] * dt) if limit_speed else 0.0
+        if r_j > ratio or r_j != r_j:
+            ratio = r_j
+    for j in range(nj):
+        if not limit_speed:
+            out[j] = dq[j]
+        else:
+            d = dq[j] / ratio if ratio > 1.0 else dq[j]
+            out[j] = min(max(q[j] + d, lower[j]), upper[j])
+
+
+_V = "float64[::1]"
+_DLS_SIGNATURE = (f"void({_V}, {_V}, float64[:, ::1], {_V}, {_V}, {_V}, float64, float64, "
+                  f"{_V}, {_V}, {_V}, float64, boolean, {_V})")
+
+
 class DlsIK:
     """Damped-least-squares servo IK with joint clamping (see the module docstring).
 
-    The step is computed on preallocated buffers with MuJoCo's own small-matrix routines
-    (``mju_mulMatMatT``, ``mju_cholFactor``/``mju_cholSolve``; ``J Jᵀ + λ² I`` is symmetric
-    positive definite) and plain floats for the 3-vectors: each numpy call on a 6-vector
-    costs about as much as the kinematics itself.
+    Per step: MuJoCo's kinematics and Jacobian (``mj_kinematics``, ``mj_comPos``,
+    ``mj_jacSite``) and orientation error (``mju_mulMatMatT``, ``mju_mat2Quat``,
+    ``mju_quat2Vel``), then the least-squares step in one compiled kernel
+    (:func:`_compiled`) on preallocated buffers.
     """
 
     name = "dls"
@@ -183,113 +328,38 @@ class DlsIK:
         self.damping2 = damping * damping
         self.w = np.array([1.0, 1.0, 1.0, rot_weight, rot_weight, rot_weight])
         self.gain = gain
-        self.max_speed = np.asarray(max_speed, dtype=float)
-        self._damp_eye = self.damping2 * np.eye(6)
-        self._gw = gain * self.w
-        self._w_col = self.w[:, None]
-        self._gain_pos = gain * 1.0
-        self._gain_rot = gain * rot_weight
-        self._inv_speed = (1.0 / self.max_speed).tolist()
-        self._lower = self.kin.lower.tolist()
-        self._upper = self.kin.upper.tolist()
-        self._e = np.zeros(6)          # weighted, capped task error
-        self._jw = np.zeros((6, 6))    # weighted Jacobian
-        self._a = np.zeros((6, 6))     # J Jᵀ + λ² I, then its Cholesky factor
-        self._y = np.zeros(6)
-        self._dq = np.zeros(6)
-        self._qn = np.zeros(6)         # q + dq inside the joint limits
+        self.max_speed = np.ascontiguousarray(max_speed, dtype=float)
+        n = len(self.kin.lower)
+        self._q = np.zeros(n)
+        self._pos = np.zeros(3)
+        self._out = np.zeros(n)
         self._rr = np.zeros((3, 3))    # r_target · rᵀ
         self._rr9 = self._rr.reshape(9)
         self._quat = np.zeros(4)
         self._rv = np.zeros(3)
+        self._kernel = _compiled(_dls_kernel, _DLS_SIGNATURE)
 
     def delta(self, q: np.ndarray, pos: np.ndarray, rot: np.ndarray) -> np.ndarray:
         """The joint step toward the target, inside the joint limits, no speed limit."""
-        return self._target(q, pos, rot) - q
+        return self._solve(q, pos, rot, 0.0, False)
 
     def step(self, q: np.ndarray, pos: np.ndarray, rot: np.ndarray, dt: float) -> np.ndarray:
-        qn = self._target(q, pos, rot)
-        # Speed limits: the whole step scaled down uniformly (ratio of the fastest joint).
-        inv = self._inv_speed
-        ratio = 0.0
-        for a, b, k in zip(q.tolist(), qn.tolist(), inv, strict=True):
-            r = abs(b - a) * k
-            if r > ratio:
-                ratio = r
-        ratio /= dt
-        if not ratio > 1.0:
-            return qn.copy()
-        out = qn - q
-        out *= 1.0 / ratio
-        out += q
-        np.maximum(out, self.kin.lower, out=out)
-        return np.minimum(out, self.kin.upper, out=out)
+        return self._solve(q, pos, rot, dt, True)
 
-    def _target(self, q: np.ndarray, pos: np.ndarray, rot: np.ndarray) -> np.ndarray:
-        """``q`` plus the damped-least-squares step, inside the joint limits (internal buffer,
-        valid until the next call)."""
+    def _solve(self, q: np.ndarray, pos: np.ndarray, rot: np.ndarray, dt: float,
+               limit_speed: bool) -> np.ndarray:
+        qb = self._q
+        qb[:] = q
+        self._pos[:] = pos
         kin = self.kin
-        p, r, jac = kin.fk_jac(q)
-        # Position error, capped at MAX_POS_ERR_M (hypot does not overflow for huge errors).
-        px, py, pz = p.tolist()
-        tx, ty, tz = pos.tolist()
-        ex, ey, ez = tx - px, ty - py, tz - pz
-        n = math.hypot(ex, ey, ez)
-        if n > MAX_POS_ERR_M:
-            k = MAX_POS_ERR_M / n
-            ex, ey, ez = ex * k, ey * k, ez * k
-        # Orientation error: the rotation vector of r_target · rᵀ (see rot_error), capped.
+        p, r, jac = kin.fk_jac(qb)
+        # The orientation error, as rot_error computes it.
         mujoco.mju_mulMatMatT(self._rr, rot, r)
         mujoco.mju_mat2Quat(self._quat, self._rr9)
         mujoco.mju_quat2Vel(self._rv, self._quat, 1.0)
-        rx, ry, rz = self._rv.tolist()
-        n = math.hypot(rx, ry, rz)
-        if n > MAX_ROT_ERR_RAD:
-            k = MAX_ROT_ERR_RAD / n
-            rx, ry, rz = rx * k, ry * k, rz * k
-        gp, gr = self._gain_pos, self._gain_rot
-        e = self._e
-        e[0], e[1], e[2] = ex * gp, ey * gp, ez * gp
-        e[3], e[4], e[5] = rx * gr, ry * gr, rz * gr
-        # dq = Jwᵀ (Jw Jwᵀ + λ² I)⁻¹ e with Jw the weighted Jacobian.
-        jw, a, dq = self._jw, self._a, self._dq
-        np.multiply(self._w_col, jac, out=jw)
-        mujoco.mju_mulMatMatT(a, jw, jw)
-        a += self._damp_eye
-        mujoco.mju_cholFactor(a, 0.0)
-        mujoco.mju_cholSolve(self._y, a, e)
-        mujoco.mju_mulMatTVec(dq, jw, self._y)
-        qn = self._qn
-        np.add(q, dq, out=qn)
-        lo, hi = self._lower, self._upper
-        for v, a_, b_ in zip(qn.tolist(), lo, hi, strict=True):
-            if v < a_ or v > b_:
-                return self._clamped(q, dq, e, jw)
-        return qn
-
-    def _clamped(self, q: np.ndarray, dq: np.ndarray, e: np.ndarray,
-                 jw: np.ndarray) -> np.ndarray:
-        """Joint clamping: joints the step would carry past a limit are moved onto the limit
-        and frozen; the other joints are re-solved for what is left of the error."""
-        kin = self.kin
-        dq = dq.copy()
-        qn = q + dq
-        out = (qn < kin.lower) | (qn > kin.upper)
-        free = ~out
-        for _ in range(len(q)):
-            dq[out] = np.clip(qn, kin.lower, kin.upper)[out] - q[out]
-            free &= ~out
-            if not free.any():
-                break
-            j = jw[:, free]
-            e_left = e - jw[:, ~free] @ dq[~free]
-            dq[free] = j.T @ np.linalg.solve(j @ j.T + self._damp_eye, e_left)
-            qn = q + dq
-            out = free & ((qn < kin.lower) | (qn > kin.upper))
-            if not out.any():
-                break
-        np.clip(q + dq, kin.lower, kin.upper, out=self._qn)
-        return self._qn
+        self._kernel(qb, p, jac, self._pos, self._rv, self.w, self.gain, self.damping2,
+                     kin.lower, kin.upper, self.max_speed, dt, limit_speed, self._out)
+        return self._out.copy()
 
 
 class MinkIK:

@@ -75,6 +75,7 @@ from phast.sim.ik import (
     ArmKinematics,
     DlsIK,
     IKSolver,
+    _compiled,
     _rotvec_quat,
     make_ik,
     mat_to_quat,
@@ -145,6 +146,67 @@ def _pose_of(pos: np.ndarray, quat: np.ndarray) -> Pose:
     return Pose((x, y, z), (qw / n, qx / n, qy / n, qz / n))
 
 
+def _reference_kernel(q: np.ndarray, v: np.ndarray, base: np.ndarray, dq: np.ndarray,
+                      frac: float, goal_vel: np.ndarray, h: float, two_amax: np.ndarray,
+                      inv_vmax: np.ndarray, inv_amax: np.ndarray, scratch: np.ndarray) -> None:
+    """:meth:`JointReference.advance` toward the goal ``base + frac · dq`` (compiled)."""
+    n = q.shape[0]
+    over = 0.0
+    for j in range(n):
+        e = base[j] + frac * dq[j] - q[j]
+        ae = abs(e)
+        close = min(math.sqrt(two_amax[j] * ae), ae / h)
+        sign = 1.0 if e > 0.0 else (-1.0 if e < 0.0 else e)
+        v_des = goal_vel[j] + sign * close
+        scratch[j] = v_des
+        o = abs(v_des) * inv_vmax[j]
+        if o > over or o != o:
+            over = o
+    # Both limits scale the whole joint vector (never clip joints one by one), so the
+    # reference keeps the direction the IK chose in joint space and the tool its direction in
+    # Cartesian space: where a limit binds, the tool falls behind along its path instead of
+    # leaving it.
+    over_a = 0.0
+    for j in range(n):
+        v_des = scratch[j] * (1.0 / over) if over > 1.0 else scratch[j]
+        dv = v_des - v[j]
+        scratch[j] = dv
+        o = abs(dv) * inv_amax[j]
+        if o > over_a or o != o:
+            over_a = o
+    over_a /= h
+    for j in range(n):
+        dv = scratch[j] * (1.0 / over_a) if over_a > 1.0 else scratch[j]
+        v[j] += dv
+        q[j] += v[j] * h
+
+
+def _servo_kernel(ref_q: np.ndarray, ref_v: np.ndarray, qpos: np.ndarray, integral: np.ndarray,
+                  ki_h: float, imax: np.ndarray, ff: np.ndarray, fric: np.ndarray,
+                  fric_v: float, ctrl: np.ndarray, qfrc: np.ndarray) -> None:
+    """The servo inputs for one physics step (compiled; see :meth:`MujocoRobot.step`)."""
+    for j in range(ref_q.shape[0]):
+        i = integral[j] + ki_h * (ref_q[j] - qpos[j])
+        integral[j] = min(max(i, -imax[j]), imax[j])
+        ctrl[j] = ref_q[j] + ff[j] * ref_v[j] + integral[j]
+        qfrc[j] = fric[j] * math.tanh(ref_v[j] / fric_v)
+
+
+def _lead_kernel(q_des: np.ndarray, ref_q: np.ndarray, lead: float, lower: np.ndarray,
+                 upper: np.ndarray, out: np.ndarray) -> None:
+    """``out = clip(ref_q + clip(q_des - ref_q, -lead, lead), lower, upper)`` (compiled)."""
+    for j in range(q_des.shape[0]):
+        d = min(max(q_des[j] - ref_q[j], -lead), lead)
+        out[j] = min(max(ref_q[j] + d, lower[j]), upper[j])
+
+
+_V = "float64[::1]"
+_REFERENCE_SIGNATURE = (f"void({_V}, {_V}, {_V}, {_V}, float64, {_V}, float64, {_V}, {_V}, "
+                        f"{_V}, {_V})")
+_SERVO_SIGNATURE = f"void({_V}, {_V}, {_V}, {_V}, float64, {_V}, {_V}, {_V}, float64, {_V}, {_V})"
+_LEAD_SIGNATURE = f"void({_V}, {_V}, float64, {_V}, {_V}, {_V})"
+
+
 class JointReference:
     """The servo reference: follows the IK's joint target within speed and acceleration limits.
 
@@ -165,45 +227,29 @@ class JointReference:
         self._two_amax = 2.0 * self.amax
         self.q = np.zeros(len(self.vmax))
         self.v = np.zeros(len(self.vmax))
-        self._e = np.zeros(len(self.vmax))
-        self._a = np.zeros(len(self.vmax))
-        self._b = np.zeros(len(self.vmax))
+        self._scratch = np.zeros(len(self.vmax))
+        self._no_motion = np.zeros(len(self.vmax))
+        self._kernel = _compiled(_reference_kernel, _REFERENCE_SIGNATURE)
 
     def reset(self, q: np.ndarray) -> None:
         self.q = np.array(q, dtype=float)
         self.v = np.zeros_like(self.q)
 
     def advance(self, goal: np.ndarray, goal_vel: np.ndarray, h: float) -> None:
-        # The arithmetic of e = goal - q, close = min(sqrt(2 a |e|), |e| / h),
-        # v_des = goal_vel + sign(e) close, done in place on preallocated buffers.
-        e, a, b = self._e, self._a, self._b
-        np.subtract(goal, self.q, out=e)
-        np.abs(e, out=a)
-        np.multiply(self._two_amax, a, out=b)
-        np.sqrt(b, out=b)
-        a /= h
-        np.minimum(b, a, out=b)                # close
-        np.sign(e, out=e)
-        e *= b
-        e += goal_vel                          # v_des
-        # Both limits scale the whole joint vector (never clip joints one by one), so the
-        # reference keeps the direction the IK chose in joint space and the tool its direction
-        # in Cartesian space: where a limit binds, the tool falls behind along its path
-        # instead of leaving it.
-        np.abs(e, out=a)
-        a *= self._inv_vmax
-        over = max(a.tolist())
-        if over > 1.0:
-            e *= 1.0 / over
-        e -= self.v                            # dv
-        np.abs(e, out=a)
-        a *= self._inv_amax
-        over = max(a.tolist()) / h
-        if over > 1.0:
-            e *= 1.0 / over
-        self.v += e
-        np.multiply(self.v, h, out=a)
-        self.q += a
+        """One physics step of ``h`` seconds toward ``goal`` moving at ``goal_vel``.
+
+        ``e = goal - q``; ``v_des = goal_vel + sign(e) min(sqrt(2 a |e|), |e| / h)``, scaled
+        down uniformly to the speed limits; ``dv = v_des - v``, scaled down uniformly to
+        ``a h``; ``v += dv``, ``q += v h``.
+        """
+        self.advance_along(np.ascontiguousarray(goal, dtype=float), self._no_motion, 0.0,
+                           np.ascontiguousarray(goal_vel, dtype=float), h)
+
+    def advance_along(self, base: np.ndarray, dq: np.ndarray, frac: float,
+                      goal_vel: np.ndarray, h: float) -> None:
+        """:meth:`advance` toward the goal ``base + frac · dq`` (contiguous float arrays)."""
+        self._kernel(self.q, self.v, base, dq, frac, goal_vel, h, self._two_amax,
+                     self._inv_vmax, self._inv_amax, self._scratch)
 
 
 class MujocoRobot:
@@ -251,7 +297,6 @@ class MujocoRobot:
         self._fric_v = FRICTION_FF_VEL_RAD_S
         self._ki = SERVO_KI
         self._imax = 2.0 * self._fric / np.array(SERVO_KP)
-        self._neg_imax = -self._imax
         self._integral = np.zeros(6)
         if not np.array_equal(a, np.arange(a[0], a[0] + len(a))):
             raise RuntimeError("arm actuators are expected to be consecutive")
@@ -263,9 +308,12 @@ class MujocoRobot:
         self._qpos_arm = d.qpos[int(qa[0]):int(qa[0]) + 6]
         self._bottle_pos = d.xpos[self.sm.bottle_body]
         self._bottle_quat = d.xquat[self.sm.bottle_body]
-        self._tmp = np.zeros(6)
-        self._goal = np.zeros(6)
+        self._q0 = np.zeros(6)
+        self._dq = np.zeros(6)
+        self._v_goal = np.zeros(6)
         self._zeros = np.zeros(6)
+        self._servo = _compiled(_servo_kernel, _SERVO_SIGNATURE)
+        self._lead = _compiled(_lead_kernel, _LEAD_SIGNATURE)
         self._offset_inv: Pose | None = None
         self._fault: str | None = None
         self._renderer: Any = None
@@ -365,15 +413,10 @@ class MujocoRobot:
         # The IK steps from its previous target, but never from farther than IK_LEAD_RAD ahead
         # of the servo reference (which the arm follows within a few mrad): where the
         # acceleration limits hold the reference back, the IK does not run away from the arm.
-        # (np.clip written as maximum/minimum in place: the same numbers, a third of the cost.)
         ref = self.reference
         kin = self.kin
-        q0 = self._q_des - ref.q
-        np.maximum(q0, -IK_LEAD_RAD, out=q0)
-        np.minimum(q0, IK_LEAD_RAD, out=q0)
-        q0 += ref.q
-        np.maximum(q0, kin.lower, out=q0)
-        np.minimum(q0, kin.upper, out=q0)
+        q0 = self._q0
+        self._lead(self._q_des, ref.q, IK_LEAD_RAD, kin.lower, kin.upper, q0)
         # Whether the target moved since the last step, compared by value.
         key = (self._tgt_pos.tolist(), self._tgt_rot.tolist())
         moving = key != self._goal_key
@@ -382,48 +425,33 @@ class MujocoRobot:
             # A target stepped along by the caller: one speed-limited IK step, followed by the
             # reference with its velocity fed forward.
             q1 = self.ik.step(q0, self._tgt_pos, self._tgt_rot, dt)
-            dq = q1 - q0
-            v_goal = dq / dt
+            dq, v_goal = self._dq, self._v_goal
+            np.subtract(q1, q0, out=dq)
+            np.divide(dq, dt, out=v_goal)
         else:
             # A target at rest: the whole IK step is the goal, approached on the braking curve
             # (no overshoot, no ringing).
             q1 = q0 + self.ik.delta(q0, self._tgt_pos, self._tgt_rot)
-            v_goal = self._zeros
+            dq = v_goal = self._zeros
         if not all(map(math.isfinite, q1.tolist())):
             # Never happens with finite targets; kept as the last line before MuJoCo.
-            q1, v_goal, moving = q0.copy(), self._zeros, False
+            q1 = q0.copy()
+            dq = v_goal = self._zeros
         self._t_goal += dt
         h = m.opt.timestep
         n = max(1, round((self._t_goal - d.time) / h))
-        ctrl, ff, qfrc, qpos = self._ctrl_arm, self._ff, self._qfrc_arm, self._qpos_arm
-        ki_h, imax, neg_imax = self._ki * h, self._imax, self._neg_imax
-        fric, v_eps = self._fric, self._fric_v
-        integ, tmp, goal = self._integral, self._tmp, self._goal
+        base = q0 if moving else q1
+        servo, ki_h = self._servo, self._ki * h
         # MuJoCo computes the servo forces from the state at the start of a step, so each step
-        # uses the reference for that instant and advances it afterwards. Per step:
+        # uses the reference for that instant and advances it afterwards (toward the goal
+        # moving from q0 to q1 over the tick: q0 + (k / n) (q1 - q0)). The servo inputs:
         #   integral = clip(integral + ki h (q_ref - q), -imax, imax)
         #   ctrl = q_ref + ff v_ref + integral,  qfrc = fric tanh(v_ref / v_eps)
-        # in place on MjData's arrays.
         for k in range(1, n + 1):
-            np.subtract(ref.q, qpos, out=tmp)
-            tmp *= ki_h
-            integ += tmp
-            np.maximum(integ, neg_imax, out=integ)
-            np.minimum(integ, imax, out=integ)
-            np.multiply(ff, ref.v, out=ctrl)
-            ctrl += ref.q
-            ctrl += integ
-            np.divide(ref.v, v_eps, out=qfrc)
-            np.tanh(qfrc, out=qfrc)
-            qfrc *= fric
+            servo(ref.q, ref.v, self._qpos_arm, self._integral, ki_h, self._imax, self._ff,
+                  self._fric, self._fric_v, self._ctrl_arm, self._qfrc_arm)
             mujoco.mj_step(m, d)
-            if moving:
-                # the goal moves from q0 to q1 over the tick: q0 + (k / n) (q1 - q0)
-                np.multiply(dq, k / n, out=goal)
-                goal += q0
-                ref.advance(goal, v_goal, h)
-            else:
-                ref.advance(q1, v_goal, h)
+            ref.advance_along(base, dq, k / n, v_goal, h)
         self._q_des = q1
         self.steps += 1
         self._check()
@@ -500,9 +528,9 @@ class MujocoRobot:
         n = math.hypot(vals[3], vals[4], vals[5], vals[6])
         if not 1e-6 < n < 1e6:
             return None, None
-        quat = np.array(vals[3:])
-        quat /= n
-        return np.array(vals[:3]), quat_to_mat(quat)
+        rot = np.empty(9)
+        mujoco.mju_quat2Mat(rot, np.array((vals[3] / n, vals[4] / n, vals[5] / n, vals[6] / n)))
+        return np.array(vals[:3]), rot.reshape(3, 3)
 
     def _attach(self, q: np.ndarray) -> None:
         """Weld the bottle to the hand at the grasp offset and place it there."""

@@ -181,7 +181,10 @@ def _compiled(fn: Callable[..., Any], signature: str) -> Callable[..., Any]:
     if kernel is None:
         import numba
 
-        kernel = numba.njit(signature, cache=True, error_model="numpy")(fn)
+        try:
+            kernel = numba.njit(signature, cache=True, error_model="numpy")(fn)
+        except RuntimeError:    # no writable cache directory: compile for this process only
+            kernel = numba.njit(signature, cache=False, error_model="numpy")(fn)
         _COMPILED[key] = kernel
     return kernel
 

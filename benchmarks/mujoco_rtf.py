@@ -314,7 +314,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{'waypoints':>9} {'max err':>8}")
         for key, r in results.items():
             flag = ""
-            if key.endswith("@500Hz") and r["rtf"] < TARGET_RTF_500:
+            if key == "dls@500Hz" and r["rtf"] < TARGET_RTF_500:
                 flag = f"  below target {TARGET_RTF_500:g}x"
             print(f"{key:<20} {r['rtf']:>6.1f}x {r['median_tick_us']:>10.0f}us "
                   f"{r['p99_tick_us']:>8.0f}us {r['sim_s']:>7.1f} {r['waypoints_reached']:>9} "

@@ -148,8 +148,9 @@ def pour(name: str, seeds: int, rate: float = 100.0) -> dict[str, object]:
     """``activities/pour.xml`` through the runtime on the MuJoCo arm: successes per operator."""
     from pathlib import Path
 
-    import phast.runtime.trial as trial
     from phast.runtime.controller import load_controller
+
+    import phast.runtime.trial as trial
 
     tree = load_controller(str(Path(__file__).resolve().parents[1] / "activities" / "pour.xml"))
     saved = trial.SIMS["mujoco"]

@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 from phast.runtime.controller import load_controller
+
 from phast.runtime.trial import TrialConfig, run_trial
 from phast.scene import load_scene
 

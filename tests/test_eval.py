@@ -8,8 +8,10 @@ from pathlib import Path
 
 import pytest
 
+from phast.baselines.direct import DirectController
+from phast.cli.study import main
 from phast.eval import (
-    COLUMNS,
+    Columns,
     EvalError,
     EvalOptions,
     ResultStore,
@@ -22,8 +24,7 @@ from phast.eval import (
     trial_seed,
     wilson_interval,
 )
-from phast.eval.cli import main
-from phast.runtime.controller import DirectController
+from phast.tasks.pour import PourTask
 
 ROOT = Path(__file__).resolve().parents[1]
 POUR = str(ROOT / "activities" / "pour.xml")
@@ -70,7 +71,8 @@ def test_summary_fields():
     rows = [_row("pour", "bci", 0, True, 20.0), _row("pour", "bci", 1, True, 30.0),
             _row("pour", "bci", 2, False, 60.0, spilled=16.0),
             _row("direct", "bci", 0, False, 60.0)]
-    s = {(x["controller"], x["operator"]): x for x in summarize(rows, ["pour", "direct"], ["bci"])}
+    s = {(x["controller"], x["operator"]): x
+         for x in summarize(rows, ["pour", "direct"], ["bci"], PourTask)}
     pour = s[("pour", "bci")]
     assert pour["trials"] == 3 and pour["successes"] == 2
     assert pour["success_rate"] == pytest.approx(2 / 3, abs=1e-4)
@@ -105,26 +107,37 @@ def _spec(seed: int = 1, operator: str = "ideal") -> TrialSpec:
     return TrialSpec("direct", operator, 0, seed, duration_s=1.0, policy=DirectController())
 
 
+COLUMNS = Columns.for_task(PourTask)
+
+
+def test_the_columns_are_the_loops_and_the_tasks():
+    assert COLUMNS.names == (
+        "controller", "operator", "trial", "seed", "sim", "success", "reason", "time_s",
+        "poured_ml", "spilled_ml", "left_bottle_ml", "spill_pct", "path_m", "mode_switches",
+        "input_effort", "no_phase_s", "rejected_inputs", "held_ticks", "max_tilt_deg",
+        "max_tilt_far_deg", "phase_time_s")
+
+
 def test_rows_round_trip_through_the_csv(tmp_path):
     row = run_spec(_spec())
-    with ResultStore(tmp_path / "t.csv") as store:
+    with ResultStore(tmp_path / "t.csv", COLUMNS) as store:
         assert store.append(row)
         assert not store.append(row)  # a key is written once
-    rows, dropped = read_rows(tmp_path / "t.csv")
+    rows, dropped = read_rows(tmp_path / "t.csv", COLUMNS)
     assert dropped == 0 and rows == [row]
     with open(tmp_path / "t.csv", newline="") as f:
-        assert tuple(next(csv.reader(f))) == COLUMNS
+        assert tuple(next(csv.reader(f))) == COLUMNS.names
 
 
 def test_a_cut_short_last_line_is_dropped_and_the_rest_kept(tmp_path):
     path = tmp_path / "t.csv"
     rows = [run_spec(_spec(seed)) for seed in (1, 2, 3)]
-    with ResultStore(path) as store:
+    with ResultStore(path, COLUMNS) as store:
         for r in rows:
             store.append(r)
     text = path.read_text()
     path.write_text(text[: len(text) - 25])  # the last write interrupted mid-line
-    store = ResultStore(path)
+    store = ResultStore(path, COLUMNS)
     assert store.dropped == 1
     assert store.rows == rows[:2]
     assert not store.has(("direct", "ideal", 3)) and store.has(("direct", "ideal", 2))
@@ -157,7 +170,7 @@ def test_tiny_sweep_writes_every_output(tmp_path, capsys):
         for key in ("median_time_s", "mean_spilled_ml"):
             assert key in s
     assert json.loads((out / "summary.json").read_text()) == summary
-    rows, _ = read_rows(out / "trials.csv")
+    rows, _ = read_rows(out / "trials.csv", COLUMNS)
     assert len(rows) == 8
     by = {(r["controller"], r["trial"]): r for r in rows}
     # the ideal operator pours with the corrected tree and not with the paper's
@@ -185,7 +198,7 @@ def test_more_trials_later_adds_only_the_new_ones(tmp_path):
     assert first.ran == 4
     second = run_eval(EvalOptions(trials=3, **opts))
     assert (second.ran, second.skipped) == (2, 4)
-    rows, _ = read_rows(tmp_path / "trials.csv")
+    rows, _ = read_rows(tmp_path / "trials.csv", COLUMNS)
     assert sorted((r["operator"], r["trial"]) for r in rows) == sorted(
         (o, i) for o in ("ideal", "bci") for i in range(3))
 

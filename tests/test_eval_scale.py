@@ -12,9 +12,11 @@ from pathlib import Path
 
 import pytest
 
-from phast.eval import EvalOptions, read_rows, run_eval
+from phast.eval import Columns, EvalOptions, read_rows, run_eval
+from phast.tasks.pour import PourTask
 
 ROOT = Path(__file__).resolve().parents[1]
+COLUMNS = Columns.for_task(PourTask)
 POUR = str(ROOT / "activities" / "pour.xml")
 
 
@@ -47,8 +49,8 @@ def test_same_rows_in_process_in_workers_and_on_dask(tmp_path):
 
 def test_an_unreachable_scheduler_is_a_usage_error(tmp_path, capsys, monkeypatch):
     pytest.importorskip("distributed")
+    from phast.cli.study import main
     from phast.eval import executors
-    from phast.eval.cli import main
 
     monkeypatch.setattr(executors, "DASK_CONNECT_TIMEOUT_S", 1.0)
 
@@ -70,7 +72,7 @@ def test_a_killed_sweep_resumes_without_lost_or_repeated_trials(tmp_path):
     args = ["--trees", POUR, "--baselines", "direct", "--operators", "ideal", "bci", "tremor",
             "--trials", "8", "--seed", "3", "--duration", "10", "--workers", "1",
             "--no-figures", "--out"]
-    code = "import sys; from phast.eval.cli import main; sys.exit(main(sys.argv[1:]))"
+    code = "import sys; from phast.cli.study import main; sys.exit(main(sys.argv[1:]))"
     log = tmp_path / "stderr.txt"
     with open(log, "w") as err:
         proc = subprocess.Popen([sys.executable, "-c", code, *args, str(out)],
@@ -83,14 +85,14 @@ def test_a_killed_sweep_resumes_without_lost_or_repeated_trials(tmp_path):
     proc.wait()
     assert proc.returncode == -signal.SIGKILL, \
         f"the sweep ended before it could be killed: {log.read_text()[-2000:]}"
-    before, _ = read_rows(csv_path)
+    before, _ = read_rows(csv_path, COLUMNS)
     assert 5 <= len(before) < 48
     resumed = run_eval(EvalOptions(trees=[POUR], baselines=["direct"],
                                    operators=["ideal", "bci", "tremor"], trials=8, seed=3,
                                    duration_s=10.0, workers=1, out=out, figures=False,
                                    progress=False))
     assert resumed.skipped == len(before) and resumed.ran == 48 - len(before)
-    after, dropped = read_rows(csv_path)
+    after, dropped = read_rows(csv_path, COLUMNS)
     assert dropped == 0
     keys = [(r["controller"], r["operator"], r["seed"]) for r in after]
     assert len(keys) == len(set(keys)) == 48
@@ -110,7 +112,7 @@ def test_a_terminated_parallel_sweep_stops_cleanly_and_resumes(tmp_path):
     args = ["--trees", POUR, "--baselines", "direct", "--operators", "ideal", "bci",
             "--trials", "40", "--seed", "5", "--duration", "10", "--workers", "2",
             "--no-figures", "--out", str(out)]
-    code = ("import sys\nfrom phast.eval.cli import main\n"
+    code = ("import sys\nfrom phast.cli.study import main\n"
             "if __name__ == '__main__':\n    sys.exit(main(sys.argv[1:]))\n")
     script = tmp_path / "run_eval.py"
     script.write_text(code)
@@ -124,11 +126,11 @@ def test_a_terminated_parallel_sweep_stops_cleanly_and_resumes(tmp_path):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert "interrupted" in err and "Traceback" not in err
-    before, _ = read_rows(out / "trials.csv")
+    before, _ = read_rows(out / "trials.csv", COLUMNS)
     assert 3 <= len(before) < 160
     resumed = run_eval(EvalOptions(trees=[POUR], baselines=["direct"], operators=["ideal", "bci"],
                                    trials=40, seed=5, duration_s=10.0, workers=1, out=out,
                                    figures=False, progress=False))
     assert resumed.ran + resumed.skipped == 160 and resumed.skipped == len(before)
-    after, _ = read_rows(out / "trials.csv")
+    after, _ = read_rows(out / "trials.csv", COLUMNS)
     assert len({(r["controller"], r["operator"], r["seed"]) for r in after}) == len(after) == 160

@@ -7,8 +7,8 @@ import math
 import pytest
 
 from phast.geometry import Pose, distance, quat_angle, quat_from_axis_angle
+from phast.robots import RobotFault, Simulation
 from phast.scene import RobotLimits, load_scene
-from phast.sim.base import Robot, RobotFault
 from phast.sim.kinematic import KinematicRobot
 
 DT = 0.01
@@ -20,12 +20,12 @@ LIMITS = RobotLimits(max_speed_m_s=0.5, max_accel_m_s2=2.0, max_rate_deg_s=180.0
 def setup():
     world = load_scene().build_world()
     robot = KinematicRobot(LIMITS)
-    robot.reset(world)
+    robot.connect(world)
     return world, robot
 
 
 def test_implements_the_robot_protocol():
-    assert isinstance(KinematicRobot(), Robot)
+    assert isinstance(KinematicRobot(), Simulation)
 
 
 def test_reaches_a_target_within_speed_and_acceleration_limits(setup):
@@ -129,6 +129,26 @@ def test_invalid_commands_fault(setup, bad):
         robot.command(bad)
 
 
-def test_step_before_reset_faults():
+def test_step_before_connect_faults():
     with pytest.raises(RobotFault):
         KinematicRobot().step(DT)
+
+
+def test_state_and_hold(setup):
+    world, robot = setup
+    start = robot.state()
+    assert start.time_s == 0.0 and start.ee_pose == world.ee_pose
+    p = world.ee_pose.position
+    robot.command(Pose((p[0] + 0.05, p[1], p[2]), world.ee_pose.quat))
+    for _ in range(20):
+        robot.step(DT)
+    moving = robot.state()
+    assert moving.time_s == pytest.approx(20 * DT) and moving.ee_pose == world.ee_pose
+    assert math.dist(moving.ee_pose.position, p) > 1e-3
+    robot.hold()  # the target becomes where the arm is: it brakes and stays near
+    for _ in range(100):
+        robot.step(DT)
+    held = robot.state().ee_pose.position
+    assert math.dist(held, moving.ee_pose.position) < 0.01
+    robot.step(DT)
+    assert math.dist(robot.state().ee_pose.position, held) < 1e-6

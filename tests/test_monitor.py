@@ -9,7 +9,7 @@ from rich.console import Console
 
 from phast import geometry as g
 from phast.formats.btcpp import read_tree
-from phast.monitor import TreeMonitor
+from phast.observers.live import TreeMonitor
 
 
 def place(world, distance_m, tilt_deg):
@@ -24,8 +24,9 @@ def test_render_shows_statuses_and_thresholds(world, pour_paper_path):
     tick = compiled.tick((-1.0, 0.0, 0.0), 0.01)
     buf = io.StringIO()
     console = Console(file=buf, width=160, force_terminal=False, color_system=None)
-    monitor = TreeMonitor(compiled, console=console)
-    monitor.update(0.5, tick, (-1.0, 0.0, 0.0), {"poured_ml": 12.3, "spilled_ml": 0.0})
+    monitor = TreeMonitor(compiled, console=console,
+                          extra=lambda: [("poured", "12 ml"), ("spilled", "0 ml")])
+    monitor.update(0.5, tick, (-1.0, 0.0, 0.0))
     console.print(monitor.render())
     text = buf.getvalue()
     assert "active: rotate_base" in text
@@ -42,13 +43,21 @@ def test_plain_lines_when_not_a_terminal(world, pour_path):
     compiled = read_tree(pour_path).compile(world)
     buf = io.StringIO()
     console = Console(file=buf, width=200, force_terminal=False, color_system=None)
-    with TreeMonitor(compiled, console=console, plain_period_s=1.0) as monitor:
+    asked = []
+
+    def extra():
+        asked.append(1)
+        return [("poured", "0 ml")]
+
+    with TreeMonitor(compiled, console=console, plain_period_s=1.0, extra=extra) as monitor:
         assert not monitor.live_mode
         for k in range(300):  # 3 s at 100 Hz
             tick = compiled.tick((0.0, 0.0, 0.0), 0.01)
-            monitor.update(k * 0.01, tick, (0.0, 0.0, 0.0), {"poured_ml": 0.0})
+            monitor.update(k * 0.01, tick, (0.0, 0.0, 0.0))
     lines = buf.getvalue().strip().splitlines()
     assert len(lines) == 4  # t = 0, 1, 2 s and the final line
+    assert len(asked) == 4  # the extra values are asked for only when a line is drawn
+    assert lines[-1].endswith("poured 0 ml")
     assert lines[0].startswith("t=  0.00s phase=free_motion [distance 0.69 m > 0.30 ✓]")
 
 

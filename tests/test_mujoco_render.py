@@ -6,12 +6,13 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # before anything imports mujoco's rendering
 
-import zlib
 from pathlib import Path
 
 import numpy as np
 import pytest
+from PIL import Image
 
+from phast.images import write_frames, write_png
 from phast.scene import load_scene
 from phast.sim import render
 from phast.sim.mujoco_robot import MujocoRobot
@@ -22,29 +23,16 @@ pytestmark = pytest.mark.mujoco
 @pytest.fixture(scope="module")
 def robot() -> MujocoRobot:
     r = MujocoRobot()
-    r.reset(load_scene().build_world())
+    r.connect(load_scene().build_world())
     yield r
     r.close()
 
 
 def _read_png(path: Path) -> np.ndarray:
-    """Decode the 8-bit RGB PNGs that :func:`render.save_png` writes (filter type 0)."""
-    data = path.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n"
-    pos, idat, w, h = 8, b"", 0, 0
-    while pos < len(data):
-        n = int.from_bytes(data[pos:pos + 4], "big")
-        tag, body = data[pos + 4:pos + 8], data[pos + 8:pos + 8 + n]
-        assert zlib.crc32(tag + body) == int.from_bytes(data[pos + 8 + n:pos + 12 + n], "big")
-        if tag == b"IHDR":
-            w, h = int.from_bytes(body[:4], "big"), int.from_bytes(body[4:8], "big")
-            assert body[8:10] == b"\x08\x02"  # 8 bits, RGB
-        elif tag == b"IDAT":
-            idat += body
-        pos += 12 + n
-    raw = np.frombuffer(zlib.decompress(idat), dtype=np.uint8).reshape(h, 1 + 3 * w)
-    assert not raw[:, 0].any()
-    return raw[:, 1:].reshape(h, w, 3)
+    """Decode a PNG that :func:`phast.images.write_png` wrote: 8-bit RGB."""
+    with Image.open(path) as im:
+        assert im.format == "PNG" and im.mode == "RGB"
+        return np.asarray(im)
 
 
 def test_renders_the_scene_headless(robot: MujocoRobot, tmp_path: Path) -> None:
@@ -53,7 +41,7 @@ def test_renders_the_scene_headless(robot: MujocoRobot, tmp_path: Path) -> None:
     # not blank: sky, table, arm and objects give many distinct colours and real contrast
     assert frame.std() > 20.0
     assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 500
-    path = render.save_png(frame, tmp_path / "frame.png")
+    path = write_png(frame, tmp_path / "frame.png")
     np.testing.assert_array_equal(_read_png(path), frame)
 
 
@@ -83,7 +71,7 @@ def test_frames_follow_the_simulation(robot: MujocoRobot, tmp_path: Path) -> Non
         robot.step(0.01)
     b = robot.render(160, 120)
     assert np.mean(np.any(a != b, axis=2)) > 0.01
-    paths = render.save_frames([a, b], tmp_path)
+    paths = write_frames([a, b], tmp_path)
     assert [p.name for p in paths] == ["frame_000.png", "frame_001.png"]
 
 
@@ -94,7 +82,7 @@ def test_backend_choice_and_errors(robot: MujocoRobot) -> None:
     with pytest.raises(render.RenderError, match="larger than"):
         render.SceneRenderer(robot.model, 4000, 3000)
     with pytest.raises(ValueError, match=r"\(H, W, 3\)"):
-        render.save_png(np.zeros((4, 4)), "unused.png")
+        write_png(np.zeros((4, 4)), "unused.png")
 
 
 def test_render_options_take_effect(robot: MujocoRobot) -> None:

@@ -17,9 +17,10 @@ from phast.geometry import (
     quat_from_axis_angle,
     quat_mul,
 )
+from phast.robots import Renderable, RobotFault, Simulation
+from phast.runtime.observer import Observer
 from phast.scene import load_scene
 from phast.sim import mujoco_robot as mr
-from phast.sim.base import Robot, RobotFault
 from phast.sim.mujoco_robot import MujocoRobot
 from phast.world import World
 
@@ -39,7 +40,7 @@ def world() -> World:
 @pytest.fixture
 def robot(world: World) -> MujocoRobot:
     r = MujocoRobot()
-    r.reset(world)
+    r.connect(world)
     yield r
     r.close()
 
@@ -62,11 +63,26 @@ def _slerp_path(start: Pose, goal: Pose, n: int) -> list[Pose]:
 
 
 def test_implements_the_robot_protocol(robot: MujocoRobot) -> None:
-    assert isinstance(robot, Robot)
+    assert isinstance(robot, Simulation) and isinstance(robot, Renderable)
     assert robot.name == "mujoco"
 
 
-def test_reset_puts_the_tool_and_bottle_at_the_world_start(robot: MujocoRobot,
+def test_state_reports_the_world_pose_and_hold_keeps_it(robot: MujocoRobot,
+                                                       world: World) -> None:
+    state = robot.state()
+    assert state.time_s == pytest.approx(robot.time_s) and state.ee_pose == world.ee_pose
+    p = world.ee_pose.position
+    robot.command(Pose((p[0] + 0.004, p[1], p[2]), world.ee_pose.quat))
+    robot.step(0.01)
+    robot.hold()
+    held = robot.target_pose()
+    assert math.dist(held.position, world.ee_pose.position) < 1e-9
+    for _ in range(30):
+        robot.step(0.01)
+    assert math.dist(robot.target_pose().position, held.position) < 1e-12
+
+
+def test_connect_puts_the_tool_and_bottle_at_the_world_start(robot: MujocoRobot,
                                                          world: World) -> None:
     start = load_scene().build_world()
     ep, er = _errors(robot.tool_pose(), start.ee_pose)
@@ -79,7 +95,7 @@ def test_reset_puts_the_tool_and_bottle_at_the_world_start(robot: MujocoRobot,
 def test_simulated_arm_tracks_targets_within_tolerance(world: World, ik_name: str) -> None:
     """Tracking of the physical tool (servos, friction, payload), 5 mm / 2 degrees."""
     robot = MujocoRobot(ik=ik_name, commands="absolute")
-    robot.reset(world)
+    robot.connect(world)
     # in an order whose straight paths keep clear of the unreachable region near the base
     targets = [
         Pose((0.45, 0.25, 0.32), quat_from_axis_angle((0.0, 0.0, 1.0), math.radians(20.0))),
@@ -108,7 +124,7 @@ def test_bottle_stays_in_the_gripper_while_moving(world: World) -> None:
     """Each tick a small step from the bottle's current pose, through the grasp offset; first
     to beside the cup, then tilting to pour."""
     robot = MujocoRobot(commands="absolute")
-    robot.reset(world)
+    robot.connect(world)
     cup = world.pose_of("cup").position
     upright = world.pose_of("bottle").quat
     beside = Pose((cup[0] - 0.02, cup[1] + 0.12, cup[2] + 0.14), upright)
@@ -141,7 +157,7 @@ def test_bottle_with_an_offset_grasp_is_held_at_the_offset() -> None:
     world.grasp_offset = Pose((0.0, 0.0, -0.05), (1.0, 0.0, 0.0, 0.0))  # held 5 cm above centre
     world.set_ee_pose(world.ee_pose)
     robot = MujocoRobot(scene)
-    robot.reset(world)
+    robot.connect(world)
     for _ in range(50):
         robot.step(0.01)
     assert world.pose_of("bottle") == robot.bottle_pose()
@@ -218,8 +234,8 @@ def test_bad_step_periods_raise(robot: MujocoRobot) -> None:
             robot.step(dt)
 
 
-def test_step_before_reset_raises() -> None:
-    with pytest.raises(RobotFault, match="reset"):
+def test_step_before_connect_raises() -> None:
+    with pytest.raises(RobotFault, match="connect"):
         MujocoRobot().step(0.01)
 
 
@@ -227,7 +243,7 @@ def test_unreachable_start_pose_raises() -> None:
     world = load_scene().build_world()
     world.set_ee_pose(Pose((2.0, 0.0, 0.3), (1.0, 0.0, 0.0, 0.0)))
     with pytest.raises(RobotFault, match="cannot reach"):
-        MujocoRobot().reset(world)
+        MujocoRobot().connect(world)
 
 
 def test_step_advances_simulated_time_by_dt(robot: MujocoRobot) -> None:
@@ -246,7 +262,7 @@ def test_unknown_command_mode_is_refused() -> None:
 
 def test_a_static_absolute_target_is_reached_without_ringing(world: World) -> None:
     robot = MujocoRobot(commands="absolute")
-    robot.reset(world)
+    robot.connect(world)
     goal = Pose((0.45, 0.25, 0.32), quat_from_axis_angle((0.0, 0.0, 1.0), math.radians(20.0)))
     reached = None
     worst_after = 0.0
@@ -268,7 +284,7 @@ def test_tipping_about_the_centre_from_the_reported_pose_does_not_drift(
     """As the runtime pours: each command a small rotation of the pose in the world about the
     bottle's centre (the default ``commands="from_reported"``). The centre must stay put."""
     robot = MujocoRobot(commands="absolute")
-    robot.reset(world)
+    robot.connect(world)
     # about where the default tree starts tipping: 0.15 m from the cup, above its rim
     pour_at = Pose((0.51, -0.11, 0.15), world.pose_of("bottle").quat)
     for p in _slerp_path(world.pose_of("bottle"), pour_at, 800):
@@ -303,29 +319,25 @@ def test_a_hold_keeps_the_target(robot: MujocoRobot, world: World) -> None:
     assert math.dist(robot.target_pose().position, target.position) < 1e-6
 
 
-def test_reset_restarts_cleanly(robot: MujocoRobot, world: World) -> None:
+def test_connect_restarts_cleanly(robot: MujocoRobot, world: World) -> None:
     robot.command(Pose((0.5, -0.1, 0.25), (1.0, 0.0, 0.0, 0.0)))
     for _ in range(100):
         robot.step(0.01)
     fresh = load_scene().build_world()
-    robot.reset(fresh)
+    robot.connect(fresh)
     assert robot.time_s == 0.0
     assert robot.rejected_commands == 0
     ep, _ = _errors(robot.tool_pose(), load_scene().build_world().ee_pose)
     assert ep < 1e-3
 
 
-class _PourWatch:
+class _PourWatch(Observer):
     """Follows a trial: the bottle's distance to the cup while the ``pour`` phase is active."""
 
     def __init__(self) -> None:
         self.start_m: float | None = None
         self.worst_m = 0.0
         self.ticks = 0
-
-    def on_start(self, trial: object) -> None: ...
-    def on_event(self, trial: object, kind: str, data: object) -> None: ...
-    def on_end(self, trial: object, result: object) -> None: ...
 
     def on_tick(self, trial) -> None:  # type: ignore[no-untyped-def]
         if trial.tick.active < 0 or trial.policy.phase_names[trial.tick.active] != "pour":
@@ -345,12 +357,13 @@ def test_pouring_in_the_simulation_tips_about_the_centre_without_drifting(
     trials drifted 4-7 cm away from the cup while tipping back and forth (the wrist working
     near its speed limit next to its singularity left the tool off its path, and the
     command's 5 mm leash kept each deviation), tilted past ``max_tilt`` and spilled it all."""
-    from phast.runtime import TrialConfig, load_controller, run_trial
+    from phast.baselines import load_controller
+    from phast.runtime import TrialConfig, run_trial
 
     watch = _PourWatch()
     result = run_trial(TrialConfig(load_controller(POUR), operator=operator,
                                    seed=seed, sim="mujoco"), observers=[watch])
     assert watch.ticks > 100                  # it did pour
     assert watch.worst_m < 0.012              # kinematic world: 0; fixed: <= 8.2 mm (10 seeds)
-    assert result.max_tilt_deg < 150.0 + 2.0  # RotateAbout's max_tilt, at most a little past
+    assert result["max_tilt_deg"] < 150.0 + 2.0  # RotateAbout's max_tilt, at most a little past
     assert result.success, result.reason

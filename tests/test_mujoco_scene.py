@@ -70,24 +70,25 @@ def test_table_cup_and_bottle_follow_the_scene(scene_model: ms.SceneModel) -> No
     m = scene_model.model
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
-    np.testing.assert_allclose(d.xpos[scene_model.cup_body], scene.cup_origin(), atol=1e-12)
-    np.testing.assert_allclose(d.xpos[scene_model.bottle_body], scene.bottle.position_m,
+    cup, bottle = scene.object("cup"), scene.object("bottle")
+    np.testing.assert_allclose(d.xpos[scene_model.cup_body], cup.pose.position, atol=1e-12)
+    np.testing.assert_allclose(d.xpos[scene_model.bottle_body], bottle.pose.position,
                                atol=1e-12)
     top = m.geom("table_top")
     assert top.pos[2] + top.size[2] == pytest.approx(scene.table.top_z_m)
     assert top.size[0] * 2 == pytest.approx(scene.table.size_m[0])
     body = m.geom("bottle_body")
-    assert body.size[0] == pytest.approx(scene.bottle.radius_m)
+    assert body.size[0] == pytest.approx(bottle.cylinder().radius_m)
     # the bottle spans its height around its centre: base at -h/2, neck top at +h/2
     neck = m.geom("bottle_neck")
-    assert neck.pos[2] + neck.size[1] == pytest.approx(0.5 * scene.bottle.height_m)
-    assert body.pos[2] - body.size[1] == pytest.approx(-0.5 * scene.bottle.height_m)
+    assert neck.pos[2] + neck.size[1] == pytest.approx(0.5 * bottle.cylinder().height_m)
+    assert body.pos[2] - body.size[1] == pytest.approx(-0.5 * bottle.cylinder().height_m)
     # the cup is open at its origin and stands on the table
     bottom = m.geom("cup_bottom")
-    assert bottom.pos[2] - bottom.size[1] == pytest.approx(-scene.cup.height_m)
+    assert bottom.pos[2] - bottom.size[1] == pytest.approx(-cup.cylinder().height_m)
     walls = [m.geom(f"cup_wall_{i}") for i in range(20)]
     inner = min(math.hypot(w.pos[0], w.pos[1]) - w.size[0] for w in walls)
-    assert inner == pytest.approx(scene.cup.radius_m, abs=1e-9)
+    assert inner == pytest.approx(cup.cylinder().radius_m, abs=1e-9)
 
 
 def test_fingers_and_palm_do_not_collide_with_the_bottle(scene_model: ms.SceneModel) -> None:

@@ -7,12 +7,16 @@ import math
 import numpy as np
 import pytest
 
+from phast.catalog import UnknownName
 from phast.inputs.base import TrialView
-from phast.inputs.devices import STILL, AssistedDevice, Intent, ModalDevice
+from phast.inputs.interfaces import AssistedInterface, ModalInterface
 from phast.inputs.noise import ar1, dropouts, lowpass_white, tremor
-from phast.inputs.operators import PRESETS, SimulatedOperator, draw_noise, get_preset
-from phast.runtime.trial import make_liquid
+from phast.inputs.operators import SimulatedOperator, draw_noise
+from phast.inputs.presets import OperatorPreset
+from phast.inputs.registry import PRESETS
 from phast.scene import load_scene
+from phast.tasks import STILL, Intent
+from phast.tasks.pour import PourTask
 
 DT = 0.01
 
@@ -20,7 +24,9 @@ DT = 0.01
 def view(interface: str = "assisted", n: int = 600) -> TrialView:
     scene = load_scene()
     world = scene.build_world()
-    return TrialView(world, make_liquid(scene, world), scene, DT, n, interface)
+    task = PourTask(scene, world)
+    task.start()
+    return TrialView(world, task, DT, n, interface)
 
 
 def samples(op: SimulatedOperator, v: TrialView, seed: int) -> list:
@@ -30,15 +36,16 @@ def samples(op: SimulatedOperator, v: TrialView, seed: int) -> list:
 
 def test_presets_are_the_documented_ones():
     assert list(PRESETS) == ["ideal", "joystick", "tremor", "bci", "space"]
-    for p in PRESETS.values():
-        assert len(p.description) > 40  # numbers and sources are stated
-    assert get_preset("space").loop_delay_s == pytest.approx(2.8)
-    assert get_preset("space").uplink_s + get_preset("space").downlink_s == pytest.approx(2.6)
-    lo, hi = get_preset("tremor").tremor_band_hz
+    for name in PRESETS:
+        assert len(PRESETS.get(name).description) > 40  # numbers and sources are stated
+    assert PRESETS.get("space").loop_delay_s == pytest.approx(2.8)
+    space = PRESETS.get("space")
+    assert space.uplink_s + space.downlink_s == pytest.approx(2.6)
+    lo, hi = PRESETS.get("tremor").tremor_band_hz
     assert (lo, hi) == (8.0, 12.0)
-    assert get_preset("bci").decoder_cutoff_hz == 2.0
-    with pytest.raises(ValueError, match="presets"):
-        get_preset("telepathy")
+    assert PRESETS.get("bci").decoder_cutoff_hz == 2.0
+    with pytest.raises(UnknownName, match=r"unknown operator preset 'telepathy'.*bci"):
+        PRESETS.get("telepathy")
 
 
 def test_same_seed_same_input_and_other_seed_other_input():
@@ -54,8 +61,8 @@ def test_ideal_operator_is_noise_free_and_pushes_towards_the_cup():
     (t, u), = out[0]
     assert t == 0.0 and len(u) == 3
     scene = load_scene()
-    cup = scene.cup_origin()
-    b = scene.bottle.position_m
+    cup = scene.object("cup").pose.position
+    b = scene.object("bottle").pose.position
     h = np.array([cup[0] - b[0], cup[1] - b[1]])
     assert np.dot(np.array(u[:2]), h / np.linalg.norm(h)) > 0.9
 
@@ -71,7 +78,7 @@ def test_noise_does_not_depend_on_the_controller():
 
 
 def test_noise_draw_depends_only_on_its_inputs():
-    p = get_preset("tremor")
+    p = PRESETS.get("tremor")
     d1 = draw_noise(p, 5, 1000, DT)
     d2 = draw_noise(p, 5, 1000, DT)
     assert np.array_equal(d1.additive, d2.additive)
@@ -120,16 +127,16 @@ def test_bci_drops_out_and_space_arrives_late():
     assert all(s[0][0] == pytest.approx(k * DT) for k, s in enumerate(space) if s)
 
 
-def test_assisted_device_turns_tilt_into_a_push_towards_the_cup():
-    dev = AssistedDevice()
+def test_assisted_interface_turns_tilt_into_a_push_towards_the_cup():
+    dev = AssistedInterface()
     axes = dev.axes(Intent((0.0, 0.0, 0.0), math.radians(15.0), (0, 0, 0), (0.0, 1.0, 0.0)), 0.0)
     assert axes == pytest.approx((0.0, 0.5, 0.0))
     axes = dev.axes(Intent((0.2, 0.0, 0.0), 0.0, (0, 0, 0), (1.0, 0.0, 0.0)), 0.0)
     assert math.hypot(*axes) == pytest.approx(1.0)  # saturated at full deflection
 
 
-def test_modal_device_switches_and_counts():
-    dev = ModalDevice(switch_time_s=0.5)
+def test_modal_interface_switches_and_counts():
+    dev = ModalInterface(switch_time_s=0.5)
     move = Intent((0.05, 0.0, 0.0), 0.0, (0, 0, 0), (1.0, 0.0, 0.0))
     tip = Intent((0.0, 0.0, 0.0), math.radians(15.0), (0, 0, 0), (1.0, 0.0, 0.0))
     axes = dev.axes(move, 0.0)
@@ -152,4 +159,32 @@ def test_modal_operator_sends_six_components():
 def test_the_operator_cannot_see_the_controller():
     # What an operator is given at the start holds the world, not the controller.
     fields = set(vars(view()))
-    assert fields == {"world", "liquid", "scene", "dt", "n_ticks", "interface"}
+    assert fields == {"world", "task", "dt", "n_ticks", "interface"}
+
+
+def test_the_operator_acts_on_what_the_task_lets_it_see():
+    # Perception and plan come from the task: what the operator saw its reaction time ago.
+    v = view(n=100)
+    seen: list = []
+    perceive = v.task.perceive
+
+    def spy():
+        seen.append(perceive())
+        return seen[-1]
+
+    v.task.perceive = spy  # type: ignore[method-assign]
+    op = SimulatedOperator("joystick")
+    op.start(v, 0)
+    for k in range(50):
+        op.read(k * DT)
+    assert len(seen) == 50
+
+
+def test_a_participant_brings_its_plan_settings():
+    careful = OperatorPreset("careful", "the ideal operator with a wider stance margin",
+                             plan=(("stance_margin_m", 0.03),))
+    op = SimulatedOperator(careful)
+    op.start(view(n=5), 0)
+    assert op.plan is not None and op.plan.stance_margin_m == 0.03
+    with pytest.raises(ValueError, match="no setting 'stance'"):
+        SimulatedOperator(OperatorPreset("x", "y", plan=(("stance", 1.0),))).start(view(n=5), 0)

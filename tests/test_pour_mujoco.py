@@ -1,4 +1,4 @@
-"""A short pour in the MuJoCo simulation with the ideal operator succeeds (DESIGN §7)."""
+"""A short pour in the MuJoCo simulation with the ideal operator succeeds (docs/design.md §7)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,9 @@ import json
 import pytest
 from typer.testing import CliRunner
 
+from phast.baselines import load_controller
 from phast.cli import app
-from phast.runtime import TrialConfig, load_controller, run_trial
+from phast.runtime import TrialConfig, run_trial
 
 
 @pytest.mark.mujoco
@@ -16,8 +17,8 @@ def test_mujoco_pour_with_the_ideal_operator_succeeds(pour_path):
     result = run_trial(TrialConfig(load_controller(pour_path), operator="ideal", seed=0,
                                    sim="mujoco"))
     assert result.success, result.reason
-    assert result.poured_ml >= result.target_ml
-    assert result.spilled_ml <= 0.05 * result.left_bottle_ml
+    assert result["poured_ml"] >= result["target_ml"]
+    assert result["spilled_ml"] <= 0.05 * result["left_bottle_ml"]
     assert result.phase_time_s["none"] == 0.0
     assert result.rejected_commands == 0
 

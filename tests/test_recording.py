@@ -13,8 +13,10 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from phast.runtime.controller import load_controller
-from phast.runtime.recorder import Recorder, RecordingError, read_recording, summarize
+from phast.baselines.registry import load_controller
+from phast.formats.recording import RecordingError, read_recording, summarize_recording
+from phast.observers.recorder import Recorder
+from phast.runtime.observer import Observer
 from phast.runtime.trial import TrialConfig, run_trial
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -26,8 +28,8 @@ TOPICS = {"/input", "/input/filtered", "/command/tree", "/command", "/pose/ee", 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
     path = tmp_path_factory.mktemp("rec") / "pour.mcap"
-    result = run_trial(TrialConfig(load_controller(POUR), operator="joystick", seed=2,
-                                   record=path))
+    result = run_trial(TrialConfig(load_controller(POUR), operator="joystick", seed=2),
+                       observers=[Recorder(path)])
     return path, result
 
 
@@ -54,10 +56,12 @@ def test_reading_back_matches_the_result(recorded):
     path, result = recorded
     rec = read_recording(path)
     assert not rec.truncated
-    s = summarize(rec)
+    s = summarize_recording(rec)
     assert s["ticks"] == result.ticks
     assert s["duration_s"] == pytest.approx(result.time_s)
-    assert s["poured_ml"] == pytest.approx(result.poured_ml, abs=1e-3)
+    assert s["poured_ml"] == pytest.approx(result["poured_ml"], abs=1e-3)
+    assert s["task"] == "pour" and rec.metadata["trial"]["task_channel"] == "/liquid"
+    assert rec.metadata["trial"]["target_ml"] == "150.0"
     assert s["end"] == {"reason": result.reason, "success": result.success}
     for phase, seconds in result.phase_time_s.items():
         assert s["phase_time_s"][phase] == pytest.approx(seconds, abs=1e-6)
@@ -75,12 +79,12 @@ def test_bad_input_is_recorded_readably(tmp_path):
     rows = [(0.0, (0.1, 0.0, 0.0)), (0.05, (float("nan"), 0.0, 0.0)),
             (0.1, (float("inf"), 0.0, 0.0))]
     path = tmp_path / "bad.mcap"
-    run_trial(TrialConfig(load_controller(POUR), operator=ReplaySource(rows), duration_s=0.5,
-                          record=path))
+    run_trial(TrialConfig(load_controller(POUR), operator=ReplaySource(rows), duration_s=0.5),
+              observers=[Recorder(path)])
     rec = read_recording(path)
     raw = [s["u"][0] for _, m in rec.messages("/input") for s in m["samples"]]
     assert raw == [0.1, "nan", "inf"]
-    assert summarize(rec)["rejected_inputs"] == 2
+    assert summarize_recording(rec)["rejected_inputs"] == 2
 
 
 def test_a_file_cut_short_is_read_up_to_its_last_flush(recorded, tmp_path):
@@ -102,21 +106,14 @@ def test_the_recorder_flushes_while_running(tmp_path):
 
     seen: list[int] = []
 
-    class Tap:
-        def on_start(self, trial): pass
-        def on_event(self, trial, kind, data): pass
-        def on_end(self, trial, result): pass
-
+    class Tap(Observer):
         def on_tick(self, trial):
             if trial.k == 9:  # the file as another process would see it now
                 seen.append(len(read_recording(path).messages("/tree/status")))
 
-    try:
-        run_trial(TrialConfig(load_controller(POUR), duration_s=0.2),
-                  observers=[recorder, Tap()])
-    finally:
-        recorder.close()
+    run_trial(TrialConfig(load_controller(POUR), duration_s=0.2), observers=[recorder, Tap()])
     assert seen == [10]  # the recorder saw ticks 0-9 before the tap, all on disk
+    assert not read_recording(path).truncated  # the trial closed its observers
 
 
 def test_not_a_recording(tmp_path):
@@ -161,5 +158,5 @@ def test_a_run_killed_with_sigkill_leaves_a_readable_file(tmp_path):
     assert status[-1][0] >= seen > 1.5
     ticks = [m["t"] for _, m in status]
     assert ticks == pytest.approx([0.01 * (k + 1) for k in range(len(ticks))])
-    summary = summarize(rec)
+    summary = summarize_recording(rec)
     assert summary["truncated"] and summary["ticks"] == len(status)

@@ -7,9 +7,12 @@ import json
 import numpy as np
 import pytest
 
-from phast.report import TraceObserver, write_report
-from phast.report.trace import Frame
-from phast.runtime import TrialConfig, load_controller, run_trial
+from phast.baselines import load_controller
+from phast.observers.frames import Frame
+from phast.observers.trace import TraceObserver
+from phast.report import write_trial_report
+from phast.runtime import TrialConfig, run_trial
+from phast.scene import load_scene
 
 
 def test_trace_and_report_of_a_kinematic_trial(tmp_path, pour_path):
@@ -21,21 +24,24 @@ def test_trace_and_report_of_a_kinematic_trial(tmp_path, pour_path):
     # One sample before the first tick, then one per tick.
     assert len(tr.t) == result.ticks + 1
     assert set(tr.phase_names) == {"free_motion", "pour", "approach", "tip"}
-    assert tr.poured_ml[-1] == pytest.approx(result.poured_ml, abs=1e-3)
-    assert tr.distance_m[0] > 0.6
+    assert tr.column("poured_ml")[-1] == pytest.approx(result["poured_ml"], abs=1e-3)
+    assert tr.column("distance_m")[0] > 0.6
+    assert tr.controlled == "bottle" and len(tr.position) == len(tr.t)
     # The trace sees every phase the metrics counted.
     seen = {tr.phase_label(p) for p in tr.phase[1:]}
     assert seen == {k for k, v in result.phase_time_s.items() if v > 0}
     assert {"distance", "tilt"} <= set(tr.thresholds)
     frame = Frame(1.0, "start", np.zeros((48, 64, 3), dtype=np.uint8))
-    page = write_report(tmp_path, result.to_json(), tr, [frame], tree_text="the tree",
-                        extra_figures=[("extra.png", "an extra figure")])
-    for name in ("metrics.json", "timeline.png", "liquid.png", "path.png", "frame_0.png"):
+    page = write_trial_report(tmp_path, result, tr, load_scene(), [frame],
+                              tree=load_controller(pour_path).tree,  # type: ignore[attr-defined]
+                              extra_figures=[("extra.png", "an extra figure")])
+    for name in ("metrics.json", "timeline.png", "liquid.png", "path.png", "frame_0.png",
+                 "phase_map.png"):
         assert (tmp_path / name).stat().st_size > 0, name
     text = page.read_text()
     assert "timeline.png" in text and "frame_0.png" in text and "extra.png" in text
-    assert "succeeded" in text
-    assert json.loads((tmp_path / "metrics.json").read_text())["poured_ml"] == result.poured_ml
+    assert "succeeded" in text and "Pouring with" in text and "approach" in text
+    assert json.loads((tmp_path / "metrics.json").read_text())["poured_ml"] == result["poured_ml"]
 
 
 def test_stream_points_follow_the_ballistic_arc(world):
@@ -43,12 +49,10 @@ def test_stream_points_follow_the_ballistic_arc(world):
     import math
 
     from phast import geometry as g
-    from phast.report.trace import stream_points
-    from phast.runtime.trial import make_liquid
-    from phast.scene import load_scene
+    from phast.sim.liquid import stream_points
+    from phast.tasks.pour import PourTask
 
-    scene = load_scene()
-    liquid = make_liquid(scene, world)
+    liquid = PourTask(load_scene(), world).liquid
     upright = world.pose_of("bottle")
     liquid.step(upright, 0.01)
     assert stream_points(liquid, upright, 0.0) == []  # an upright bottle does not pour

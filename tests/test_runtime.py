@@ -7,21 +7,19 @@ from pathlib import Path
 
 import pytest
 
+from phast.baselines.direct import DirectController
+from phast.baselines.registry import load_controller
+from phast.controller import ControllerError, TreeController
 from phast.geometry import Pose
 from phast.inputs.base import InputError
 from phast.inputs.replay import ReplaySource
+from phast.robots import ROBOTS, RobotFault, RobotUnavailable, make_robot
 from phast.runtime import clock as clock_module
 from phast.runtime.clock import RealTimeClock
-from phast.runtime.controller import (
-    ControllerError,
-    DirectController,
-    TreeController,
-    load_controller,
-)
 from phast.runtime.input_stage import InputStage
-from phast.runtime.trial import SIMS, SimUnavailable, TrialConfig, make_robot, run_trial
+from phast.runtime.observer import Observer
+from phast.runtime.trial import TrialConfig, TrialError, run_trial
 from phast.scene import load_scene
-from phast.sim.base import RobotFault
 from phast.sim.kinematic import KinematicRobot
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -97,13 +95,13 @@ def test_invalid_tree_file_is_a_controller_error(tmp_path):
 def test_pour_succeeds_with_the_ideal_operator():
     r = run_trial(TrialConfig(load_controller(POUR), operator="ideal"))
     assert r.success and r.reason == "target reached"
-    assert r.poured_ml >= r.target_ml
-    assert r.spilled_ml <= 0.05 * r.left_bottle_ml
+    assert r["poured_ml"] >= r["target_ml"]
+    assert r["spilled_ml"] <= 0.05 * r["left_bottle_ml"]
     assert set(r.to_json()) >= JSON_KEYS
     assert set(r.phase_time_s) == {"free_motion", "approach", "tip", "pour", "none"}
     assert sum(r.phase_time_s.values()) == pytest.approx(r.time_s)
     assert r.no_phase_s == 0.0 and r.mode_switches == 0
-    assert r.min_rim_clearance_m is not None and r.min_rim_clearance_m > 0.0
+    assert r["min_rim_clearance_m"] is not None and r["min_rim_clearance_m"] > 0.0
 
 
 @pytest.mark.parametrize("operator", ["joystick", "tremor"])
@@ -118,8 +116,8 @@ def test_pour_paper_tilts_far_from_the_cup_and_gets_stuck():
     # tips the bottle; past 30° far away, no phase is active and the robot holds.
     r = run_trial(TrialConfig(load_controller(PAPER), operator="ideal"))
     assert not r.success and r.reason == "time limit"
-    assert r.max_tilt_far_deg > 30.0
-    assert r.distance_at_max_tilt_m > 0.5
+    assert r["max_tilt_far_deg"] > 30.0
+    assert r["distance_at_max_tilt_m"] > 0.5
     assert r.no_phase_s > 0.9 * r.time_s
     assert r.phase_time_s["translate"] == 0.0
 
@@ -166,11 +164,7 @@ def test_replay_with_bad_samples_and_a_gap_holds_and_never_commands_garbage():
         rows.append((t, u))
     poses: list[tuple[float, Pose, bool]] = []
 
-    class Watch:
-        def on_start(self, trial): pass
-        def on_event(self, trial, kind, data): pass
-        def on_end(self, trial, result): pass
-
+    class Watch(Observer):
         def on_tick(self, trial):
             assert all(math.isfinite(v) for v in (*trial.command.position, *trial.command.quat))
             poses.append((trial.t, trial.world.ee_pose, trial.ok))
@@ -205,7 +199,7 @@ def test_a_robot_fault_ends_the_trial_cleanly():
 
 
 class UnreachableStart(KinematicRobot):
-    def reset(self, world) -> None:
+    def connect(self, world) -> None:
         raise RobotFault("the start pose is out of reach")
 
 
@@ -216,6 +210,9 @@ def test_a_fault_before_the_first_tick_ends_the_trial_cleanly():
 
 
 class BrokenDevice:
+    name = "broken"
+    mode_switches = 0
+
     def start(self, view, seed): self.k = 0
 
     def read(self, t):
@@ -241,6 +238,7 @@ def test_a_raising_controller_ends_the_trial_cleanly():
             class P:
                 phase_names = policy.phase_names
                 nodes = policy.nodes
+                tree = None
 
                 def tick(self, u, dt):
                     raise ZeroDivisionError("user SCAN divided by zero")
@@ -252,9 +250,17 @@ def test_a_raising_controller_ends_the_trial_cleanly():
 
 
 def test_unknown_simulation_is_reported():
-    with pytest.raises(SimUnavailable, match="unknown simulation"):
+    with pytest.raises(RobotUnavailable, match="unknown simulation"):
         make_robot("gazebo", load_scene())
-    assert {"kinematic", "mujoco"} <= set(SIMS)
+    assert {"kinematic", "mujoco"} <= set(ROBOTS)
+
+
+@pytest.mark.parametrize(("rate", "duration"), [(0.0, None), (math.nan, None), (20000.0, None),
+                                                (100.0, 0.0), (100.0, -1.0), (100.0, 3601.0),
+                                                (100.0, math.inf)])
+def test_rates_and_durations_out_of_range_are_refused(rate, duration):
+    with pytest.raises(TrialError):
+        run_trial(TrialConfig(load_controller(POUR), rate_hz=rate, duration_s=duration))
 
 
 def test_duration_shorter_than_the_time_limit():

@@ -8,11 +8,12 @@ from collections.abc import Sequence
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from phast.controller import TreeController
 from phast.geometry import Pose, quat_angle
 from phast.inputs.replay import ReplaySource
 from phast.palette.base import Scan, ScanFn
 from phast.palette.ports import Port
-from phast.runtime.controller import TreeController
+from phast.runtime.observer import Observer
 from phast.runtime.safety import SafetyStage
 from phast.runtime.trial import TrialConfig, run_trial
 from phast.scene import SafetyLimits, load_scene
@@ -108,7 +109,7 @@ class Hostile(Scan):
         return hostile
 
 
-class CommandCheck:
+class CommandCheck(Observer):
     """Checks every command the loop sends against the pose the robot had before the step."""
 
     def __init__(self, stage_limits: SafetyLimits, dt: float) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import tomllib
 from importlib import resources
 
@@ -18,14 +19,16 @@ def default_data() -> dict:
 
 def test_default_scene_is_a_pouring_task():
     scene = load_scene()
-    assert 0.6 <= scene.start_distance_m() <= 0.8
-    assert scene.bottle.fill_ml > scene.target_ml
-    assert scene.max_spill_fraction == 0.05
+    bottle, cup = scene.object("bottle"), scene.object("cup")
+    assert scene.task == "pour" and scene.grasped == "bottle"
+    assert 0.6 <= math.dist(bottle.pose.position, cup.pose.position) <= 0.8
+    assert bottle.fill_ml > scene.task_settings["target_ml"]
+    assert scene.task_settings["max_spill_fraction"] == 0.05
     assert scene.robot.max_speed_m_s >= scene.safety.max_speed_m_s > 0.1  # above SCAN speed
     lo, hi = scene.safety.workspace_min_m, scene.safety.workspace_max_m
     ee = scene.ee_start().position
     assert all(lo[i] <= ee[i] <= hi[i] for i in range(3))
-    assert scene.cup_origin()[2] < lo[2]  # the bottle's centre stays above the rim
+    assert cup.pose.position[2] < lo[2]  # the bottle's centre stays above the rim
 
 
 def test_sections_are_optional_with_defaults():
@@ -36,7 +39,7 @@ def test_sections_are_optional_with_defaults():
     assert scene.robot == RobotLimits()
     assert scene.safety == SafetyLimits()
     assert scene.input == InputSettings()
-    assert scene.liquid.discharge_coefficient == 0.6
+    assert scene.task_settings["discharge_coefficient"] == 0.6
 
 
 def test_values_override_the_defaults():
@@ -58,6 +61,7 @@ def test_values_override_the_defaults():
     (lambda d: d["liquid"].update(discharge_coefficient="high"), "must be a finite number"),
     (lambda d: d.update(max_spill_fraction=2.0), "max_spill_fraction is 2.0"),
     (lambda d: d.update(pump={}), "unknown table [pump]"),
+    (lambda d: d.update(task=3), "task must be a string"),
 ])
 def test_bad_values_are_reported_with_their_key(change, message):
     data = default_data()

@@ -21,12 +21,12 @@ from phast.baselines.authoring import (
     with_phase,
 )
 from phast.baselines.fsm import HOLD_STATE, MachineError
+from phast.baselines.registry import BASELINES, load_controller
 from phast.baselines.sct import CLOSE_M, FAR_M, TILT_DEG, pour_hover_sct
 from phast.bt.status import Status
 from phast.formats.btcpp import read_tree
 from phast.geometry import Pose, quat_from_axis_angle
 from phast.palette import PALETTE, Direct, Distance, ProjectToLine, RotateAbout, Scan, Tilt
-from phast.runtime.controller import BASELINES, load_controller
 from phast.scene import load_scene
 from phast.tree import Phase, PhastTree
 from phast.world import World
@@ -214,9 +214,7 @@ def test_a_state_without_scans_holds(world):
 
 
 def test_registered_as_an_assisted_baseline(world):
-    import phast.baselines  # noqa: F401
-
-    assert BASELINES["sct"] is SCTController
+    assert BASELINES.get("sct") is SCTController
     ctrl = load_controller("sct")
     assert ctrl.name == "sct" and ctrl.interface == "assisted"
     policy = ctrl.bind(world)
@@ -326,3 +324,17 @@ def test_growth_with_phases(pour_path):
     # the pour state as a neighbour, and separates one pair that touched before: +4
     assert [r[1] for r in rows] == [11, 14, 17, 20]
     assert [b[3] - a[3] for a, b in itertools.pairwise(rows)] == [4, 4, 4]
+
+
+def test_every_baseline_runs_with_phast_run_in_a_fresh_process():
+    """No baseline depends on a module someone else imported first."""
+    import json
+    import subprocess
+    import sys
+
+    for name in BASELINES:
+        r = subprocess.run([sys.executable, "-m", "phast", "run", name, "--operator",
+                            "joystick", "--duration", "2", "--json"],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        assert json.loads(r.stdout)["controller"] == name

@@ -9,16 +9,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from rich.console import Console
 
-from phast.monitor import LiveObserver
-from phast.report import FrameObserver, TraceObserver, write_report
-from phast.runtime.controller import TreeController, load_controller
-from phast.runtime.trial import TrialConfig, TrialResult, run_trial
+from phast.baselines.registry import load_controller
+from phast.controller import TreeController
+from phast.observers.frames import FrameObserver
+from phast.observers.live import LiveObserver
+from phast.observers.trace import TraceObserver
+from phast.report.page import write_trial_report
+from phast.runtime.observer import Observer
+from phast.runtime.result import TrialResult
+from phast.runtime.trial import TrialConfig, run_trial
 from phast.scene import load_scene
-from phast.tree import PhastTree
 
 REPO_ACTIVITIES = Path(__file__).resolve().parents[2] / "activities"
 
@@ -36,21 +39,12 @@ def default_tree() -> Path:
                     "or pass --tree FILE")
 
 
-@dataclass
+@dataclass(frozen=True)
 class DemoResult:
     result: TrialResult
     report: Path
     frames: int
     render_error: str | None
-
-
-def tree_text(path: Path) -> str:
-    from typer.testing import CliRunner
-
-    from phast.cli import app
-
-    out = CliRunner().invoke(app, ["show", str(path)])
-    return out.output
 
 
 def run_demo(out_dir: str | Path = "reports/demo", *, tree: str | Path | None = None,
@@ -65,37 +59,13 @@ def run_demo(out_dir: str | Path = "reports/demo", *, tree: str | Path | None = 
     scene = load_scene(scene_path)
     trace = TraceObserver()
     frames = FrameObserver(width=640, height=480)
-    observers: list[Any] = [trace, frames]
+    observers: list[Observer] = [trace, frames]
     if live:
         observers.append(LiveObserver(console=console))
     config = TrialConfig(controller, scene=scene, operator=operator, seed=seed, rate_hz=rate_hz,
                          sim=sim, realtime=realtime)
     result = run_trial(config, observers=observers)
-    page = write_trial_report(out_dir, controller, tree_path, result, trace, frames)
+    notes = [f"No rendered frames: {frames.error}"] if frames.error else []
+    page = write_trial_report(out_dir, result, trace.trace, scene, frames.frames,
+                              tree=controller.tree, tree_source=str(tree_path), notes=notes)
     return DemoResult(result, page, len(frames.frames), frames.error)
-
-
-def write_trial_report(out_dir: str | Path, controller: Any, tree_path: Path | None,
-                       result: TrialResult, trace: TraceObserver,
-                       frames: FrameObserver | None = None) -> Path:
-    """The report of a finished trial (``phast demo``, ``phast run --report``)."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    notes = []
-    extra = []
-    tree = getattr(controller, "tree", None)
-    if isinstance(tree, PhastTree):
-        try:
-            from phast.analysis.coverage import analyze
-            from phast.analysis.phasemap import draw_phase_map
-
-            draw_phase_map(analyze(tree), out / "phase_map.png")
-            extra.append(("phase_map.png", "The tree's phase map: which phase is active for every "
-                          "distance and tilt (computed exactly by phast check)."))
-        except Exception as exc:  # the report is still useful without the map
-            notes.append(f"No phase map: {exc}")
-    if frames is not None and frames.error:
-        notes.append(f"No rendered frames: {frames.error}")
-    return write_report(out, result.to_json(), trace.trace, frames.frames if frames else [],
-                        tree_text=tree_text(tree_path) if tree_path else "", notes=notes,
-                        extra_figures=extra)

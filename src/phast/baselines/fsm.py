@@ -127,7 +127,7 @@ class StateMachine:
 
 
 class CompiledStateMachine:
-    """A :class:`StateMachine` bound to a world: the :class:`~phast.runtime.controller.Policy`
+    """A :class:`StateMachine` bound to a world: the :class:`~phast.controller.Policy`
     interface (``tick(u, dt) -> Tick``, ``phase_names``, ``nodes``), plus ``current``.
 
     ``phase_names`` are the names of the states that move the object (hold states report
@@ -137,7 +137,7 @@ class CompiledStateMachine:
     def __init__(self, machine: StateMachine, world: World) -> None:
         self.machine = machine
         self.world = world
-        self.tree = None  # monitors look for a PHAST tree here
+        self.tree: PhastTree | None = None  # not a PHAST tree
         index = {s.name: i for i, s in enumerate(machine.states)}
         nodes = [NodeInfo(0, machine.name, "root", -1)]
         self.phase_names = [s.name for s in machine.states if not s.hold]

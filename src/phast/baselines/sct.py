@@ -38,9 +38,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from phast.baselines.fsm import CompiledStateMachine, State, StateMachine, Transition
+from phast.controller import Interface
 from phast.palette.conditions import Distance, Tilt
-from phast.palette.scans import Direct, ProjectToLine, RotateAbout
-from phast.runtime.controller import BASELINES, Interface
+from phast.palette.scans import NOMINAL_SPEED_M_S, Direct, ProjectToLine, RotateAbout
 from phast.world import World
 
 #: Thresholds of ``activities/pour.xml`` (tests check them against the file).
@@ -66,7 +66,8 @@ class _Nodes:
         return Tilt(name, object=self.bottle, op=op, value=value)
 
     def free_motion(self) -> State:
-        return State("free_motion", [Direct("move_freely", object=self.bottle, speed=0.10)],
+        return State("free_motion", [Direct("move_freely", object=self.bottle,
+                                                      speed=NOMINAL_SPEED_M_S)],
                      mapping="3-axis input to translation, world frame",
                      constraints=("orientation kept",))
 
@@ -175,5 +176,3 @@ class SCTController:
     def bind(self, world: World) -> CompiledStateMachine:
         return self.machine(world.controlled).compile(world)
 
-
-BASELINES.setdefault("sct", SCTController)

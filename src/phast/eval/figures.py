@@ -3,14 +3,18 @@
 ``success_rate.png``
     the answer first: success rate per operator preset, one bar per controller, with 95 %
     Wilson intervals.
-``time_spill.png``
-    completion time of the successful trials and spill (% of what left the bottle, the
-    5 % success limit marked) per controller and operator.
+``time_<…>.png``
+    completion time of the successful trials and the task's distributions (pouring:
+    ``time_spill.png``, spill in % of what left the bottle with the success limit marked)
+    per controller and operator.
 ``mode_switches.png``
-    mode switches per trial of the direct baseline (the modal 3-axis device), per operator.
+    mode switches per trial of the direct baseline (the modal 3-axis interface), per operator.
 ``phase_timeline.png``
-    a typical trial per controller: the active phase (state) over time, with the liquid
-    poured and the bottle's tilt.
+    a typical trial per controller: the active phase (state) over time, with the task's
+    typical-trial panels (pouring: the liquid poured and spilled, the bottle's tilt).
+
+What the task contributes comes from its views (:meth:`~phast.tasks.base.Task.views`); the
+phase colours are :mod:`phast.colours`'.
 """
 
 from __future__ import annotations
@@ -25,15 +29,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from matplotlib.patches import Patch
 
+from phast.colours import phase_colours
+from phast.report.figures import draw_panel
+
 if TYPE_CHECKING:
-    from phast.eval.sweep import EvalOutcome
-    from phast.eval.trials import Trace
+    from phast.eval.outcome import EvalOutcome
+    from phast.observers.trace import Trace
 
 _CONTROLLER_COLOURS = ("#1f77b4", "#9ecae1", "#d62728", "#2ca02c", "#9467bd", "#8c564b",
                        "#e377c2", "#7f7f7f")
-_PHASE_COLOURS = ("#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3", "#937860",
-                  "#da8bc3", "#ccb974", "#64b5cd", "#17becf")
-_NONE_COLOUR = "#bbbbbb"
 
 
 def _style() -> None:
@@ -84,7 +88,7 @@ def success_rate(outcome: EvalOutcome, path: Path) -> Path:
     ax.set_ylim(0, 105)
     ax.set_yticks(range(0, 101, 20))
     ax.grid(axis="y", alpha=0.3)
-    ax.set_title(f"Does PHAST help? Pouring success per operator and controller\n"
+    ax.set_title(f"Does PHAST help? {outcome.task.TITLE} success per operator and controller\n"
                  f"({n} trials per bar, 95 % Wilson intervals)")
     ax.legend(title="controller", loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
     fig.tight_layout()
@@ -117,28 +121,43 @@ def _grouped_box(ax: Any, outcome: EvalOutcome, values: dict[tuple[str, str], li
     ax.grid(axis="y", alpha=0.3)
 
 
-def time_spill(outcome: EvalOutcome, path: Path) -> Path:
+def outcomes_file(outcome: EvalOutcome) -> str:
+    """The completion-time figure's file name: ``time_spill.png`` for pouring."""
+    views = outcome.task.views(outcome.scene)
+    return "_".join(["time", *(d.short for d in views.distributions)]) + ".png"
+
+
+def time_and_distributions(outcome: EvalOutcome, path: Path) -> Path:
+    """Completion time of the successful trials, then each of the task's distributions."""
     _style()
+    views = outcome.task.views(outcome.scene)
     colours = controller_colours(outcome.controllers)
     times: dict[tuple[str, str], list[float]] = {}
-    spill: dict[tuple[str, str], list[float]] = {}
+    dists: list[dict[tuple[str, str], list[float]]] = [{} for _ in views.distributions]
     for r in outcome.rows:
         key = (r["controller"], r["operator"])
         if r["success"]:
             times.setdefault(key, []).append(r["time_s"])
-        spill.setdefault(key, []).append(r["spill_pct"])
-    fig, (a, b) = plt.subplots(2, 1, figsize=(max(8.0, 2.0 * len(outcome.operators)), 7.5),
-                               sharex=True)
+        for d, values in zip(views.distributions, dists, strict=True):
+            values.setdefault(key, []).append(r[d.metric])
+    n = 1 + len(views.distributions)
+    fig, axes = plt.subplots(n, 1, figsize=(max(8.0, 2.0 * len(outcome.operators)),
+                                            3.75 * n), sharex=True, squeeze=False)
+    a = axes[0, 0]
     _grouped_box(a, outcome, times, colours)
     a.set_ylabel("completion time (s)")
     a.set_title("Completion time of successful trials")
-    _grouped_box(b, outcome, spill, colours)
-    b.axhline(5.0, color="#d62728", linestyle="--", linewidth=1)
-    b.text(-0.55, 5.0, "5 % limit", color="#d62728", ha="left", va="bottom", fontsize=8)
-    b.set_ylabel("spill (% of liquid that left the bottle)")
-    b.set_xlabel("operator preset")
-    b.set_title("Spill, all trials")
-    b.set_ylim(bottom=0)
+    for ax, d, values in zip(axes[1:, 0], views.distributions, dists, strict=True):
+        _grouped_box(ax, outcome, values, colours)
+        if d.limit is not None:
+            ax.axhline(d.limit.value, color=d.limit.colour, linestyle=d.limit.style,
+                       linewidth=d.limit.width)
+            ax.text(-0.55, d.limit.value, d.limit.label, color=d.limit.colour, ha="left",
+                    va="bottom", fontsize=8)
+        ax.set_ylabel(d.ylabel)
+        ax.set_title(d.title)
+        ax.set_ylim(bottom=0)
+    axes[-1, 0].set_xlabel("operator preset")
     handles = [Patch(color=colours[c], label=c) for c in outcome.controllers]
     a.legend(handles=handles, title="controller", loc="upper left", bbox_to_anchor=(1.0, 1.0),
              frameon=False)
@@ -152,7 +171,7 @@ def mode_switches(outcome: EvalOutcome, path: Path, controller: str = "direct") 
     rows = [r for r in outcome.rows if r["controller"] == controller]
     if not rows:
         return None
-    from phast.inputs.devices import SWITCH_TIME_S
+    from phast.inputs.interfaces import SWITCH_TIME_S
 
     _style()
     ops = [o for o in outcome.operators if any(r["operator"] == o for r in rows)]
@@ -185,25 +204,17 @@ def mode_switches(outcome: EvalOutcome, path: Path, controller: str = "direct") 
     return path
 
 
-def _phase_colours(traces: dict[str, tuple[dict[str, Any], Trace]]) -> dict[str | None, str]:
-    out: dict[str | None, str] = {None: _NONE_COLOUR}
-    for _, trace in traces.values():
-        for name in trace.phase_names:
-            if name not in out:
-                out[name] = _PHASE_COLOURS[(len(out) - 1) % len(_PHASE_COLOURS)]
-    return out
-
-
-def _segments(trace: Trace, dt: float) -> list[tuple[str | None, float, float]]:
-    segs: list[tuple[str | None, float, float]] = []
-    start = 0.0
-    for k, name in enumerate(trace.phase):
-        if k == 0 or name != trace.phase[k - 1]:
-            if k:
-                segs.append((trace.phase[k - 1], start, trace.t[k - 1] - start))
-            start = trace.t[k] - dt
-    if trace.phase:
-        segs.append((trace.phase[-1], start, trace.t[-1] - start))
+def _segments(trace: Trace) -> list[tuple[int, float, float]]:
+    """(phase index, start, length) of each stretch of one active phase."""
+    a = trace.arrays()
+    t, phase = a["t"], a["phase"]
+    segs: list[tuple[int, float, float]] = []
+    start = 0
+    for i in range(1, len(t) + 1):
+        if i == len(t) or phase[i] != phase[start]:
+            end_t = t[i] if i < len(t) else t[-1]
+            segs.append((int(phase[start]), float(t[start]), float(end_t - t[start])))
+            start = i
     return segs
 
 
@@ -214,51 +225,54 @@ def phase_timeline(outcome: EvalOutcome, path: Path) -> Path | None:
     _style()
     from matplotlib.lines import Line2D
 
-    colours = _phase_colours(traces)
+    views = outcome.task.views(outcome.scene)
     names = [c for c in outcome.controllers if c in traces]
+    colours = phase_colours(*(traces[n][1].phase_names for n in names))
     fig, axes = plt.subplots(len(names), 1, figsize=(9.0, 2.1 * len(names) + 1.0), sharex=True,
                              squeeze=False)
     t_end = max(tr.t[-1] for _, tr in traces.values() if tr.t)
-    top = max(max(tr.poured_ml, default=0.0) for _, tr in traces.values())
+    left = views.typical[0] if views.typical else None
+    right = views.typical[1] if len(views.typical) > 1 else None
+    top = 10.0
+    if left is not None:
+        for _, tr in traces.values():
+            a = tr.arrays()
+            for line in left.lines:
+                if len(a[line.series]):
+                    top = max(top, float(line.scale * a[line.series].max()))
     op = ""
+    used: dict[str | None, str] = {}
     for ax, name in zip(axes[:, 0], names, strict=True):
         row, trace = traces[name]
         op = row["operator"]
-        dt = trace.t[1] - trace.t[0] if len(trace.t) > 1 else 0.01
+        a = trace.arrays()
         band = ax.get_xaxis_transform()  # x in seconds, y in axes fractions
-        for phase, start, length in _segments(trace, dt):
+        for k, start, length in _segments(trace):
+            phase = trace.phase_names[k] if k >= 0 else None
+            used.setdefault(phase, colours[phase])
             ax.broken_barh([(start, length)], (0.84, 0.16), color=colours[phase], linewidth=0,
                            transform=band)
-        ax.plot(trace.t, trace.poured_ml, color="black", linewidth=1.4)
-        ax.plot(trace.t, [10.0 * s for s in trace.spilled_ml], color="#d62728", linewidth=1.0,
-                linestyle="--")
-        switched = [trace.t[k] for k in range(1, len(trace.switches))
-                    if trace.switches[k] > trace.switches[k - 1]]
+        if left is not None:
+            draw_panel(ax, left, a["t"], a, {})
+            ax.set_ylim(0, 1.25 * top)
+        switched = [float(a["t"][k]) for k in range(1, len(a["switches"]))
+                    if a["switches"][k] > a["switches"][k - 1]]
         for t in switched:
             ax.axvline(t, color="#444444", linewidth=0.8, linestyle=":")
-        ax.set_ylim(0, 1.25 * max(top, 10.0))
         ax.set_xlim(0, t_end)
-        ax.set_ylabel("volume (ml)")
-        tilt = ax.twinx()
-        tilt.plot(trace.t, trace.tilt_deg, color="#1f77b4", linewidth=1.0, alpha=0.8)
-        tilt.set_ylim(0, 150)
-        tilt.set_yticks([0, 30, 60, 90, 120])
-        tilt.set_ylabel("tilt (°)", color="#1f77b4")
-        tilt.tick_params(axis="y", colors="#1f77b4")
-        tilt.spines["top"].set_visible(False)
+        if right is not None:
+            twin = ax.twinx()
+            draw_panel(twin, right, a["t"], a, {})
+            twin.spines["top"].set_visible(False)
         outcome_text = "success" if row["success"] else f"failed ({row['reason']})"
         ax.set_title(f"{name}: trial {row['trial']} (seed {row['seed']}), {outcome_text} "
                      f"after {row['time_s']:.1f} s", loc="left", fontsize=9)
     axes[-1, 0].set_xlabel("time (s)")
-    used: dict[str | None, str] = {}
-    for n in names:
-        for p in traces[n][1].phase:
-            used.setdefault(p, colours[p])
     handles: list[Any] = [Patch(color=c, label="no phase (hold)" if p is None else p)
                           for p, c in used.items()]
-    handles += [Line2D([], [], color="black", linewidth=1.4, label="poured (ml)"),
-                Line2D([], [], color="#d62728", linestyle="--", label="spilled × 10 (ml)"),
-                Line2D([], [], color="#1f77b4", label="tilt (°)")]
+    for panel in (p for p in (left, right) if p is not None):
+        handles += [Line2D([], [], color=line.colour, linestyle=line.style,  # type: ignore[arg-type]
+                           linewidth=line.width, label=line.label) for line in panel.lines]
     if any(tr.switches and tr.switches[-1] for _, tr in traces.values()):
         handles.append(Line2D([], [], color="#444444", linestyle=":", label="mode switch"))
     ncol = min(5, len(handles))
@@ -302,7 +316,7 @@ def draw_all(outcome: EvalOutcome) -> list[Path]:
     out = outcome.out
     paths = [
         success_rate(outcome, out / "success_rate.png"),
-        time_spill(outcome, out / "time_spill.png"),
+        time_and_distributions(outcome, out / outcomes_file(outcome)),
         mode_switches(outcome, out / "mode_switches.png"),
         phase_timeline(outcome, out / "phase_timeline.png"),
         authoring_growth(outcome, out / "authoring_growth.png"),

@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import html
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from phast.eval.figures import outcomes_file
+from phast.tasks.views import SummaryColumn
+
 if TYPE_CHECKING:
-    from phast.eval.sweep import EvalOptions, EvalOutcome
+    from phast.eval.outcome import EvalOptions, EvalOutcome
 
 _CSS = """
 body { font-family: system-ui, sans-serif; max-width: 1100px; margin: 2em auto; color: #222;
@@ -33,11 +37,12 @@ def _num(x: float | None, nd: int = 1) -> str:
     return "—" if x is None else f"{x:.{nd}f}"
 
 
-def summary_table(summary: list[dict[str, Any]]) -> str:
+def summary_table(summary: list[dict[str, Any]], columns: Sequence[SummaryColumn] = ()) -> str:
+    """The summary as an HTML table: the loop's figures and the task's ``columns``."""
     head = ("<tr><th class=l>controller</th><th class=l>operator</th><th>trials</th>"
             "<th>success</th><th>95 % interval</th><th>median time (s)</th>"
-            "<th>mean spill (ml)</th><th>mean spill (%)</th><th>max spill (%)</th>"
-            "<th>mode switches (mean)</th><th>no phase (s, mean)</th></tr>")
+            + "".join(f"<th>{_e(c.label)}</th>" for c in columns)
+            + "<th>mode switches (mean)</th><th>no phase (s, mean)</th></tr>")
     rows = []
     for s in summary:
         lo, hi = s["success_ci95"]
@@ -45,28 +50,10 @@ def summary_table(summary: list[dict[str, Any]]) -> str:
             f"<tr><td class=l>{_e(s['controller'])}</td><td class=l>{_e(s['operator'])}</td>"
             f"<td>{s['trials']}</td><td>{_pct(s['success_rate'])}</td>"
             f"<td>{100 * lo:.1f}–{100 * hi:.1f} %</td><td>{_num(s['median_time_s'])}</td>"
-            f"<td>{_num(s['mean_spilled_ml'], 2)}</td><td>{_num(s['mean_spill_pct'], 2)}</td>"
-            f"<td>{_num(s['max_spill_pct'], 2)}</td><td>{_num(s['mean_mode_switches'], 2)}</td>"
+            + "".join(f"<td>{_num(s.get(c.key), c.digits)}</td>" for c in columns)
+            + f"<td>{_num(s['mean_mode_switches'], 2)}</td>"
             f"<td>{_num(s['mean_no_phase_s'], 2)}</td></tr>")
     return f"<table>{head}{''.join(rows)}</table>"
-
-
-def target_check(summary: list[dict[str, Any]]) -> list[tuple[str, bool | None]]:
-    """The assistance target: with bci input, pour ≥ 95 %, direct ≤ 30 %, spill ≤ 5 %."""
-    cells = {(s["controller"], s["operator"]): s for s in summary}
-    out: list[tuple[str, bool | None]] = []
-    pour = cells.get(("pour", "bci"))
-    direct = cells.get(("direct", "bci"))
-    if pour is not None:
-        out.append((f"pour × bci succeeds in ≥ 95 % of trials: {_pct(pour['success_rate'])}",
-                    pour["success_rate"] >= 0.95))
-        worst = pour["max_spill_pct"]
-        out.append((f"pour × bci spills ≤ 5 % (worst trial {_num(worst, 2)} %)",
-                    None if worst is None else worst <= 5.0))
-    if direct is not None:
-        out.append((f"direct × bci succeeds in ≤ 30 % of trials: "
-                    f"{_pct(direct['success_rate'])}", direct["success_rate"] <= 0.30))
-    return out
 
 
 def authoring_tables(a: dict[str, Any]) -> str:
@@ -105,10 +92,13 @@ def authoring_tables(a: dict[str, Any]) -> str:
     return "".join(parts)
 
 
-def write_report(outcome: EvalOutcome, opts: EvalOptions) -> Path:
+def write_study_report(outcome: EvalOutcome, opts: EvalOptions) -> Path:
+    """Write ``report.html``: the answer, the task's targets, the summary, the figures."""
     out = outcome.out
     figs = {p.name: p for p in outcome.figures}
-    checks = target_check(outcome.summary)
+    checks = outcome.task.targets(outcome.summary)
+    views = outcome.task.views(outcome.scene)
+    outcomes_title = " and ".join(["Completion time", *(d.short for d in views.distributions)])
     body = [f"<h1>PHAST evaluation: {len(outcome.rows)} simulated trials</h1>",
             f"<p>Controllers: {_e(', '.join(outcome.controllers))}. Operators: "
             f"{_e(', '.join(outcome.operators))}. {opts.trials} trials per cell, base seed "
@@ -119,13 +109,13 @@ def write_report(outcome: EvalOutcome, opts: EvalOptions) -> Path:
     if "success_rate.png" in figs:
         body.append("<h2>Does PHAST help?</h2><img src='success_rate.png' alt='success rate'>")
     if checks:
-        body.append("<h3>Assistance target (bci input)</h3><ul>")
+        body.append("<h3>Targets</h3><ul>")
         for text, ok in checks:
             cls, mark = ("ok", "met") if ok else ("bad", "not met") if ok is not None else ("", "?")
             body.append(f"<li>{_e(text)} — <span class={cls}>{mark}</span></li>")
         body.append("</ul>")
-    body.append("<h2>Summary</h2>" + summary_table(outcome.summary))
-    for name, title in (("time_spill.png", "Completion time and spill"),
+    body.append("<h2>Summary</h2>" + summary_table(outcome.summary, views.summary))
+    for name, title in ((outcomes_file(outcome), outcomes_title),
                         ("mode_switches.png", "Mode switches of direct teleoperation"),
                         ("phase_timeline.png", "A typical trial per controller")):
         if name in figs:

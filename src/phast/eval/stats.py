@@ -5,7 +5,10 @@ from __future__ import annotations
 import math
 import statistics
 from collections.abc import Iterable, Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from phast.tasks.base import Task
 
 Z95 = 1.959963984540054
 """The two-sided 95 % quantile of the standard normal distribution."""
@@ -51,13 +54,15 @@ def _r(x: float | None, nd: int = 4) -> float | None:
 
 
 def summarize(rows: Iterable[Mapping[str, Any]], controllers: Sequence[str] | None = None,
-              operators: Sequence[str] | None = None) -> list[dict[str, Any]]:
+              operators: Sequence[str] | None = None,
+              task: type[Task] | None = None) -> list[dict[str, Any]]:
     """One object per controller × operator, in the order given (else first seen).
 
     ``success_rate`` and ``success_ci95`` (Wilson, [low, high]) over all trials;
     ``median_time_s`` over successful trials (``None`` when none succeeded; failed trials
-    end at the time limit and would only measure it), ``median_time_all_s`` over all;
-    volumes in ml, ``spill_pct`` = spilled / what left the bottle in percent.
+    end at the time limit and would only measure it), ``median_time_all_s`` over all; then
+    the task's own figures (:meth:`~phast.tasks.base.Task.aggregate`: for pouring, mean
+    volumes in ml and spill in percent of what left the bottle), then the loop's.
     """
     groups: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
     for row in rows:
@@ -71,8 +76,6 @@ def summarize(rows: Iterable[Mapping[str, Any]], controllers: Sequence[str] | No
             n = len(g)
             k = sum(1 for r in g if r["success"])
             ok_times = [float(r["time_s"]) for r in g if r["success"]]
-            spill_pct = [100.0 * float(r["spilled_ml"]) / float(r["left_bottle_ml"])
-                         for r in g if float(r["left_bottle_ml"]) > 0.0]
             lo, hi = wilson_interval(k, n)
             switches = [float(r["mode_switches"]) for r in g]
             out.append({
@@ -84,10 +87,7 @@ def summarize(rows: Iterable[Mapping[str, Any]], controllers: Sequence[str] | No
                 "success_ci95": [round(lo, 4), round(hi, 4)],
                 "median_time_s": _r(_median(ok_times), 3),
                 "median_time_all_s": _r(_median([float(r["time_s"]) for r in g]), 3),
-                "mean_poured_ml": _r(_mean([float(r["poured_ml"]) for r in g]), 2),
-                "mean_spilled_ml": _r(_mean([float(r["spilled_ml"]) for r in g]), 3),
-                "mean_spill_pct": _r(_mean(spill_pct), 3),
-                "max_spill_pct": _r(max(spill_pct) if spill_pct else None, 3),
+                **(task.aggregate(g) if task is not None else {}),
                 "mean_mode_switches": _r(_mean(switches), 3),
                 "median_mode_switches": _r(_median(switches), 1),
                 "mean_path_m": _r(_mean([float(r["path_m"]) for r in g]), 4),

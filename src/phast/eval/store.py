@@ -1,10 +1,18 @@
-"""``trials.csv``: rows appended and flushed one by one, read back to resume a sweep.
+"""``trials.csv``: its columns, rows appended and flushed one by one, read back to resume a sweep.
+
+The columns (:class:`Columns`) are the loop's and the task's: the trial (controller,
+operator, trial, seed, sim), its outcome (success, reason, time), the task's outcome metrics
+(pouring: poured, spilled, left the bottle, spill %), the input's and the loop's (path, mode
+switches, effort, time without a phase, rejected inputs, held ticks), the task's other metric
+columns (pouring: largest tilts) and the time per phase. Nothing in a row depends on the
+machine or the worker count (no wall-clock times), so the same sweep gives the same rows
+anywhere.
 
 Every finished trial is written as one complete line and flushed at once, so a sweep that is
 interrupted (Ctrl-C, a killed process, a lost machine) keeps every trial that finished. On
 opening, an existing file is read: complete rows are kept (their keys are the finished
 trials), a last line cut short by the interruption is dropped, and the file is rewritten
-only if something had to be dropped. A file whose header is not this version's is refused
+only if something had to be dropped. A file whose header is not this sweep's is refused
 rather than mixed.
 """
 
@@ -12,16 +20,90 @@ from __future__ import annotations
 
 import csv
 import io
+import json
+import math
 import os
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from phast.eval.trials import COLUMNS, RowError, format_row, parse_row
+from phast.tasks.base import Task
+
+TRIAL_COLUMNS = ("controller", "operator", "trial", "seed", "sim", "success", "reason", "time_s")
+LOOP_COLUMNS = ("path_m", "mode_switches", "input_effort", "no_phase_s", "rejected_inputs",
+                "held_ticks")
+PHASE_COLUMN = "phase_time_s"
+_INT = {"trial", "seed", "mode_switches", "rejected_inputs", "held_ticks"}
+_FLOAT = {"time_s", "path_m", "input_effort", "no_phase_s"}
 
 
 class StoreError(RuntimeError):
     """A ``trials.csv`` that cannot be resumed (another format, unreadable)."""
+
+
+class RowError(ValueError):
+    """A CSV row that is not a complete trial row."""
+
+
+@dataclass(frozen=True)
+class Columns:
+    """The columns of a sweep's ``trials.csv``, in order, and how each is written and read."""
+
+    names: tuple[str, ...]
+    ints: frozenset[str]
+    floats: frozenset[str]
+
+    @classmethod
+    def for_task(cls, task: type[Task]) -> Columns:
+        outcome = task.columns("outcome")
+        detail = task.columns("detail")
+        names = (*TRIAL_COLUMNS, *(m.name for m in outcome), *LOOP_COLUMNS,
+                 *(m.name for m in detail), PHASE_COLUMN)
+        metrics = (*outcome, *detail)
+        return cls(names, frozenset(_INT | {m.name for m in metrics if m.kind == "int"}),
+                   frozenset(_FLOAT | {m.name for m in metrics if m.kind == "float"}))
+
+    def format(self, row: Mapping[str, Any]) -> list[str]:
+        out = []
+        for c in self.names:
+            v = row[c]
+            if c == PHASE_COLUMN:
+                out.append(json.dumps(v, separators=(",", ":")))
+            elif c == "success":
+                out.append("true" if v else "false")
+            elif c in self.floats:
+                out.append(_num(v))
+            else:
+                out.append(str(v))
+        return out
+
+    def parse(self, values: Mapping[str, str]) -> dict[str, Any]:
+        row: dict[str, Any] = {}
+        try:
+            for c in self.names:
+                v = values[c]
+                if v is None:
+                    raise RowError(f"column {c!r} is missing")
+                if c in self.ints:
+                    row[c] = int(v)
+                elif c in self.floats:
+                    row[c] = float(v)
+                elif c == "success":
+                    if v not in ("true", "false"):
+                        raise RowError(f"success must be true or false, not {v!r}")
+                    row[c] = v == "true"
+                elif c == PHASE_COLUMN:
+                    row[c] = json.loads(v)
+                else:
+                    row[c] = v
+        except (KeyError, ValueError, TypeError) as exc:
+            raise RowError(str(exc)) from None
+        return row
+
+
+def _num(x: float) -> str:
+    return repr(float(x)) if math.isfinite(x) else str(x)
 
 
 def _line(values: Iterable[str]) -> str:
@@ -30,7 +112,7 @@ def _line(values: Iterable[str]) -> str:
     return buf.getvalue()
 
 
-def read_rows(path: Path) -> tuple[list[dict[str, Any]], int]:
+def read_rows(path: Path, columns: Columns) -> tuple[list[dict[str, Any]], int]:
     """Complete rows of ``path`` and how many lines were dropped (cut short or malformed)."""
     try:
         text = path.read_text(encoding="utf-8")
@@ -40,10 +122,10 @@ def read_rows(path: Path) -> tuple[list[dict[str, Any]], int]:
         return [], 0
     lines = text.splitlines(keepends=True)
     header = next(csv.reader([lines[0]]))
-    if tuple(header) != COLUMNS:
+    if tuple(header) != columns.names:
         raise StoreError(
-            f"{path}: its header is not that of this version's trials.csv "
-            f"(expected {','.join(COLUMNS)}); use another --out directory"
+            f"{path}: its header is not that of this sweep's trials.csv "
+            f"(expected {','.join(columns.names)}); use another --out directory"
         )
     rows: list[dict[str, Any]] = []
     dropped = 0
@@ -52,11 +134,11 @@ def read_rows(path: Path) -> tuple[list[dict[str, Any]], int]:
             dropped += 1  # the write the interruption cut short
             continue
         values = next(csv.reader([line]), [])
-        if len(values) != len(COLUMNS):
+        if len(values) != len(columns.names):
             dropped += 1
             continue
         try:
-            rows.append(parse_row(dict(zip(COLUMNS, values, strict=True))))
+            rows.append(columns.parse(dict(zip(columns.names, values, strict=True))))
         except RowError:
             dropped += 1
     return rows, dropped
@@ -65,12 +147,13 @@ def read_rows(path: Path) -> tuple[list[dict[str, Any]], int]:
 class ResultStore:
     """Append-only ``trials.csv`` with the keys of the trials it already holds."""
 
-    def __init__(self, path: str | os.PathLike[str]) -> None:
+    def __init__(self, path: str | os.PathLike[str], columns: Columns) -> None:
         self.path = Path(path)
+        self.columns = columns
         self.rows: list[dict[str, Any]] = []
         self.dropped = 0
         if self.path.exists():
-            self.rows, self.dropped = read_rows(self.path)
+            self.rows, self.dropped = read_rows(self.path, columns)
             if self.dropped:
                 self._rewrite()
         self.keys = {(r["controller"], r["operator"], r["seed"]) for r in self.rows}
@@ -79,9 +162,9 @@ class ResultStore:
     def _rewrite(self) -> None:
         tmp = self.path.with_name(self.path.name + ".tmp")
         with open(tmp, "w", encoding="utf-8", newline="") as f:
-            f.write(_line(COLUMNS))
+            f.write(_line(self.columns.names))
             for row in self.rows:
-                f.write(_line(format_row(row)))
+                f.write(_line(self.columns.format(row)))
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, self.path)
@@ -91,7 +174,7 @@ class ResultStore:
         new = not self.path.exists() or self.path.stat().st_size == 0
         self._f = open(self.path, "a", encoding="utf-8", newline="")  # noqa: SIM115
         if new:
-            self._f.write(_line(COLUMNS))
+            self._f.write(_line(self.columns.names))
             self._f.flush()
         return self
 
@@ -112,7 +195,7 @@ class ResultStore:
         if self._f is None:
             self.open()
         assert self._f is not None
-        self._f.write(_line(format_row(row)))
+        self._f.write(_line(self.columns.format(row)))
         self._f.flush()
         self.keys.add(key)
         self.rows.append(dict(row))

@@ -6,7 +6,7 @@ operator, so controllers are compared on the same operator noise. Trials are int
 index (all controllers and operators of trial 0, then of trial 1, ...), so an interrupted
 sweep has about as many trials in every cell.
 
-Output directory (DESIGN §6): ``trials.csv`` (a row per trial, streamed), ``summary.json``
+Output directory (docs/design.md §6a): ``trials.csv`` (a row per trial, streamed), ``summary.json``
 (a list, one object per controller × operator), ``authoring.json`` (authoring sizes of the
 trees and the state machines), ``sweep.json`` (what the results were made with), figures
 (``*.png``) and ``report.html``. Running again with the same ``--out`` runs only the trials
@@ -20,21 +20,29 @@ import hashlib
 import json
 import os
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from phast.baselines.registry import BASELINES, make_baseline
+from phast.controller import Controller, ControllerError, TreeController
 from phast.diagnostics import TreeFileError
 from phast.eval.executors import ProgressView, execute
-from phast.eval.store import ResultStore, StoreError
-from phast.eval.trials import Trace, TrialFn, TrialSpec, run_spec, trace_spec, trial_seed
+from phast.eval.outcome import EvalOptions, EvalOutcome
+from phast.eval.stats import summarize
+from phast.eval.store import Columns, ResultStore, StoreError
+from phast.eval.trials import TrialSpec, result_row, trial_seed
 from phast.formats.btcpp import dump_tree, load_tree
-from phast.runtime.controller import BASELINES, Controller, TreeController
+from phast.inputs.registry import PRESETS
+from phast.observers.trace import Trace, TraceObserver
+from phast.robots.registry import ROBOTS, RobotUnavailable, make_robot
+from phast.runtime.trial import check_duration_s, check_rate_hz, run_trial
 from phast.scene import Scene, SceneError, load_scene
+from phast.tasks.base import TaskError
+from phast.tasks.registry import task_class
 
 _ROOT = Path(__file__).resolve().parents[3]
 DEFAULT_TREES = ("activities/pour.xml", "activities/pour_paper.xml")
-DEFAULT_BASELINES = ("direct",)
 TIMELINE_OPERATOR = "bci"
 """Preferred operator for the phase-timeline figure (the first swept one if absent)."""
 
@@ -45,43 +53,6 @@ class EvalError(Exception):
     def __init__(self, message: str, code: int = 2) -> None:
         super().__init__(message)
         self.code = code
-
-
-@dataclass
-class EvalOptions:
-    """The options of ``phast eval`` (``None`` means the default)."""
-
-    trees: Sequence[str] | None = None
-    baselines: Sequence[str] = DEFAULT_BASELINES
-    operators: Sequence[str] | None = None
-    trials: int = 100
-    sim: str = "kinematic"
-    seed: int = 0
-    workers: int | None = None
-    dask: str | None = None
-    out: str | os.PathLike[str] = "eval-out"
-    scene: str | None = None
-    rate_hz: float = 100.0
-    duration_s: float | None = None
-    figures: bool = True
-    progress: bool | None = None
-    trial_fn: TrialFn = run_spec
-
-
-@dataclass
-class EvalOutcome:
-    out: Path
-    summary: list[dict[str, Any]]
-    rows: list[dict[str, Any]]
-    ran: int
-    skipped: int
-    dropped: int
-    controllers: list[str]
-    operators: list[str]
-    authoring: dict[str, Any] = field(default_factory=dict)
-    figures: list[Path] = field(default_factory=list)
-    traces: dict[str, tuple[dict[str, Any], Trace]] = field(default_factory=dict)
-    notes: list[str] = field(default_factory=list)
 
 
 # --- resolving options --------------------------------------------------------------------
@@ -119,27 +90,24 @@ def resolve_trees(paths: Sequence[str] | None) -> list[tuple[str, TreeController
 
 
 def resolve_baselines(names: Sequence[str]) -> list[tuple[str, Controller]]:
-    import phast.baselines  # noqa: F401  (registers "sct")
-
     out: list[tuple[str, Controller]] = []
     for name in names:
-        if name not in BASELINES:
-            raise EvalError(f"unknown baseline {name!r} (baselines: {', '.join(sorted(BASELINES))})")
         if name in (n for n, _ in out):
             continue
-        out.append((name, BASELINES[name]()))
+        try:
+            out.append((name, make_baseline(name)))
+        except ControllerError as exc:
+            raise EvalError(str(exc)) from None
     return out
 
 
 def resolve_operators(names: Sequence[str] | None) -> list[str]:
-    from phast.inputs.operators import PRESETS
-
     if names is None:
-        return list(PRESETS)
+        return PRESETS.names()
     out: list[str] = []
     for name in names:
         if name not in PRESETS:
-            raise EvalError(f"unknown operator preset {name!r} (presets: {', '.join(PRESETS)})")
+            raise EvalError(f"unknown operator preset {name!r} (presets: {PRESETS.listing()})")
         if name not in out:
             out.append(name)
     if not out:
@@ -215,18 +183,22 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
         raise EvalError("--trials must be at least 1")
     if opts.workers is not None and opts.workers < 1:
         raise EvalError("--workers must be at least 1")
-    if not (opts.rate_hz > 0.0 and opts.rate_hz <= 10000.0):
-        raise EvalError("--rate must be between 0 and 10000 Hz")
-    if opts.duration_s is not None and not (0.0 < opts.duration_s <= 3600.0):
-        raise EvalError("--duration must be between 0 and 3600 s")
-    from phast.runtime.trial import SIMS, SimUnavailable, make_robot
-
-    if opts.sim not in SIMS:
-        raise EvalError(f"unknown simulation {opts.sim!r} (choose from {', '.join(SIMS)})")
+    problem = check_rate_hz(opts.rate_hz)
+    if problem:
+        raise EvalError(f"--rate: {problem}")
+    problem = check_duration_s(opts.duration_s)
+    if problem:
+        raise EvalError(f"--duration: {problem}")
+    if opts.sim not in ROBOTS:
+        raise EvalError(f"unknown simulation {opts.sim!r} (choose from {ROBOTS.listing()})")
     try:
         scene = load_scene(opts.scene)
     except SceneError as exc:
         raise EvalError(str(exc), code=2 if "no such" in str(exc) else 1) from None
+    try:
+        task = task_class(scene)
+    except TaskError as exc:
+        raise EvalError(str(exc), code=1) from None
     trees = resolve_trees(opts.trees)
     baselines = resolve_baselines(opts.baselines)
     controllers: list[tuple[str, Controller]] = [(n, c) for n, c, _ in trees] + baselines
@@ -236,7 +208,7 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     if opts.sim != "kinematic":
         try:
             make_robot(opts.sim, scene).close()
-        except SimUnavailable as exc:
+        except RobotUnavailable as exc:
             raise EvalError(str(exc)) from None
     out = Path(opts.out)
     if out.exists() and not out.is_dir():
@@ -249,7 +221,7 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     _check_sweep_file(out, meta)
     try:
         out.mkdir(parents=True, exist_ok=True)
-        store = ResultStore(out / "trials.csv")
+        store = ResultStore(out / "trials.csv", Columns.for_task(task))
     except StoreError as exc:
         raise EvalError(str(exc)) from None
     except OSError as exc:
@@ -269,22 +241,22 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     keys = {s.key for s in specs}
     rows = [r for r in store.rows if (r["controller"], r["operator"], r["seed"]) in keys]
     names = [n for n, _ in controllers]
-    from phast.eval.stats import summarize
-
-    summary = summarize(rows, names, operators)
+    summary = summarize(rows, names, operators, task)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     outcome = EvalOutcome(out, summary, rows, ran, len(specs) - len(todo), store.dropped,
-                          names, operators)
+                          names, operators, scene, task)
     outcome.authoring = authoring_for(trees)
     (out / "authoring.json").write_text(json.dumps(outcome.authoring, indent=2) + "\n",
                                         encoding="utf-8")
     if opts.figures:
         outcome.traces = typical_traces(specs, rows, operators, outcome.notes)
+        # Imported here: matplotlib is for the figures only, not for the workers that import
+        # this package to run trials.
         from phast.eval.figures import draw_all
-        from phast.eval.report import write_report
+        from phast.eval.report import write_study_report
 
         outcome.figures = draw_all(outcome)
-        write_report(outcome, opts)
+        write_study_report(outcome, opts)
     return outcome
 
 
@@ -329,3 +301,10 @@ def typical_traces(specs: Sequence[TrialSpec], rows: Sequence[dict[str, Any]],
                          "a different result from the sweep's row")
         out[name] = (row, trace)
     return out
+
+
+def trace_spec(spec: TrialSpec) -> tuple[dict[str, Any], Trace]:
+    """Run ``spec`` once more with a per-tick trace; returns its row and the trace."""
+    tracer = TraceObserver()
+    result = run_trial(spec.config(), observers=[tracer])
+    return result_row(spec, result), tracer.trace

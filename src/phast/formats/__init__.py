@@ -1,4 +1,5 @@
-"""Tree file formats: BehaviorTree.CPP v4 XML (read/write) and py_trees export."""
+"""Tree file formats: BehaviorTree.CPP v4 XML (read/write), py_trees export, text for people;
+and recordings read back (:mod:`phast.formats.recording`)."""
 
 from phast.formats.btcpp import (
     LoadResult,

@@ -1,32 +1,54 @@
-"""Input: simulated operators, device models, noise processes and replayed recordings."""
+"""Input: simulated operators, their interfaces and noise, replayed recordings, the registry.
 
-from phast.inputs.base import InputError, InputSource, TrialView
-from phast.inputs.devices import AssistedDevice, Intent, ModalDevice, make_device
-from phast.inputs.operators import (
-    PRESETS,
-    Observation,
-    OperatorPreset,
-    PouringPlan,
-    SimulatedOperator,
-    get_preset,
-)
-from phast.inputs.replay import ReplayError, ReplaySource, read_replay_csv
+:mod:`phast.inputs.base` says what a source is; :mod:`phast.inputs.operators` (simulated
+operators: delay, noise, interface; plan and perception from the task),
+:mod:`phast.inputs.presets`, :mod:`phast.inputs.interfaces`, :mod:`phast.inputs.noise` and
+:mod:`phast.inputs.replay` are the sources; :mod:`phast.inputs.registry` names them. The
+simulated operators import numpy and scipy; they are loaded when first used.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from phast.inputs.base import InputError, InputSource, Sample, SourceError, TrialView
+from phast.inputs.presets import OperatorPreset
+from phast.inputs.registry import PRESETS, SOURCES, make_source
+
+_LAZY = {
+    "AssistedInterface": "phast.inputs.interfaces",
+    "ModalInterface": "phast.inputs.interfaces",
+    "make_interface": "phast.inputs.interfaces",
+    "SimulatedOperator": "phast.inputs.operators",
+    "draw_noise": "phast.inputs.operators",
+    "ReplayError": "phast.inputs.replay",
+    "ReplaySource": "phast.inputs.replay",
+    "read_replay_csv": "phast.inputs.replay",
+}
 
 __all__ = [
     "PRESETS",
-    "AssistedDevice",
+    "SOURCES",
+    "AssistedInterface",
     "InputError",
     "InputSource",
-    "Intent",
-    "ModalDevice",
-    "Observation",
+    "ModalInterface",
     "OperatorPreset",
-    "PouringPlan",
     "ReplayError",
     "ReplaySource",
+    "Sample",
     "SimulatedOperator",
+    "SourceError",
     "TrialView",
-    "get_preset",
-    "make_device",
+    "draw_noise",
+    "make_interface",
+    "make_source",
     "read_replay_csv",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(name)

@@ -1,9 +1,9 @@
 """What an input source is: something the runtime polls once per tick for new samples.
 
 Sources are simulated operators (:mod:`phast.inputs.operators`), recorded input
-(:mod:`phast.inputs.replay`) and, later, real devices. A source is started once per trial with
-a :class:`TrialView` (what it may look at) and then polled with the tick's time; it returns
-the samples that arrived since the last poll, each ``(t_s, values)`` (see
+(:mod:`phast.inputs.replay`) and devices. A source is started once per trial with a
+:class:`TrialView` (what it may look at) and then polled with the tick's time; it returns the
+samples that arrived since the last poll, each ``(t_s, values)`` (see
 :mod:`phast.runtime.input_stage`, which validates them).
 """
 
@@ -13,8 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
-from phast.scene import Scene
-from phast.sim.liquid import LiquidModel
+from phast.tasks.base import Task
 from phast.world import World
 
 Sample = tuple[float, Sequence[float]]
@@ -26,26 +25,36 @@ class InputError(RuntimeError):
     """An input device that cannot go on (disconnected, crashed); ends a trial cleanly."""
 
 
-@dataclass
+class SourceError(ValueError):
+    """An input source that cannot be made: an unknown name or kind, a missing file or device."""
+
+
+@dataclass(frozen=True)
 class TrialView:
     """What an input source may see of a running trial.
 
-    A simulated operator looks at the world and the liquid (as a person looks at the table:
-    the bottle, the cup, the stream), never at the controller. ``interface`` names the device
-    the controller expects (``"assisted"`` or ``"modal"``, see
-    :mod:`phast.runtime.controller`).
+    A simulated operator looks at the world and at the task (as a person looks at the table:
+    the bottle, the cup, the stream — through :meth:`~phast.tasks.base.Task.perceive`), never
+    at the controller. ``interface`` names the input interface the controller expects
+    (``"assisted"`` or ``"modal"``, see :mod:`phast.controller`).
     """
 
     world: World
-    liquid: LiquidModel
-    scene: Scene
+    task: Task
     dt: float
     n_ticks: int
     interface: str = "assisted"
 
 
 class InputSource(Protocol):
-    """Polled once per tick by the runtime."""
+    """Polled once per tick by the runtime.
+
+    ``name`` labels the source in results; ``mode_switches`` counts the mode switches of a
+    modal interface so far (0 for sources without one).
+    """
+
+    name: str
+    mode_switches: int
 
     def start(self, view: TrialView, seed: int) -> None:
         """Prepare for a trial (reset state, draw the trial's noise from ``seed``)."""

@@ -1,4 +1,4 @@
-"""Replay recorded input from a CSV file (DESIGN §6, contract).
+"""Replay recorded input from a CSV file (docs/design.md §6, contract).
 
 Format: a header ``t,ux,uy,uz`` or ``t,ux,uy,uz,wx,wy,wz``, then one row per sample: ``t`` in
 seconds from the trial's start, the components normalised to [-1, 1] (world frame), rows in
@@ -18,7 +18,7 @@ import math
 from collections.abc import Sequence
 from pathlib import Path
 
-from phast.inputs.base import Sample, TrialView
+from phast.inputs.base import Sample, SourceError, TrialView
 
 HEADERS = {
     ("t", "ux", "uy", "uz"): 3,
@@ -33,6 +33,8 @@ class ReplayError(ValueError):
 class ReplaySource:
     """Samples from a list of ``(t_s, values)`` rows, delivered when the trial reaches ``t``."""
 
+    mode_switches = 0
+
     def __init__(self, rows: Sequence[tuple[float, tuple[float, ...]]], dim: int = 3,
                  source: str = "<rows>") -> None:
         self.rows = list(rows)
@@ -44,6 +46,16 @@ class ReplaySource:
     @classmethod
     def from_csv(cls, path: str | Path) -> ReplaySource:
         return cls(*read_replay_csv(path), source=str(path))
+
+    @classmethod
+    def from_spec(cls, argument: str) -> ReplaySource:
+        """The source of ``--input replay:FILE.csv`` (``argument`` is the file); a missing
+        file is a :class:`~phast.inputs.base.SourceError`."""
+        if not argument:
+            raise SourceError("replay: name the file, replay:FILE.csv")
+        if not Path(argument).is_file():
+            raise SourceError(f"no such file {argument}")
+        return cls.from_csv(argument)
 
     @property
     def duration_s(self) -> float:

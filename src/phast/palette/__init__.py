@@ -12,9 +12,17 @@ from phast.palette.base import (
 from phast.palette.conditions import Distance, Tilt
 from phast.palette.ports import REQUIRED, Port, PortValueError
 from phast.palette.registry import PALETTE, Registry, RegistryError, register
-from phast.palette.scans import Direct, ProjectToLine, RotateAbout
+from phast.palette.scans import (
+    NOMINAL_RATE_DEG_S,
+    NOMINAL_SPEED_M_S,
+    Direct,
+    ProjectToLine,
+    RotateAbout,
+)
 
 __all__ = [
+    "NOMINAL_RATE_DEG_S",
+    "NOMINAL_SPEED_M_S",
     "PALETTE",
     "REQUIRED",
     "Condition",

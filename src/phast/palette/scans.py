@@ -1,7 +1,9 @@
-"""Built-in SCANs: ``Direct``, ``ProjectToLine`` and ``RotateAbout`` (DESIGN §5, paper §4).
+"""Built-in SCANs: ``Direct``, ``ProjectToLine`` and ``RotateAbout`` (docs/design.md §5, paper §4).
 
 All three turn the normalized input ``u`` (components in [-1, 1], world frame) into motion
-with their ``speed`` (m/s at full input) or ``rate`` (deg/s at full input) times ``dt``.
+with their ``speed`` (m/s at full input) or ``rate`` (deg/s at full input) times ``dt``. The
+defaults, :data:`NOMINAL_SPEED_M_S` and :data:`NOMINAL_RATE_DEG_S`, are what an operator
+expects at full deflection of its input device.
 """
 
 from __future__ import annotations
@@ -21,14 +23,19 @@ from phast.palette.ports import Port
 from phast.palette.registry import register
 from phast.world import World
 
+NOMINAL_SPEED_M_S = 0.10
+"""The SCANs' default linear speed at full input (m/s): what full deflection means."""
+NOMINAL_RATE_DEG_S = 30.0
+"""The SCANs' default angular rate at full input (deg/s)."""
+
 _OBJECT = Port("object", "object", "the controlled object (the grasped object, else ee)")
 _SPEED = Port(
-    "speed", "float", "linear speed at full input", unit="m/s", default=0.10, low=0.0,
-    high=2.0, low_open=True,
+    "speed", "float", "linear speed at full input", unit="m/s", default=NOMINAL_SPEED_M_S,
+    low=0.0, high=2.0, low_open=True,
 )
 _RATE = Port(
-    "rate", "float", "angular rate at full input", unit="deg/s", default=30.0, low=0.0,
-    high=360.0, low_open=True,
+    "rate", "float", "angular rate at full input", unit="deg/s", default=NOMINAL_RATE_DEG_S,
+    low=0.0, high=360.0, low_open=True,
 )
 _EPS = 1e-9
 

@@ -1,6 +1,5 @@
-"""Reports of trials: collected traces, figures, rendered frames and an HTML page."""
+"""Reports of trials: the task's figures, the path, rendered frames and an HTML page."""
 
-from phast.report.page import write_report
-from phast.report.trace import Frame, FrameObserver, Trace, TraceObserver
+from phast.report.page import write_trial_report
 
-__all__ = ["Frame", "FrameObserver", "Trace", "TraceObserver", "write_report"]
+__all__ = ["write_trial_report"]

@@ -1,8 +1,15 @@
-"""Figures of one trial: what the tree did over time, the liquid, and the bottle's path."""
+"""Figures of one trial: the task's figures over time, and the controlled object's path.
+
+What is drawn comes from the task (:meth:`~phast.tasks.base.Task.views`) and the trace
+(:class:`~phast.observers.trace.Trace`); this module only draws: every panel is shaded by the
+active phase (the colours of :mod:`phast.colours`), with the tree's thresholds on the
+panel's feature dashed and labelled.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -11,16 +18,18 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Circle, Patch, Rectangle
 
-from phast.report.trace import Trace
+from phast.colours import phase_colours
+from phast.observers.trace import Trace
+from phast.scene.model import Cylinder, Scene
+from phast.tasks.views import Figure, Panel
 
-NONE_COLOUR = "#bdbdbd"
 
-
-def phase_colours(trace: Trace) -> dict[int, str]:
-    palette = plt.get_cmap("tab10").colors  # type: ignore[attr-defined]
-    colours = {k: matplotlib.colors.to_hex(palette[k % 10]) for k in range(len(trace.phase_names))}
-    colours[-1] = NONE_COLOUR
-    return colours
+def trace_colours(trace: Trace) -> dict[int, str]:
+    """Phase index → colour for a trace (``-1``: no phase)."""
+    by_name = phase_colours(trace.phase_names)
+    out = {k: by_name[name] for k, name in enumerate(trace.phase_names)}
+    out[-1] = by_name[None]
+    return out
 
 
 def _bands(ax: plt.Axes, t: np.ndarray, phase: np.ndarray, colours: dict[int, str]) -> None:
@@ -39,7 +48,7 @@ def _legend_patches(trace: Trace, colours: dict[int, str], used: set[int]) -> li
     patches = [Patch(color=colours[k], alpha=0.5, label=name)
                for k, name in enumerate(trace.phase_names) if k in used]
     if -1 in used:
-        patches.append(Patch(color=NONE_COLOUR, alpha=0.6, label="no phase (hold)"))
+        patches.append(Patch(color=colours[-1], alpha=0.6, label="no phase (hold)"))
     return patches
 
 
@@ -51,67 +60,65 @@ def _threshold_lines(ax: plt.Axes, thresholds: list[tuple[float, str]], t: np.nd
                     ha="right", va="bottom", color="#333")
 
 
-def _finish(fig: plt.Figure, path: Path, trace: Trace, colours: dict[int, str],
-            phase: np.ndarray) -> Path:
-    """Add the phase legend, save and close."""
-    used = {int(p) for p in phase}
-    fig.legend(handles=_legend_patches(trace, colours, used), loc="outside right upper",
-               title="active phase")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+def draw_panel(ax: Any, panel: Panel, t: np.ndarray, values: dict[str, np.ndarray],
+               thresholds: dict[str, list[tuple[float, str]]]) -> None:
+    """One panel's lines, thresholds and reference lines on ``ax`` (no bands)."""
+    for line in panel.lines:
+        ax.plot(t, line.scale * values[line.series], color=line.colour, ls=line.style,
+                lw=line.width, alpha=line.alpha, label=line.label)
+    if panel.feature:
+        _threshold_lines(ax, thresholds.get(panel.feature, []), t, panel.feature_unit)
+    for ref in panel.references:
+        ax.axhline(ref.value, color=ref.colour, ls=ref.style, lw=ref.width, label=ref.label)
+    if panel.colour:
+        ax.set_ylabel(panel.ylabel, color=panel.colour)
+    else:
+        ax.set_ylabel(panel.ylabel)
+    low, high = panel.ylim
+    if low is not None or high is not None:
+        ax.set_ylim(bottom=low, top=high)
+    if panel.yticks:
+        ax.set_yticks(list(panel.yticks))
+    if panel.colour:
+        ax.tick_params(axis="y", colors=panel.colour)
 
 
-def plot_timeline(trace: Trace, path: Path) -> Path:
-    """Distance to the cup and tilt over time, on bands of the active phase."""
+def plot_figure(figure: Figure, trace: Trace, path: Path) -> Path:
+    """A task's figure of one trial: its panels over time, shaded by the active phase."""
     a = trace.arrays()
     t, phase = a["t"], a["phase"]
-    colours = phase_colours(trace)
-    fig, (ax_d, ax_t) = plt.subplots(2, 1, figsize=(9, 5.6), sharex=True, constrained_layout=True)
-    for ax in (ax_d, ax_t):
+    colours = trace_colours(trace)
+    n = len(figure.panels)
+    fig, axes = plt.subplots(n, 1, figsize=(9, figure.height_in), sharex=True,
+                             constrained_layout=True, squeeze=False)
+    for ax, panel in zip(axes[:, 0], figure.panels, strict=True):
         _bands(ax, t, phase, colours)
         ax.grid(alpha=0.3)
-    ax_d.plot(t, a["distance_m"], color="black", lw=1.6)
-    ax_d.set_ylabel("bottle–cup distance [m]")
-    _threshold_lines(ax_d, trace.thresholds.get("distance", []), t, " m")
-    ax_t.plot(t, a["tilt_deg"], color="black", lw=1.6)
-    ax_t.set_ylabel("bottle tilt [deg]")
-    ax_t.set_xlabel("time [s]")
-    _threshold_lines(ax_t, trace.thresholds.get("tilt", []), t, "°")
-    ax_d.set_title(f"{trace.controller} with the {trace.operator} operator: "
-                   "distance and tilt, shaded by the active phase")
-    return _finish(fig, path, trace, colours, phase)
-
-
-def plot_liquid(trace: Trace, path: Path) -> Path:
-    """Poured and spilled volume over time, with the target."""
-    a = trace.arrays()
-    t = a["t"]
-    fig, ax = plt.subplots(figsize=(9, 3.8), constrained_layout=True)
-    _bands(ax, t, a["phase"], phase_colours(trace))
-    ax.plot(t, a["poured_ml"], color="#1f77b4", lw=2, label="in the cup (poured)")
-    ax.plot(t, a["spilled_ml"], color="#d62728", lw=2, label="spilled")
-    if trace.target_ml:
-        ax.axhline(trace.target_ml, color="#1f77b4", ls=":", lw=1.2,
-                   label=f"target {trace.target_ml:g} ml")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("volume [ml]")
-    ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="center left")
-    ax.set_title("Liquid: volume in the cup and spilled (bands: active phase as above)")
+        draw_panel(ax, panel, t, a, trace.thresholds)
+        if panel.legend:
+            ax.legend(loc=panel.legend)
+    axes[-1, 0].set_xlabel("time [s]")
+    axes[0, 0].set_title(figure.title.format(controller=trace.controller,
+                                             operator=trace.operator))
+    if figure.phase_legend:
+        used = {int(p) for p in phase}
+        fig.legend(handles=_legend_patches(trace, colours, used), loc="outside right upper",
+                   title="active phase")
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
 
 
-def plot_path(trace: Trace, path: Path) -> Path:
-    """The bottle's path from above (x–y) and from the side (along the start→cup line vs z)."""
+def plot_path(trace: Trace, scene: Scene, goal: str, path: Path) -> Path:
+    """The controlled object's path from above (x–y) and from the side (the horizontal
+    distance from ``goal``'s vertical axis against height), with the scene's cylinders."""
     a = trace.arrays()
     pos, phase = a["position"], a["phase"]
-    colours = phase_colours(trace)
-    cx, cy, cz = trace.cup_rim_centre
-    r = trace.cup_radius_m
+    colours = trace_colours(trace)
+    obj = scene.object(goal)
+    cx, cy, cz = obj.pose.position
+    shape = obj.shape
+    r = shape.radius_m if isinstance(shape, Cylinder) else 0.0
     fig, (ax_top, ax_side) = plt.subplots(1, 2, figsize=(11, 4.8), constrained_layout=True)
 
     def segments(ax: plt.Axes, xs: np.ndarray, ys: np.ndarray) -> None:
@@ -126,33 +133,45 @@ def plot_path(trace: Trace, path: Path) -> Path:
 
     if len(pos):
         segments(ax_top, pos[:, 0], pos[:, 1])
-    ax_top.add_patch(Circle((cx, cy), r, fill=False, lw=2, color="#444"))
-    ax_top.annotate("cup", (cx, cy - r), textcoords="offset points", xytext=(0, -14), ha="center")
+    for other in scene.objects:
+        if other.name != trace.controlled and isinstance(other.shape, Cylinder):
+            ox, oy, _ = other.pose.position
+            ax_top.add_patch(Circle((ox, oy), other.shape.radius_m, fill=False, lw=2,
+                                    color="#444"))
+            ax_top.annotate(other.name, (ox, oy - other.shape.radius_m),
+                            textcoords="offset points", xytext=(0, -14), ha="center")
     ax_top.set_aspect("equal", adjustable="datalim")
     ax_top.set_xlabel("x (forward) [m]")
     ax_top.set_ylabel("y (left) [m]")
-    ax_top.set_title("From above: bottle centre")
+    ax_top.set_title(f"From above: {trace.controlled} centre")
     ax_top.grid(alpha=0.3)
     ax_top.legend(loc="best", fontsize=8)
 
-    # Side view: horizontal distance from the cup's axis against height.
+    # Side view: horizontal distance from the goal's axis against height.
+    table_z = scene.table.top_z_m
     if len(pos):
         horiz = np.hypot(pos[:, 0] - cx, pos[:, 1] - cy)
         segments(ax_side, horiz, pos[:, 2])
-    ax_side.add_patch(Rectangle((-r, cz - trace.cup_height_m), 2 * r, trace.cup_height_m,
-                                fill=False, lw=2, color="#444"))
-    ax_side.axhline(trace.table_z_m, color="#8c6d31", lw=2)
-    ax_side.annotate("cup", (0, cz), textcoords="offset points", xytext=(0, 4), ha="center")
+    if isinstance(shape, Cylinder):
+        ax_side.add_patch(Rectangle((-r, cz + shape.bottom_z_m), 2 * r, shape.height_m,
+                                    fill=False, lw=2, color="#444"))
+    ax_side.axhline(table_z, color="#8c6d31", lw=2)
+    ax_side.annotate(goal, (0, cz), textcoords="offset points", xytext=(0, 4), ha="center")
     ax_side.set_aspect("equal", adjustable="box")
     if len(pos):
         top = max(float(pos[:, 2].max()), cz) + 0.08
         right = max(float(horiz.max()), r) + 0.05
         ax_side.set_xlim(-r - 0.05, right)
-        ax_side.set_ylim(trace.table_z_m - 0.03, top)
-        ax_side.annotate("table", (right, trace.table_z_m), textcoords="offset points",
+        ax_side.set_ylim(table_z - 0.03, top)
+        ax_side.annotate("table", (right, table_z), textcoords="offset points",
                          xytext=(-4, 3), fontsize=8, ha="right")
-    ax_side.set_xlabel("horizontal distance from the cup's axis [m]")
+    ax_side.set_xlabel(f"horizontal distance from the {goal}'s axis [m]")
     ax_side.set_ylabel("height z [m]")
     ax_side.set_title("From the side")
     ax_side.grid(alpha=0.3)
-    return _finish(fig, path, trace, colours, phase)
+    used = {int(p) for p in phase}
+    fig.legend(handles=_legend_patches(trace, colours, used), loc="outside right upper",
+               title="active phase")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

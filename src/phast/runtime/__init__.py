@@ -1,47 +1,41 @@
-"""The closed loop: input stage, controller, safety stage, robot, liquid, recording."""
+"""The closed loop: the input and safety stages, the loop, trials, observers, pacing.
+
+:func:`run_trial` runs a :class:`TrialConfig` and returns a :class:`TrialResult`;
+:func:`~phast.runtime.loop.run_loop` is the loop itself; :class:`Observer` is what watches a
+trial (recorders, traces, live views: :mod:`phast.observers`).
+"""
 
 from phast.runtime.clock import FastClock, RealTimeClock
-from phast.runtime.controller import (
-    BASELINES,
-    Controller,
-    ControllerError,
-    DirectController,
-    Policy,
-    TreeController,
-    load_controller,
-)
-from phast.runtime.input_stage import InputStage, Sample
+from phast.runtime.input_stage import InputStage
+from phast.runtime.loop import LoopEnd, run_loop
+from phast.runtime.observer import Observer, RunningTrial
+from phast.runtime.result import TrialResult
 from phast.runtime.safety import SafetyStage
 from phast.runtime.trial import (
-    SIMS,
-    RunningTrial,
-    SimUnavailable,
+    MAX_DURATION_S,
+    MAX_RATE_HZ,
     TrialConfig,
-    TrialObserver,
-    TrialResult,
-    make_robot,
+    TrialError,
+    check_duration_s,
+    check_rate_hz,
     run_trial,
 )
 
 __all__ = [
-    "BASELINES",
-    "SIMS",
-    "Controller",
-    "ControllerError",
-    "DirectController",
+    "MAX_DURATION_S",
+    "MAX_RATE_HZ",
     "FastClock",
     "InputStage",
-    "Policy",
+    "LoopEnd",
+    "Observer",
     "RealTimeClock",
     "RunningTrial",
     "SafetyStage",
-    "Sample",
-    "SimUnavailable",
-    "TreeController",
     "TrialConfig",
-    "TrialObserver",
+    "TrialError",
     "TrialResult",
-    "load_controller",
-    "make_robot",
+    "check_duration_s",
+    "check_rate_hz",
+    "run_loop",
     "run_trial",
 ]

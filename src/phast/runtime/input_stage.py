@@ -2,7 +2,7 @@
 
 A *sample* is ``(t_s, values)``: the time it was produced (seconds from the trial's start)
 and its components, 3 (linear) or 6 (linear then angular), each normalised to [-1, 1] in the
-world frame (DESIGN §3.4).
+world frame (docs/design.md §3.4).
 
 Per tick, :meth:`InputStage.update` takes the samples that arrived since the last tick:
 

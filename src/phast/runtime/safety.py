@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 
 from phast.geometry import Pose
-from phast.scene import SafetyLimits
+from phast.scene.model import SafetyLimits
 
 
 class SafetyStage:

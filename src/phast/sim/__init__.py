@@ -1,5 +1,4 @@
-"""Simulations: the robot interface, worlds and the liquid model."""
+"""Simulations: the kinematic arm, the JACO arm in MuJoCo, the liquid model, rendering.
 
-from phast.sim.base import Robot, RobotFault
-
-__all__ = ["Robot", "RobotFault"]
+Each simulated robot implements :class:`phast.robots.Simulation`.
+"""

@@ -20,7 +20,7 @@ suddenly is overshot by at most ``v²/(2a)`` (2.5 mm from 0.1 m/s at 2 m/s²). T
 safety stage keeps every setpoint within one bounded step of the current pose.
 
 A command that is not finite or has a degenerate quaternion raises
-:class:`~phast.sim.base.RobotFault` (a real controller would refuse it; the runtime's safety
+:class:`~phast.robots.RobotFault` (a real controller would refuse it; the runtime's safety
 stage never sends one).
 """
 
@@ -29,8 +29,8 @@ from __future__ import annotations
 import math
 
 from phast.geometry import Pose, Vec3
+from phast.robots.base import RobotFault, RobotState
 from phast.scene import RobotLimits, Scene
-from phast.sim.base import RobotFault
 from phast.world import World
 
 
@@ -69,18 +69,27 @@ class KinematicRobot:
         self._previous = self.pose
         self.velocity = (0.0, 0.0, 0.0)
         self.angular_velocity = (0.0, 0.0, 0.0)
+        self.time_s = 0.0
 
     @classmethod
     def from_scene(cls, scene: Scene) -> KinematicRobot:
         return cls(scene.robot)
 
-    def reset(self, world: World) -> None:
+    def connect(self, world: World) -> None:
+        """Start at the world's end-effector pose, at rest."""
         self.world = world
         self.pose = world.ee_pose
         self.target = self.pose
         self._previous = self.pose
         self.velocity = (0.0, 0.0, 0.0)
         self.angular_velocity = (0.0, 0.0, 0.0)
+        self.time_s = 0.0
+
+    def state(self) -> RobotState:
+        return RobotState(self.time_s, self.pose)
+
+    def hold(self) -> None:
+        self.target = self.pose
 
     def command(self, ee_pose: Pose) -> None:
         p = ee_pose.position
@@ -92,7 +101,7 @@ class KinematicRobot:
 
     def step(self, dt: float) -> None:
         if self.world is None:
-            raise RobotFault("the robot was stepped before reset()")
+            raise RobotFault("the robot was stepped before connect()")
         sqrt = math.sqrt
         p = self.pose.position
         q = self.pose.quat
@@ -137,6 +146,7 @@ class KinematicRobot:
         self.velocity = v
         self.angular_velocity = om
         self.pose = Pose(pos, quat)
+        self.time_s += dt
         self.world.set_ee_pose(self.pose)
 
     def close(self) -> None:

@@ -1,4 +1,4 @@
-"""The liquid in the bottle: when it leaves, how fast, and where it lands (DESIGN §7).
+"""The liquid in the bottle: when it leaves, how fast, and where it lands (docs/design.md §7).
 
 The model is independent of how the bottle moves: each step takes the bottle's pose (from the
 kinematic world, the MuJoCo simulation or a real robot's tracker), the period ``dt`` and the
@@ -50,7 +50,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from phast.geometry import Pose, Vec3
+from phast.geometry import Pose, Vec3, pose_transform_point, quat_up
 
 GRAVITY_M_S2 = 9.81
 ML_PER_M3 = 1e6
@@ -453,3 +453,36 @@ class LiquidModel:
             "into_cup": self.into_cup,
             "landing": None if self.landing is None else list(self.landing),
         }
+
+
+def stream_points(liquid: LiquidModel, bottle_pose: Pose, floor_z: float,
+                  n: int = 16) -> list[Vec3]:
+    """Points along the liquid's stream (ballistic, from the bottle's lip), for drawing.
+
+    Empty when nothing flows. The stream leaves the lowest point of the neck along the
+    bottle's axis at Torricelli's speed ``sqrt(2 g head)`` (the model's assumptions) and is
+    followed down to the cup's rim plane when it goes into the cup, else to ``floor_z``.
+    """
+    if liquid.flow_ml_s <= 0.0 or liquid.head_m <= 0.0:
+        return []
+    a = quat_up(bottle_pose.quat)
+    sin_t = math.sqrt(max(0.0, 1.0 - a[2] * a[2]))
+    if sin_t > 1e-9:
+        down = (a[2] * a[0] / sin_t, a[2] * a[1] / sin_t, (a[2] * a[2] - 1.0) / sin_t)
+    else:
+        down = (0.0, 0.0, 0.0)
+    base = liquid.base_offset
+    neck = pose_transform_point(bottle_pose,
+                                (base[0], base[1], base[2] + liquid.shape.height_m))
+    rn = liquid.shape.neck_radius_m
+    lip = (neck[0] + rn * down[0], neck[1] + rn * down[1], neck[2] + rn * down[2])
+    speed = math.sqrt(2.0 * liquid.gravity * liquid.head_m)
+    v = (speed * a[0], speed * a[1], speed * a[2])
+    end_z = liquid.cup.rim_centre[2] - 0.01 if liquid.into_cup else floor_z
+    drop = lip[2] - end_z
+    if drop <= 0.0:
+        return [lip]
+    g = liquid.gravity
+    t_end = (v[2] + math.sqrt(v[2] * v[2] + 2.0 * g * drop)) / g
+    return [(lip[0] + v[0] * t, lip[1] + v[1] * t, lip[2] + v[2] * t - 0.5 * g * t * t)
+            for t in (t_end * k / (n - 1) for k in range(n))]

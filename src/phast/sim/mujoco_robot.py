@@ -1,4 +1,4 @@
-"""The JACO arm in MuJoCo as a :class:`~phast.sim.base.Robot`.
+"""The JACO arm in MuJoCo as a :class:`~phast.robots.Simulation`.
 
 Per tick the runtime calls :meth:`MujocoRobot.command` with an end-effector (tool) pose and
 :meth:`MujocoRobot.step` with the tick period ``dt``. ``step``:
@@ -14,39 +14,32 @@ Per tick the runtime calls :meth:`MujocoRobot.command` with an end-effector (too
    integral term (:data:`SERVO_KI`) against the friction's steady error, and gravity
    compensation (the links and the payload are gravity-compensated bodies);
 3. checks the simulation (MuJoCo's bad-qpos/qvel/qacc warnings, non-finite state) and raises
-   :class:`~phast.sim.base.RobotFault` with the reason if it cannot go on;
+   :class:`~phast.robots.RobotFault` with the reason if it cannot go on;
 4. writes the measured pose into the world: the bottle's pose is the simulated bottle body's
    pose, and the end-effector pose written is the one that carries the bottle there through the
    world's grasp offset (``world.set_ee_pose``), so ``world.pose_of("bottle")`` *is* the
    simulated bottle frame. (The physical tool site differs from it only by the weld's elastic
    error, :meth:`MujocoRobot.weld_error`, well under a millimetre.)
 
-Tracking (``benchmarks/mujoco_ik.py``): at rest the tool is within a fraction of a millimetre
-of its target; along the benchmark pour trajectory (0.1 m/s, 30 deg/s) the bottle's median
-distance from its moving target is about 0.5 mm at 100 Hz. Where a path crosses the region the
+Tracking is measured by ``benchmarks/mujoco_ik.py``. Where a path crosses the region the
 hand-forward grasp cannot reach (close to the base around y = 0, joint 3 at its limit) or passes
 near a wrist singularity, the arm leaves the straight line by a few centimetres.
 
 How a command is read (:data:`COMMAND_MODES`): by default as a step from the pose the robot
 last reported to the world (what the runtime sends), applied to the robot's own target — so the
 arm's tracking error does not feed back into the next command; ``commands="absolute"`` for
-callers with targets of their own. With the default tree and scene at 100 Hz, over seeds 0-9,
-the ``ideal``, ``joystick`` and ``bci`` operators pour in 10 of 10 trials each, without spill
-(as in the kinematic world); read as absolute targets, none of 9 trials did: the bottle tilted
-past 5 degrees while translating (the pour phase started far from the cup) and sank and
-drifted while tipping.
+callers with targets of their own. Read as absolute targets, the runtime's commands would take
+over the arm's small tracking error every tick: the bottle tilts while translating and sinks and
+drifts while tipping.
 
 Where the arm cannot keep up — the wrist near its singularity (joint 5 near pi) needs its full
 speed for the tree's 0.1 m/s, around the approach's end and while tipping — the servo reference
 scales the whole joint velocity (and its change) down together, never one joint alone
 (:class:`JointReference`): the tool falls behind *along* its path, and what the 5 mm / 2 degree
-leash discards is that lag, so the arm only moves slower than commanded. Limited joint by joint
-it left the path sideways (the wrist kept turning while the elbow had stopped), the leash kept
-every such deviation: over seeds 0-9, 3 of 20 joystick/bci trials reached the tip phase
-tilted by 2.5-4.7 degrees (now 0.7-1.3), oscillating by about 1.5 cm along the approach, and
-the bottle drifted 5-8 cm from the cup while tipping and spilled everything. Where the approach stops and the
-tipping starts, the arm brakes the wrist from its speed limit and overshoots by 1-2 cm
-(the kinematic world: 2.5 mm); the tip then stays within about 8 mm of where the pour began.
+leash discards is that lag, so the arm only moves slower than commanded. Limited joint by joint,
+the tool would leave the path sideways (the wrist turning on while the elbow has stopped) and
+the leash would keep every such deviation. Where the approach stops and the tipping starts, the
+arm brakes the wrist from its speed limit and overshoots by a centimetre or two.
 
 A static target (the same pose commanded again) is approached on the braking curve of the
 servo reference, without overshoot; a moving one is followed with velocity feed-forward.
@@ -62,14 +55,15 @@ simulated bottle; :meth:`MujocoRobot.bottle_pose` gives it directly as well.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from typing import Any
 
 import mujoco
 import numpy as np
 
 from phast.geometry import Pose, pose_compose, pose_inverse
+from phast.robots.base import Marker, RobotFault, RobotState
 from phast.scene import Scene, load_scene
-from phast.sim.base import RobotFault
 from phast.sim.ik import (
     DEFAULT_IK,
     ArmKinematics,
@@ -239,7 +233,7 @@ class MujocoRobot:
         self.steps = 0
 
     # --- Robot protocol ------------------------------------------------------------------
-    def reset(self, world: World) -> None:
+    def connect(self, world: World) -> None:
         """Put the arm at the world's end-effector pose, the grasped bottle in the hand."""
         m, d, sm = self.model, self.data, self.sm
         ee = world.ee_pose
@@ -317,7 +311,7 @@ class MujocoRobot:
         if self._fault is not None:
             raise RobotFault(self._fault)
         if self._world is None:
-            raise RobotFault("MujocoRobot.step() before reset(world)")
+            raise RobotFault("MujocoRobot.step() before connect(world)")
         if not (math.isfinite(dt) and dt > 0.0):
             raise RobotFault(f"step period must be a positive number of seconds, got {dt!r}")
         m, d = self.model, self.data
@@ -368,6 +362,17 @@ class MujocoRobot:
         self._check()
         self._write_world()
 
+    def state(self) -> RobotState:
+        """Simulated time and the end-effector pose last written into the world."""
+        world = self._world
+        ee = world.ee_pose if world is not None else self.tool_pose()
+        return RobotState(float(self.data.time), ee)
+
+    def hold(self) -> None:
+        """Make the pose last reported to the world the target."""
+        if self._rep_pos is not None and self._rep_rot is not None:
+            self._tgt_pos, self._tgt_rot = self._rep_pos.copy(), self._rep_rot.copy()
+
     def close(self) -> None:
         if self._renderer is not None:
             self._renderer.close()
@@ -376,7 +381,7 @@ class MujocoRobot:
     # --- state ---------------------------------------------------------------------------
     @property
     def time_s(self) -> float:
-        """Simulated time since reset, seconds."""
+        """Simulated time since :meth:`connect`, seconds."""
         return float(self.data.time)
 
     def tool_pose(self) -> Pose:
@@ -412,17 +417,17 @@ class MujocoRobot:
         return dp, 2.0 * math.acos(min(1.0, dq))
 
     # --- rendering -----------------------------------------------------------------------
-    def render(self, width: int = 640, height: int = 480, markers: Any = (),
-               **kw: object) -> np.ndarray:
+    def render(self, width: int = 640, height: int = 480, markers: Iterable[Marker] = (),
+               **kw: Any) -> np.ndarray:
         """An RGB frame (height, width, 3) of the current state (offscreen, see render.py);
-        ``markers`` are extra spheres for this frame (:data:`phast.sim.render.Marker`)."""
+        ``markers`` are extra spheres for this frame (:data:`phast.robots.Marker`)."""
         from phast.sim.render import SceneRenderer
 
         key = (width, height, tuple(sorted(kw.items())))
         r = self._renderer
         if r is None or self._renderer_key != key:
             self.close()
-            r = self._renderer = SceneRenderer(self.model, width, height, **kw)  # type: ignore[arg-type]
+            r = self._renderer = SceneRenderer(self.model, width, height, **kw)
             self._renderer_key = key
         return r.render(self.data, markers=markers)
 

@@ -4,7 +4,8 @@ The arm and hand are the models shipped with the installed ``dm_control`` packag
 (``dm_control/third_party/kinova``). They are loaded from that package at run time — nothing is
 copied into this repository — and completed here with :class:`mujoco.MjSpec`: position servos on
 the six arm joints and the three fingers, gravity compensation, a tool site, a camera. Table, cup
-and bottle are built from the numbers of a :class:`phast.scene.Scene`.
+and bottle are built from the objects of a :class:`phast.scene.Scene`: every open cylinder (a
+cup) becomes a static vessel, the grasped cylinder (the bottle) a free body held by the hand.
 
 Frames (as in :mod:`phast.scene`): world x forward, y left, z up, metres. The arm's base stands
 at the world origin (the base plate's underside at z = 0, level with the table top, as on a
@@ -48,7 +49,7 @@ if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
 import mujoco
 import numpy as np
 
-from phast.scene import Scene
+from phast.scene import Cylinder, Scene, SceneObject
 
 # --- the arm -------------------------------------------------------------------------------
 
@@ -222,10 +223,10 @@ def _add_table(spec: mujoco.MjSpec, scene: Scene) -> None:
                  material="phast_metal", contype=0, conaffinity=0)
 
 
-def _add_cup(spec: mujoco.MjSpec, scene: Scene) -> None:
+def _add_cup(spec: mujoco.MjSpec, cup: SceneObject) -> None:
     """A static cup with its body origin at the centre of the opening (as in the world)."""
-    c = scene.cup
-    body = spec.worldbody.add_body(name=CUP_BODY, pos=list(scene.cup_origin()))
+    c = cup.cylinder()
+    body = spec.worldbody.add_body(name=cup.name, pos=list(cup.pose.position))
     r, h, w = c.radius_m, c.height_m, _CUP_WALL_M
     _static_geom(body, name="cup_bottom", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
                  pos=[0.0, 0.0, -h + 0.5 * w], size=[r + w, 0.5 * w], material="phast_cup")
@@ -238,17 +239,17 @@ def _add_cup(spec: mujoco.MjSpec, scene: Scene) -> None:
                      size=[0.5 * w, half_chord, 0.5 * h], material="phast_cup")
 
 
-def _add_bottle(spec: mujoco.MjSpec, scene: Scene) -> None:
+def _add_bottle(spec: mujoco.MjSpec, bottle: SceneObject) -> None:
     """A free bottle, origin at its centre, body z up; a body, a shoulder, a neck and a cap."""
-    b = scene.bottle
-    body = spec.worldbody.add_body(name=BOTTLE_BODY, pos=list(b.position_m),
+    b = bottle.cylinder()
+    body = spec.worldbody.add_body(name=BOTTLE_BODY, pos=list(bottle.pose.position),
                                    quat=[1.0, 0.0, 0.0, 0.0])
     body.add_freejoint(name="bottle_free")
-    r, h, rn = b.radius_m, b.height_m, b.neck_radius_m
+    r, h, rn = b.radius_m, b.height_m, b.opening_radius_m
     neck_len = min(0.03, 0.15 * h)
     shoulder_len = min(0.025, 0.12 * h)
     body_len = h - neck_len - shoulder_len
-    mass = _EMPTY_BOTTLE_KG + 1e-3 * b.fill_ml
+    mass = _EMPTY_BOTTLE_KG + 1e-3 * bottle.fill_ml
     z0 = -0.5 * h
     _static_geom(body, name="bottle_body", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
                  pos=[0.0, 0.0, z0 + 0.5 * body_len], size=[r, 0.5 * body_len],
@@ -286,6 +287,18 @@ def _add_servos(spec: mujoco.MjSpec) -> None:
         act.forcerange = [-FINGER_TORQUE_NM, FINGER_TORQUE_NM]
 
 
+def _grasped(scene: Scene) -> SceneObject:
+    if scene.grasped is None:
+        raise ValueError("the MuJoCo scene needs an object in the hand")
+    return scene.object(scene.grasped)
+
+
+def _vessels(scene: Scene) -> list[SceneObject]:
+    """The open cylinders that stand in the scene (cups), the grasped object excepted."""
+    return [o for o in scene.objects if o.name != scene.grasped
+            and isinstance(o.shape, Cylinder) and o.shape.open_top]
+
+
 def build_spec(scene: Scene) -> mujoco.MjSpec:
     """The complete scene as an editable :class:`mujoco.MjSpec` (see the module docstring)."""
     spec = arm_spec()
@@ -302,20 +315,23 @@ def build_spec(scene: Scene) -> mujoco.MjSpec:
     spec.stat.extent = 1.2
     _materials(spec)
     _add_table(spec, scene)
-    _add_cup(spec, scene)
-    _add_bottle(spec, scene)
+    vessels = _vessels(scene)
+    for cup in vessels:
+        _add_cup(spec, cup)
+    _add_bottle(spec, _grasped(scene))
     spec.worldbody.add_light(name="sun", pos=[0.6, 0.4, 2.5], dir=[-0.2, -0.1, -1.0],
                              diffuse=[0.55, 0.55, 0.55], castshadow=True)
     spec.worldbody.add_camera(name="overview", pos=[1.75, 1.0, 0.95],
                               xyaxes=_look_at_xyaxes((1.75, 1.0, 0.95), (0.38, 0.04, 0.12)))
+    static = {"world", "b_base", *(cup.name for cup in vessels)}
     for body in spec.bodies:
-        if body.name not in ("world", "b_base", CUP_BODY):
+        if body.name not in static:
             body.gravcomp = 1.0
     # Fingers and palm must not fight the weld that holds the bottle.
     for name in (HAND_BODY, *FINGER_BODIES):
         spec.add_exclude(bodyname1=name, bodyname2=BOTTLE_BODY)
     _add_servos(spec)
-    # The weld's relative pose is set at reset from the world's grasp offset.
+    # The weld's relative pose is set at connect from the world's grasp offset.
     spec.add_equality(name=GRASP_WELD, type=mujoco.mjtEq.mjEQ_WELD,
                       objtype=mujoco.mjtObj.mjOBJ_BODY, name1=HAND_BODY, name2=BOTTLE_BODY,
                       data=[0.0] * 3 + [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0] + [1.0, 0.0],
@@ -384,7 +400,7 @@ def build_scene_model(scene: Scene) -> SceneModel:
         joint_lower=lower,
         joint_upper=upper,
     )
-    angle = finger_closure_for_radius(sm, scene.bottle.radius_m)
+    angle = finger_closure_for_radius(sm, _grasped(scene).cylinder().radius_m)
     return SceneModel(**{**sm.__dict__, "finger_angle": angle})
 
 

@@ -1,4 +1,4 @@
-"""Offscreen rendering of the MuJoCo scene to numpy RGB arrays and PNG files.
+"""Offscreen rendering of the MuJoCo scene to numpy RGB arrays (:mod:`phast.images` writes them).
 
 Headless: no display, no GPU needed. The OpenGL backend is chosen by ``backend`` or the
 ``MUJOCO_GL`` environment variable — ``egl`` (default on Linux without a display; Mesa's
@@ -18,11 +18,8 @@ and reflections are off by default because they roughly double the software-rend
 from __future__ import annotations
 
 import os
-import struct
 import sys
-import zlib
 from collections.abc import Iterable
-from pathlib import Path
 from types import TracebackType
 from typing import Any
 
@@ -32,10 +29,9 @@ if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
 import mujoco
 import numpy as np
 
-BACKENDS = ("egl", "osmesa", "glfw")
+from phast.robots.base import Marker
 
-Marker = tuple[tuple[float, float, float], float, tuple[float, float, float, float]]
-"""A sphere drawn into one frame: (centre in metres, radius in metres, rgba)."""
+BACKENDS = ("egl", "osmesa", "glfw")
 
 
 class RenderError(RuntimeError):
@@ -169,31 +165,3 @@ class SceneRenderer:
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
         self.close()
-
-
-def save_png(rgb: np.ndarray, path: str | Path) -> Path:
-    """Write an (H, W, 3) uint8 array as an 8-bit RGB PNG (no imaging library needed)."""
-    arr = np.ascontiguousarray(rgb, dtype=np.uint8)
-    if arr.ndim != 3 or arr.shape[2] != 3:
-        raise ValueError(f"expected an (H, W, 3) array, got shape {arr.shape}")
-    h, w, _ = arr.shape
-    raw = b"".join(b"\x00" + arr[y].tobytes() for y in range(h))
-
-    def chunk(tag: bytes, body: bytes) -> bytes:
-        return (struct.pack(">I", len(body)) + tag + body
-                + struct.pack(">I", zlib.crc32(tag + body) & 0xFFFFFFFF))
-
-    png = (b"\x89PNG\r\n\x1a\n"
-           + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
-           + chunk(b"IDAT", zlib.compress(raw, 6))
-           + chunk(b"IEND", b""))
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_bytes(png)
-    return out
-
-
-def save_frames(frames: Iterable[np.ndarray], directory: str | Path,
-                stem: str = "frame") -> list[Path]:
-    """Save frames as ``stem_000.png``, ``stem_001.png``, … in ``directory``."""
-    return [save_png(f, Path(directory) / f"{stem}_{i:03d}.png") for i, f in enumerate(frames)]

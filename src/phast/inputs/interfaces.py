@@ -1,19 +1,21 @@
-"""Input devices: how an operator's intent becomes the components of a sample.
+"""Input interfaces: how a simulated operator's intent becomes the components of a sample.
 
-An operator's :class:`Intent` is what it wants the bottle to do, in the world frame: a linear
-velocity ``v`` (m/s), a tilt rate ``tilt`` (rad/s; positive tips the bottle's top towards the
-cup), a small correcting rotation ``lean`` (rad/s, world-frame rotation vector) and ``toward``,
-the horizontal unit vector from the bottle to the cup. A device turns it into its three axes
-(normalised to [-1, 1]; full deflection is what the operator expects to give
-:data:`NOMINAL_SPEED_M_S` and :data:`NOMINAL_RATE_RAD_S`, the palette's default SCAN speeds),
-and then into the sample the runtime receives.
+An operator's :class:`~phast.tasks.base.Intent` is what it wants the controlled object to do,
+in the world frame: a linear velocity ``v`` (m/s), a tilt rate ``tilt`` (rad/s; positive tips
+the object's top towards the target), a small correcting rotation ``lean`` (rad/s,
+world-frame rotation vector) and ``toward``, the horizontal unit vector from the object to the
+target. An interface turns it into its three axes (normalised to [-1, 1]; full deflection is
+what the operator expects to give the SCANs' nominal speeds,
+:data:`~phast.palette.scans.NOMINAL_SPEED_M_S` and
+:data:`~phast.palette.scans.NOMINAL_RATE_DEG_S`), and then into the sample the runtime
+receives. (Real input devices are a separate matter: they produce samples themselves.)
 
-:class:`AssistedDevice` (a 3-axis joystick for assisted controllers)
-    The operator pushes where it wants the bottle to go, and, as such interfaces are taught
-    (DESIGN §5), pushes *towards the cup* to pour and pulls back to stop:
+:class:`AssistedInterface` (a 3-axis joystick for assisted controllers)
+    The operator pushes where it wants the object to go, and, as such interfaces are taught
+    (docs/design.md §5), pushes *towards the target* to pour and pulls back to stop:
     ``axes = v / v_full + (tilt / ω_full) · toward``. ``lean`` cannot be expressed.
 
-:class:`ModalDevice` (a 3-axis joystick with a mode button: direct teleoperation)
+:class:`ModalInterface` (a 3-axis joystick with a mode button: direct teleoperation)
     The axes command either translation (``v / v_full``) or rotation
     (``(tilt · (ẑ × toward) + lean) / ω_full``), never both; the sample has 6 components,
     the inactive half zero. The operator switches mode when the other mode's demand clearly
@@ -27,30 +29,15 @@ and then into the sample the runtime receives.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
-from phast.geometry import Vec3
+from phast.palette.scans import NOMINAL_RATE_DEG_S, NOMINAL_SPEED_M_S
+from phast.tasks.base import Intent
 
-NOMINAL_SPEED_M_S = 0.10
-"""The linear speed an operator expects at full deflection (the SCANs' default ``speed``)."""
-NOMINAL_RATE_RAD_S = math.radians(30.0)
-"""The rotation rate an operator expects at full deflection (the SCANs' default ``rate``)."""
+_NOMINAL_RATE_RAD_S = math.radians(NOMINAL_RATE_DEG_S)
 SWITCH_TIME_S = 0.5
 """Time a mode switch takes, without motion input."""
 
 TRANSLATE, ROTATE = 0, 1
-
-
-class Intent(NamedTuple):
-    """What the operator wants the bottle to do now (world frame, SI)."""
-
-    v: Vec3
-    tilt: float
-    lean: Vec3
-    toward: Vec3
-
-
-STILL = Intent((0.0, 0.0, 0.0), 0.0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0))
 
 
 def _saturate(x: float, y: float, z: float) -> tuple[float, float, float]:
@@ -60,14 +47,14 @@ def _saturate(x: float, y: float, z: float) -> tuple[float, float, float]:
     return (x, y, z)
 
 
-class AssistedDevice:
-    """3 axes; rotation intent is expressed as a push towards (or away from) the cup."""
+class AssistedInterface:
+    """3 axes; rotation intent is expressed as a push towards (or away from) the target."""
 
     dims = 3
     mode_switches = 0
 
     def __init__(self, speed_m_s: float = NOMINAL_SPEED_M_S,
-                 rate_rad_s: float = NOMINAL_RATE_RAD_S) -> None:
+                 rate_rad_s: float = _NOMINAL_RATE_RAD_S) -> None:
         self.k_v = 1.0 / speed_m_s
         self.k_w = 1.0 / rate_rad_s
 
@@ -85,13 +72,13 @@ class AssistedDevice:
         return axes
 
 
-class ModalDevice:
+class ModalInterface:
     """3 axes and a mode button: translation or rotation at a time (see the module doc)."""
 
     dims = 6
 
     def __init__(self, speed_m_s: float = NOMINAL_SPEED_M_S,
-                 rate_rad_s: float = NOMINAL_RATE_RAD_S, switch_time_s: float = SWITCH_TIME_S,
+                 rate_rad_s: float = _NOMINAL_RATE_RAD_S, switch_time_s: float = SWITCH_TIME_S,
                  dominance: float = 1.5, min_demand: float = 0.1) -> None:
         self.k_v = 1.0 / speed_m_s
         self.k_w = 1.0 / rate_rad_s
@@ -116,7 +103,7 @@ class ModalDevice:
         h = intent.toward
         kw = self.k_w
         lean = intent.lean
-        # Tilt about ẑ × toward = (−h_y, h_x, 0) tips the top towards the cup.
+        # Tilt about ẑ × toward = (−h_y, h_x, 0) tips the top towards the target.
         rw = ((-h[1] * intent.tilt + lean[0]) * kw, (h[0] * intent.tilt + lean[1]) * kw,
               lean[2] * kw)
         dv = math.sqrt(tv[0] ** 2 + tv[1] ** 2 + tv[2] ** 2)
@@ -136,10 +123,10 @@ class ModalDevice:
         return (0.0, 0.0, 0.0, axes[0], axes[1], axes[2])
 
 
-def make_device(interface: str) -> AssistedDevice | ModalDevice:
-    """The device an operator drives for a controller's ``interface``."""
+def make_interface(interface: str) -> AssistedInterface | ModalInterface:
+    """The interface an operator drives for a controller's ``interface``."""
     if interface == "assisted":
-        return AssistedDevice()
+        return AssistedInterface()
     if interface == "modal":
-        return ModalDevice()
+        return ModalInterface()
     raise ValueError(f"unknown input interface {interface!r} (assisted, modal)")

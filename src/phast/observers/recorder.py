@@ -1,4 +1,4 @@
-"""Recording trials to MCAP, and reading them back (``phast replay``).
+"""Recording trials to MCAP: :class:`Recorder`, an observer (``phast run --record``).
 
 Every tick is recorded on JSON channels with JSON-schema schemas, which Foxglove opens
 directly (poses use Foxglove's ``foxglove.PoseInFrame`` schema, so its 3D panel shows them):
@@ -9,18 +9,21 @@ directly (poses use Foxglove's ``foxglove.PoseInFrame`` schema, so its 3D panel 
 ``/input/filtered``    the input stage's output ``u`` and whether it held
 ``/command/tree``      the end-effector pose the controller asked for
 ``/command``           the pose sent to the robot after the safety stage
-``/pose/ee``           the end effector's pose after the step
-``/pose/bottle``       the controlled object's pose after the step
-``/pose/cup``          the cup's pose (once, at the start)
+``/pose/NAME``         every object's pose at the start (``ee``, the scene's objects);
+                       the end effector's and the controlled object's after every step
 ``/tree/structure``    the nodes (name, kind, phase), once at the start
-``/tree/status``       the active phase and every node's status (DESIGN §3.2)
-``/liquid``            the liquid's state (poured, spilled, flow, head, tilt, landing)
+``/tree/status``       the active phase and every node's status (docs/design.md §3.2)
+the task's channel     the task's state each tick (pouring: ``/liquid``, the liquid's
+                       poured, spilled, flow, head, tilt, landing)
 ``/events``            phase changes, rejected input, watchdog holds, mode switches, end
 =====================  ==============================================================
 
+The metadata ``trial`` names the controller, operator, seed, rate, simulation, scene, the
+task and its channel (``task_channel``) and the task's settings; ``result`` holds the result.
 Log times are the trial's simulated time in nanoseconds. Chunks are flushed to the file at
 least every ``flush_s`` seconds of wall time (0.5 s by default), so a run that is killed —
-even with SIGKILL — leaves a file that :func:`read_recording` reads up to its last flush.
+even with SIGKILL — leaves a file that :func:`phast.formats.recording.read_recording` reads up
+to its last flush.
 """
 
 from __future__ import annotations
@@ -28,25 +31,24 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections import Counter
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
-from mcap.exceptions import InvalidMagic
-from mcap.records import Channel, Footer, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from phast.bt.status import Status
+from phast.formats.recording import (
+    EVENTS,
+    FILTERED_INPUT,
+    TREE_STATUS,
+    TREE_STRUCTURE,
+    RecordingError,
+)
+from phast.runtime.observer import Observer, RunningTrial
 
 if TYPE_CHECKING:
     from phast.geometry import Pose
-    from phast.runtime.trial import RunningTrial, TrialResult
-
-
-class RecordingError(ValueError):
-    """A file that is not an MCAP recording (or cannot be read at all)."""
+    from phast.runtime.result import TrialResult
 
 
 _NUM = {"type": "number"}
@@ -74,17 +76,14 @@ _SCHEMAS: dict[str, tuple[str, dict[str, Any]]] = {
             "type": "object", "properties": {
                 "t": _NUM, "u": {"type": "array", "items": {"type": ["number", "string"]}}}}}},
     }),
-    "/input/filtered": ("phast.FilteredInput", {
+    FILTERED_INPUT: ("phast.FilteredInput", {
         "type": "object",
         "properties": {"t": _NUM, "u": {"type": "array", "items": _NUM},
                        "ok": {"type": "boolean"}, "stale": {"type": "boolean"}},
     }),
     "/command/tree": ("foxglove.PoseInFrame", _POSE_IN_FRAME),
     "/command": ("foxglove.PoseInFrame", _POSE_IN_FRAME),
-    "/pose/ee": ("foxglove.PoseInFrame", _POSE_IN_FRAME),
-    "/pose/bottle": ("foxglove.PoseInFrame", _POSE_IN_FRAME),
-    "/pose/cup": ("foxglove.PoseInFrame", _POSE_IN_FRAME),
-    "/tree/structure": ("phast.TreeStructure", {
+    TREE_STRUCTURE: ("phast.TreeStructure", {
         "type": "object",
         "properties": {"tree": {"type": "string"}, "phases": {"type": "array",
                                                               "items": {"type": "string"}},
@@ -93,20 +92,13 @@ _SCHEMAS: dict[str, tuple[str, dict[str, Any]]] = {
                            "phase": {"type": "integer"}}}},
                        "statuses": {"type": "object"}},
     }),
-    "/tree/status": ("phast.TreeStatus", {
+    TREE_STATUS: ("phast.TreeStatus", {
         "type": "object",
         "properties": {"t": _NUM, "active": {"type": "integer"},
                        "phase": {"type": ["string", "null"]},
                        "statuses": {"type": "array", "items": {"type": "integer"}}},
     }),
-    "/liquid": ("phast.Liquid", {
-        "type": "object",
-        "properties": {"t": _NUM, "in_bottle_ml": _NUM, "poured_ml": _NUM, "spilled_ml": _NUM,
-                       "flow_ml_s": _NUM, "head_m": _NUM, "tilt_deg": _NUM,
-                       "into_cup": {"type": "boolean"},
-                       "landing": {"type": ["array", "null"], "items": _NUM}},
-    }),
-    "/events": ("phast.Event", {
+    EVENTS: ("phast.Event", {
         "type": "object",
         "properties": {"t": _NUM, "kind": {"type": "string"}, "data": {"type": "object"}},
     }),
@@ -136,8 +128,8 @@ def _pose_msg(pose: Pose, t: float, frame: str = "world") -> dict[str, Any]:
     }
 
 
-class Recorder:
-    """A :class:`~phast.runtime.trial.TrialObserver` writing the trial to an MCAP file."""
+class Recorder(Observer):
+    """An observer writing the trial to an MCAP file (see the module docstring)."""
 
     def __init__(self, path: str | Path, *, flush_s: float = 0.5,
                  chunk_size: int = 256 * 1024) -> None:
@@ -150,18 +142,23 @@ class Recorder:
                               compression=CompressionType.ZSTD)
         self._writer.start(profile="", library="phast")
         self._channels: dict[str, int] = {}
-        schema_ids: dict[str, int] = {}
+        self._schema_ids: dict[str, int] = {}
         for topic, (name, schema) in _SCHEMAS.items():
-            if name not in schema_ids:
-                schema_ids[name] = self._writer.register_schema(
-                    name=name, encoding="jsonschema", data=json.dumps(schema).encode())
-            self._channels[topic] = self._writer.register_channel(
-                topic=topic, message_encoding="json", schema_id=schema_ids[name])
+            self._channel(topic, name, schema)
+        self._ee_topic = self._controlled_topic = self._task_topic = ""
         self.flush_s = flush_s
         self._last_flush = time.monotonic()
         self._closed = False
         self.messages = 0
         self._writer.flush()
+
+    def _channel(self, topic: str, name: str, schema: dict[str, Any]) -> None:
+        if name not in self._schema_ids:
+            self._schema_ids[name] = self._writer.register_schema(
+                name=name, encoding="jsonschema", data=json.dumps(schema).encode())
+        if topic not in self._channels:
+            self._channels[topic] = self._writer.register_channel(
+                topic=topic, message_encoding="json", schema_id=self._schema_ids[name])
 
     def _write(self, topic: str, t: float, msg: dict[str, Any]) -> None:
         ns = round(t * 1e9)
@@ -178,22 +175,32 @@ class Recorder:
     # --- observer interface ---------------------------------------------------------------
     def on_start(self, trial: RunningTrial) -> None:
         cfg = trial.config
+        task = trial.task
+        world = trial.world
+        self._task_topic = task.CHANNEL
+        if task.CHANNEL:
+            self._channel(task.CHANNEL, f"phast.task.{task.NAME}", task.STATE_SCHEMA)
+        for name in world.names():
+            self._channel(f"/pose/{name}", "foxglove.PoseInFrame", _POSE_IN_FRAME)
+        self._ee_topic = f"/pose/{world.ee.name}"
+        self._controlled_topic = f"/pose/{world.controlled}"
+        self._controlled = world.get(world.controlled)
         self._writer.add_metadata("trial", {
             "controller": cfg.controller.name, "operator": cfg.operator_name,
             "seed": str(cfg.seed), "rate_hz": str(cfg.rate_hz), "sim": cfg.sim,
-            "scene": trial.scene.source, "target_ml": str(trial.scene.target_ml),
+            "scene": trial.scene.source, "task": task.NAME, "task_channel": task.CHANNEL,
+            **{k: str(v) for k, v in trial.scene.task_settings.items()},
         })
         policy = trial.policy
-        self._write("/tree/structure", 0.0, {
+        self._write(TREE_STRUCTURE, 0.0, {
             "tree": cfg.controller.name,
             "phases": list(policy.phase_names),
             "nodes": [{"name": n.name, "kind": n.kind, "phase": n.phase} for n in policy.nodes],
             "statuses": {str(int(s)): s.name for s in Status},
         })
-        self._write("/pose/cup", 0.0, _pose_msg(trial.world.pose_of("cup"), 0.0))
-        self._write("/pose/ee", 0.0, _pose_msg(trial.world.ee_pose, 0.0))
-        self._write("/pose/bottle", 0.0, _pose_msg(trial.world.controlled_pose(), 0.0))
-        self._write("/events", 0.0, {"t": 0.0, "kind": "start", "data": {}})
+        for name, obj in world.objects.items():
+            self._write(f"/pose/{name}", 0.0, _pose_msg(obj.pose, 0.0))
+        self._write(EVENTS, 0.0, {"t": 0.0, "kind": "start", "data": {}})
         self._writer.flush()
 
     def on_tick(self, trial: RunningTrial) -> None:
@@ -202,24 +209,26 @@ class Recorder:
         assert tick is not None and trial.command is not None
         self._write("/input", t, {"t": t, "samples": [
             {"t": _num(ts), "u": [_num(v) for v in values]} for ts, values in trial.samples]})
-        self._write("/input/filtered", t, {"t": t, "u": list(trial.u), "ok": trial.ok,
-                                            "stale": trial.inputs.stale})
+        self._write(FILTERED_INPUT, t, {"t": t, "u": list(trial.u), "ok": trial.ok,
+                                        "stale": trial.inputs.stale})
         self._write("/command/tree", t, _pose_msg(tick.command, t))
         self._write("/command", t, _pose_msg(trial.command, t))
-        self._write("/pose/ee", t, _pose_msg(trial.world.ee_pose, t))
-        self._write("/pose/bottle", t, _pose_msg(trial.world.controlled_pose(), t))
+        self._write(self._ee_topic, t, _pose_msg(trial.world.ee_pose, t))
+        if self._controlled_topic != self._ee_topic:
+            self._write(self._controlled_topic, t, _pose_msg(self._controlled.pose, t))
         active = tick.active
-        self._write("/tree/status", t, {
+        self._write(TREE_STATUS, t, {
             "t": t, "active": active,
             "phase": trial.policy.phase_names[active] if active >= 0 else None,
             "statuses": list(tick.statuses)})
-        liq = trial.liquid.snapshot()
-        liq["t"] = t
-        self._write("/liquid", t, liq)
+        if self._task_topic:
+            state = trial.task.state()
+            state["t"] = t
+            self._write(self._task_topic, t, state)
         self._maybe_flush()
 
     def on_event(self, trial: RunningTrial, kind: str, data: dict[str, Any]) -> None:
-        self._write("/events", trial.t, {"t": trial.t, "kind": kind, "data": data})
+        self._write(EVENTS, trial.t, {"t": trial.t, "kind": kind, "data": data})
 
     def on_end(self, trial: RunningTrial, result: TrialResult) -> None:
         summary = {k: (json.dumps(v) if not isinstance(v, str) else v)
@@ -234,105 +243,3 @@ class Recorder:
             self._writer.finish()
         finally:
             self._file.close()
-
-
-# --- reading --------------------------------------------------------------------------------
-
-
-@dataclass
-class Recording:
-    """A recording read back: decoded messages per topic, ``(log_time_s, message)`` each."""
-
-    path: str
-    topics: dict[str, list[tuple[float, Any]]] = field(default_factory=dict)
-    metadata: dict[str, dict[str, str]] = field(default_factory=dict)
-    truncated: bool = False
-
-    def messages(self, topic: str) -> list[tuple[float, Any]]:
-        return self.topics.get(topic, [])
-
-    @property
-    def end_s(self) -> float:
-        return max((m[-1][0] for m in self.topics.values() if m), default=0.0)
-
-
-def read_recording(path: str | Path) -> Recording:
-    """Read a recording, also one cut short (a killed run): everything up to the last
-    complete chunk is returned and ``truncated`` is set."""
-    name = str(path)
-    try:
-        f = open(path, "rb")  # noqa: SIM115
-    except FileNotFoundError:
-        raise RecordingError(f"{name}: no such file") from None
-    except OSError as exc:
-        raise RecordingError(f"{name}: cannot read: {exc}") from None
-    rec = Recording(name)
-    schemas: dict[int, Schema] = {}
-    channels: dict[int, Channel] = {}
-    footer_seen = False
-    with f:
-        reader = StreamReader(f, record_size_limit=1 << 30)
-        try:
-            for record in reader.records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    channels[record.id] = record
-                    rec.topics.setdefault(record.topic, [])
-                elif isinstance(record, Message):
-                    ch = channels.get(record.channel_id)
-                    if ch is None:
-                        continue
-                    data: Any = record.data
-                    if ch.message_encoding == "json":
-                        data = json.loads(record.data)
-                    rec.topics[ch.topic].append((record.log_time / 1e9, data))
-                elif isinstance(record, Metadata):
-                    rec.metadata[record.name] = dict(record.metadata)
-                elif isinstance(record, Footer):
-                    footer_seen = True
-        except InvalidMagic:
-            raise RecordingError(f"{name}: not an MCAP file") from None
-        except Exception:
-            pass
-    rec.truncated = not footer_seen
-    return rec
-
-
-def summarize(rec: Recording) -> dict[str, Any]:
-    """What a recording shows: duration, ticks, time per phase, liquid, events, end."""
-    status = rec.messages("/tree/status")
-    structure = rec.messages("/tree/structure")
-    phases: list[str] = structure[0][1].get("phases", []) if structure else []
-    per_phase: dict[str, float] = {p: 0.0 for p in phases}
-    per_phase["none"] = 0.0
-    prev = 0.0
-    for t, msg in status:
-        name = msg.get("phase") or "none"
-        per_phase[name] = per_phase.get(name, 0.0) + (t - prev)
-        prev = t
-    liquid = rec.messages("/liquid")
-    last_liquid = liquid[-1][1] if liquid else {}
-    events = rec.messages("/events")
-    kinds = Counter(e[1].get("kind", "?") for e in events)
-    end = next((e[1].get("data", {}) for e in reversed(events) if e[1].get("kind") == "end"), None)
-    rejected = sum(int(e[1].get("data", {}).get("count", 0)) for e in events
-                   if e[1].get("kind") == "input_rejected")
-    filtered = rec.messages("/input/filtered")
-    holds = sum(1 for _, m in filtered if not m.get("ok", True))
-    return {
-        "file": rec.path,
-        "truncated": rec.truncated,
-        "trial": rec.metadata.get("trial", {}),
-        "duration_s": round(status[-1][0], 6) if status else 0.0,
-        "ticks": len(status),
-        "phase_time_s": {k: round(v, 6) for k, v in per_phase.items()},
-        "poured_ml": round(float(last_liquid.get("poured_ml", 0.0)), 3),
-        "spilled_ml": round(float(last_liquid.get("spilled_ml", 0.0)), 3),
-        "in_bottle_ml": round(float(last_liquid.get("in_bottle_ml", 0.0)), 3),
-        "rejected_inputs": rejected,
-        "held_ticks": holds,
-        "events": dict(kinds),
-        "end": end,
-        "messages": {topic: len(msgs) for topic, msgs in rec.topics.items()},
-    }

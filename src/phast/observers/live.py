@@ -1,17 +1,18 @@
-"""Live view of a running tree: every phase and node with its status, condition values against
-their thresholds, the active SCAN, input, command and liquid.
+"""Live view of a running tree in the terminal: every phase and node with its status, condition
+values against their thresholds, the active SCAN, input, command and the task's live values.
 
 On a terminal the view redraws in place (rich ``Live``) at ``refresh_hz``; when stdout is not a
 terminal (CI, a pipe) it prints one plain line every ``plain_period_s`` instead. Rendering
 happens at the refresh rate only: :meth:`TreeMonitor.update` on the tick path just keeps
-references to the latest values.
+references to the latest values, and the extra values (``extra``, a function) are asked for
+only when a line is drawn.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from rich.console import Console, Group
@@ -22,7 +23,11 @@ from rich.text import Text
 from phast.bt.status import Status
 from phast.geometry import Pose, quat_to_rotvec
 from phast.palette.base import ThresholdCondition
+from phast.runtime.observer import Observer, RunningTrial
 from phast.tree import CompiledTree, Tick
+
+Extra = Callable[[], Sequence[tuple[str, str]]]
+"""What a live view shows besides the tree: (label, text) pairs, asked for when drawing."""
 
 _STYLE = {
     int(Status.SUCCESS): ("✓", "green"),
@@ -47,6 +52,7 @@ class TreeMonitor:
         refresh_hz: float = 10.0,
         plain_period_s: float = 1.0,
         title: str = "",
+        extra: Extra | None = None,
     ) -> None:
         self.compiled = compiled
         self.console = console or Console()
@@ -60,7 +66,7 @@ class TreeMonitor:
         self._tick: Tick | None = None
         self._u: Sequence[float] = (0.0, 0.0, 0.0)
         self._time_s = 0.0
-        self._extra: Mapping[str, Any] = {}
+        self._extra = extra
         self._nodes = self._node_table()
         self.lines_printed = 0
 
@@ -92,15 +98,12 @@ class TreeMonitor:
         elif self._tick is not None:
             self._print_plain()
 
-    def update(self, time_s: float, tick: Tick, u: Sequence[float],
-               extra: Mapping[str, Any] | None = None) -> None:
+    def update(self, time_s: float, tick: Tick, u: Sequence[float]) -> None:
         """Record the latest tick; redraw or print when it is time (wall clock for the live
         view, simulated time for plain lines)."""
         self._tick = tick
         self._u = u
         self._time_s = time_s
-        if extra is not None:
-            self._extra = extra
         if self._live is not None:
             now = time.monotonic()
             if now - self._last_draw >= self.refresh_s:
@@ -154,13 +157,8 @@ class TreeMonitor:
             cmd: Pose = self._tick.command
             parts.append(f"command xyz {_vec(cmd.position, '.3f')} m, rot "
                          f"{_vec(quat_to_rotvec(cmd.quat), '+.2f')} rad")
-        for key in ("poured_ml", "spilled_ml", "in_bottle_ml"):
-            if key in self._extra:
-                parts.append(f"{key.replace('_ml', '').replace('_', ' ')} "
-                             f"{float(self._extra[key]):.0f} ml")
-        for key, value in self._extra.items():
-            if not key.endswith("_ml"):
-                parts.append(f"{key} {value}")
+        if self._extra is not None:
+            parts.extend(f"{label} {text}" for label, text in self._extra())
         return " | ".join(parts)
 
     def plain_line(self) -> str:
@@ -178,8 +176,9 @@ class TreeMonitor:
         self.lines_printed += 1
 
 
-class LiveObserver:
-    """A trial observer that shows the tree in a :class:`TreeMonitor` while the trial runs."""
+class LiveObserver(Observer):
+    """Shows the tree of a trial in a :class:`TreeMonitor` while it runs, with the task's live
+    series (:attr:`~phast.tasks.base.Series.live`)."""
 
     def __init__(self, console: Console | None = None, *, refresh_hz: float = 10.0,
                  plain_period_s: float = 1.0) -> None:
@@ -188,25 +187,30 @@ class LiveObserver:
         self.plain_period_s = plain_period_s
         self.monitor: TreeMonitor | None = None
 
-    def on_start(self, trial: Any) -> None:
+    def on_start(self, trial: RunningTrial) -> None:
         policy = trial.policy
         if not isinstance(policy, CompiledTree):
             return
+        task = trial.task
+        live = [(i, s) for i, s in enumerate(task.SERIES) if s.live]
+
+        def extra() -> list[tuple[str, str]]:
+            values = task.sample()
+            return [(s.label, f"{values[i]:{s.fmt}} {s.unit}") for i, s in live]
+
         self.monitor = TreeMonitor(policy, console=self.console, refresh_hz=self.refresh_hz,
                                    plain_period_s=self.plain_period_s,
-                                   title=trial.config.controller.name)
+                                   title=trial.config.controller.name, extra=extra)
         self.monitor.__enter__()
 
-    def on_tick(self, trial: Any) -> None:
+    def on_tick(self, trial: RunningTrial) -> None:
         if self.monitor is not None and trial.tick is not None:
-            liquid = trial.liquid
-            self.monitor.update(trial.t, trial.tick, trial.u,
-                                {"poured_ml": liquid.poured_ml, "spilled_ml": liquid.spilled_ml})
+            self.monitor.update(trial.t, trial.tick, trial.u)
 
-    def on_event(self, trial: Any, kind: str, data: Mapping[str, Any]) -> None:
-        return None
+    def on_end(self, trial: RunningTrial, result: Any) -> None:
+        self.close()
 
-    def on_end(self, trial: Any, result: Any) -> None:
+    def close(self) -> None:
         if self.monitor is not None:
             self.monitor.__exit__(None, None, None)
             self.monitor = None

@@ -1,15 +1,20 @@
-"""Scenes: the table, the cup, the bottle in the gripper, the task's limits (TOML files).
+"""Scene files (TOML): the table, the cup, the bottle in the gripper, the task's limits.
 
-Besides the objects, a scene carries what a closed-loop trial needs (all optional in a file,
-with the defaults below): the kinematic arm's limits ``[robot]``, the safety bounds on every
-command ``[safety]`` (speeds and the workspace box), the input stage's deadband and watchdog
-``[input]``, and the liquid's discharge coefficient ``[liquid]``.
+A scene file describes a :class:`~phast.scene.model.Scene` (docs/design.md §7). Top level:
+``name``, ``task`` (default ``"pour"``), ``time_limit_s``, and the pouring task's
+``target_ml`` and ``max_spill_fraction``. Tables: ``[table]`` (the support surface),
+``[cup]`` (an open cylinder standing on the table), ``[bottle]`` (the grasped cylinder with a
+neck, holding ``fill_ml``), ``[grasp]`` (the bottle's pose in the end-effector frame), and —
+all optional, with the defaults of :mod:`phast.scene.model` — the kinematic arm's limits
+``[robot]``, the safety bounds on every command ``[safety]`` (speeds and the workspace box),
+the input stage's deadband and watchdog ``[input]``, and the liquid's discharge coefficient
+``[liquid]``.
 
 The default scene ships with the package (``phast/data/default_scene.toml``). A scene file is
 validated completely: unknown keys, wrong types and out-of-range values are reported together,
 each naming the file and the key.
 
-Object frames (DESIGN §7): the **cup**'s origin is the centre of its opening (rim plane), so
+Object frames: the **cup**'s origin is the centre of its opening (rim plane), so
 ``Distance(bottle, cup)`` measures to where the liquid must go; its body z axis is up. The
 **bottle**'s origin is its centre; keypoints ``base`` (bottom centre) and ``neck`` (top
 centre, the opening) lie on its body z axis.
@@ -19,141 +24,32 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from phast.geometry import IDENTITY_QUAT, Pose, Vec3, pose_compose, pose_inverse, quat_mul
+from phast.geometry import IDENTITY_QUAT, Pose, pose_compose, pose_inverse, quat_mul
 from phast.geometry import quat_from_axis_angle as _qaa
-from phast.world import World, WorldObject
+from phast.scene.model import (
+    Cylinder,
+    InputSettings,
+    RobotLimits,
+    SafetyLimits,
+    Scene,
+    SceneObject,
+    Table,
+)
 
 
 class SceneError(ValueError):
     """A scene file that cannot be used; the message lists every problem, with file and key."""
 
 
-@dataclass(frozen=True)
-class Table:
-    center_m: tuple[float, float]
-    size_m: tuple[float, float]
-    top_z_m: float
-
-
-@dataclass(frozen=True)
-class Cup:
-    position_m: tuple[float, float]
-    radius_m: float
-    height_m: float
-
-
-@dataclass(frozen=True)
-class Bottle:
-    position_m: Vec3
-    radius_m: float
-    height_m: float
-    neck_radius_m: float
-    fill_ml: float
-
-    @property
-    def capacity_ml(self) -> float:
-        return math.pi * self.radius_m**2 * self.height_m * 1e6
-
-
-@dataclass(frozen=True)
-class RobotLimits:
-    """How fast the (kinematic) arm's end effector can move: the robot is not a teleporter."""
-
-    max_speed_m_s: float = 0.5
-    max_accel_m_s2: float = 2.0
-    max_rate_deg_s: float = 180.0
-    max_ang_accel_deg_s2: float = 720.0
-
-
-@dataclass(frozen=True)
-class SafetyLimits:
-    """Bounds the safety stage puts on every command, whatever the tree produced.
-
-    Speeds bound the step between the current end-effector pose and the command (per tick:
-    ``max_speed_m_s · dt`` and ``max_rate_deg_s · dt``); the end-effector position stays in
-    the axis-aligned box ``[workspace_min_m, workspace_max_m]`` (world frame).
-    """
-
-    max_speed_m_s: float = 0.25
-    max_rate_deg_s: float = 90.0
-    workspace_min_m: Vec3 = (-0.2, -0.8, 0.12)
-    workspace_max_m: Vec3 = (1.0, 0.8, 0.9)
-
-
-@dataclass(frozen=True)
-class InputSettings:
-    """The input stage: radial deadband (fraction of full deflection) and the watchdog."""
-
-    deadband: float = 0.05
-    timeout_s: float = 0.25
-
-
-@dataclass(frozen=True)
-class LiquidSettings:
-    """Liquid model parameters (see :mod:`phast.sim.liquid`)."""
-
-    discharge_coefficient: float = 0.6
-
-
-@dataclass(frozen=True)
-class Scene:
-    name: str
-    time_limit_s: float
-    target_ml: float
-    table: Table
-    cup: Cup
-    bottle: Bottle
-    grasp_offset: Pose
-    source: str = ""
-    max_spill_fraction: float = 0.05
-    robot: RobotLimits = RobotLimits()
-    safety: SafetyLimits = SafetyLimits()
-    input: InputSettings = InputSettings()
-    liquid: LiquidSettings = LiquidSettings()
-
-    def ee_start(self) -> Pose:
-        """End-effector pose at the start (holding the bottle at :meth:`bottle_start`)."""
-        return pose_compose(self.bottle_start(), pose_inverse(self.grasp_offset))
-
-    def start_distance_m(self) -> float:
-        """Distance from the bottle's origin to the cup's at the start."""
-        b = self.bottle.position_m
-        c = self.cup_origin()
-        return math.dist(b, c)
-
-    def cup_origin(self) -> Vec3:
-        return (self.cup.position_m[0], self.cup.position_m[1],
-                self.table.top_z_m + self.cup.height_m)
-
-    def bottle_start(self) -> Pose:
-        return Pose(self.bottle.position_m, IDENTITY_QUAT)
-
-    def build_world(self) -> World:
-        """A fresh :class:`World` at the scene's start state, the bottle grasped."""
-        half = 0.5 * self.bottle.height_m
-        bottle = WorldObject(
-            "bottle", self.bottle_start(),
-            keypoints={"base": (0.0, 0.0, -half), "neck": (0.0, 0.0, half), "centre": (0.0, 0.0, 0.0)},
-            radius_m=self.bottle.radius_m, height_m=self.bottle.height_m,
-        )
-        cup = WorldObject(
-            "cup", Pose(self.cup_origin(), IDENTITY_QUAT),
-            keypoints={"rim": (0.0, 0.0, 0.0), "bottom": (0.0, 0.0, -self.cup.height_m)},
-            radius_m=self.cup.radius_m, height_m=self.cup.height_m,
-        )
-        return World([bottle, cup], ee_pose=self.ee_start(), grasped="bottle",
-                     grasp_offset=self.grasp_offset)
-
-
 # --- loading -------------------------------------------------------------------------------
 
 _SCHEMA: dict[str, dict[str, tuple[str, float | None, float | None]]] = {
-    "": {"name": ("str", None, None), "time_limit_s": ("num", 1.0, 3600.0),
+    "": {"name": ("str", None, None), "task": ("str", None, None),
+         "time_limit_s": ("num", 1.0, 3600.0),
          "target_ml": ("num", 1.0, 10000.0), "max_spill_fraction": ("num", 0.0, 1.0)},
     "table": {"center_m": ("vec2", -5.0, 5.0), "size_m": ("vec2", 0.05, 10.0),
               "top_z_m": ("num", -2.0, 2.0)},
@@ -172,7 +68,7 @@ _SCHEMA: dict[str, dict[str, tuple[str, float | None, float | None]]] = {
     "liquid": {"discharge_coefficient": ("num", 0.05, 1.0)},
 }
 _OPTIONAL_SECTIONS = {"grasp", "robot", "safety", "input", "liquid"}
-_OPTIONAL = {("grasp", "offset_m"), ("grasp", "rpy_deg"), ("", "name"),
+_OPTIONAL = {("grasp", "offset_m"), ("grasp", "rpy_deg"), ("", "name"), ("", "task"),
              ("", "max_spill_fraction")} | {
     (sec, key) for sec in _OPTIONAL_SECTIONS - {"grasp"} for key in _SCHEMA[sec]}
 
@@ -216,6 +112,7 @@ def load_scene(path: str | Path | None = None) -> Scene:
 
 
 def scene_from_dict(data: dict[str, Any], source: str = "<scene>") -> Scene:
+    """A validated :class:`Scene` from the tables of a scene file (``source`` names it)."""
     problems: list[str] = []
     for key in data:
         if key not in _SCHEMA and not isinstance(data[key], dict) and key not in _SCHEMA[""]:
@@ -251,19 +148,19 @@ def scene_from_dict(data: dict[str, Any], source: str = "<scene>") -> Scene:
     c = data["cup"]
     t = data["table"]
     g = data.get("grasp", {})
-    bottle = Bottle(tuple(map(float, b["position_m"])), float(b["radius_m"]),  # type: ignore[arg-type]
-                    float(b["height_m"]), float(b["neck_radius_m"]), float(b["fill_ml"]))
-    if bottle.neck_radius_m > bottle.radius_m:
+    radius, height, neck = float(b["radius_m"]), float(b["height_m"]), float(b["neck_radius_m"])
+    fill = float(b["fill_ml"])
+    shape = Cylinder(radius, height, -0.5 * height, neck)
+    if neck > radius:
         problems.append("[bottle] neck_radius_m is larger than radius_m")
-    if bottle.fill_ml > bottle.capacity_ml:
-        problems.append(f"[bottle] fill_ml {bottle.fill_ml:g} is more than the bottle holds "
-                        f"({bottle.capacity_ml:.0f} ml)")
+    if fill > shape.capacity_ml:
+        problems.append(f"[bottle] fill_ml {fill:g} is more than the bottle holds "
+                        f"({shape.capacity_ml:.0f} ml)")
     if problems:
         raise SceneError(f"{source}: " + "; ".join(problems))
     robot = _section(RobotLimits, data.get("robot", {}))
     safety = _section(SafetyLimits, data.get("safety", {}))
     inputs = _section(InputSettings, data.get("input", {}))
-    liquid = _section(LiquidSettings, data.get("liquid", {}))
     lo, hi = safety.workspace_min_m, safety.workspace_max_m
     if any(a >= b for a, b in zip(lo, hi, strict=True)):
         problems.append("[safety] workspace_min_m must be below workspace_max_m on every axis")
@@ -271,7 +168,8 @@ def scene_from_dict(data: dict[str, Any], source: str = "<scene>") -> Scene:
     q = quat_mul(_qaa((0.0, 0.0, 1.0), rpy[2]),
                  quat_mul(_qaa((0.0, 1.0, 0.0), rpy[1]), _qaa((1.0, 0.0, 0.0), rpy[0])))
     offset = Pose(tuple(map(float, g.get("offset_m", [0.0, 0.0, 0.0]))), q)  # type: ignore[arg-type]
-    ee = pose_compose(Pose(bottle.position_m, IDENTITY_QUAT), pose_inverse(offset)).position
+    bottle_pose = Pose(tuple(map(float, b["position_m"])), IDENTITY_QUAT)  # type: ignore[arg-type]
+    ee = pose_compose(bottle_pose, pose_inverse(offset)).position
     if not problems and not all(a <= v <= b for a, v, b in zip(lo, ee, hi, strict=True)):
         problems.append(
             f"the end effector starts at ({ee[0]:.3f}, {ee[1]:.3f}, {ee[2]:.3f}) m, outside the "
@@ -279,21 +177,39 @@ def scene_from_dict(data: dict[str, Any], source: str = "<scene>") -> Scene:
         )
     if problems:
         raise SceneError(f"{source}: " + "; ".join(problems))
+    table = Table(tuple(map(float, t["center_m"])), tuple(map(float, t["size_m"])),  # type: ignore[arg-type]
+                  float(t["top_z_m"]))
+    half = 0.5 * height
+    bottle = SceneObject(
+        "bottle", bottle_pose, shape,
+        keypoints={"base": (0.0, 0.0, -half), "neck": (0.0, 0.0, half), "centre": (0.0, 0.0, 0.0)},
+        fill_ml=fill,
+    )
+    cup_r, cup_h = float(c["radius_m"]), float(c["height_m"])
+    cx, cy = (float(v) for v in c["position_m"])
+    cup = SceneObject(
+        "cup", Pose((cx, cy, table.top_z_m + cup_h), IDENTITY_QUAT),
+        Cylinder(cup_r, cup_h, -cup_h, cup_r),
+        keypoints={"rim": (0.0, 0.0, 0.0), "bottom": (0.0, 0.0, -cup_h)},
+    )
+    liquid = data.get("liquid", {})
     return Scene(
         name=str(data.get("name", Path(source).stem)),
         time_limit_s=float(data["time_limit_s"]),
-        target_ml=float(data["target_ml"]),
-        table=Table(tuple(map(float, t["center_m"])), tuple(map(float, t["size_m"])),  # type: ignore[arg-type]
-                    float(t["top_z_m"])),
-        cup=Cup(tuple(map(float, c["position_m"])), float(c["radius_m"]), float(c["height_m"])),  # type: ignore[arg-type]
-        bottle=bottle,
+        table=table,
+        objects=(bottle, cup),
+        grasped="bottle",
         grasp_offset=offset,
+        task=str(data.get("task", "pour")),
+        task_settings={
+            "target_ml": float(data["target_ml"]),
+            "max_spill_fraction": float(data.get("max_spill_fraction", 0.05)),
+            "discharge_coefficient": float(liquid.get("discharge_coefficient", 0.6)),
+        },
         source=source,
-        max_spill_fraction=float(data.get("max_spill_fraction", 0.05)),
         robot=robot,
         safety=safety,
         input=inputs,
-        liquid=liquid,
     )
 
 

@@ -1,0 +1,39 @@
+"""The ``phast`` command (docs/design.md §6). Thin: it parses arguments, calls the library and
+formats the result; a module per command group:
+
+* :mod:`phast.cli.trees` — ``check``, ``show``, ``palette``;
+* :mod:`phast.cli.trial` — ``run``, ``replay``;
+* :mod:`phast.cli.study` — ``eval``;
+* :mod:`phast.cli.demo` — ``demo``.
+
+Errors and exit codes are those of :mod:`phast.cli.common`.
+"""
+
+from __future__ import annotations
+
+import typer
+
+from phast.cli import demo, study, trees, trial
+from phast.cli.common import PhastGroup
+
+app = typer.Typer(
+    name="phast",
+    cls=PhastGroup,
+    add_completion=False,
+    no_args_is_help=True,
+    help="PHAST: assistive teleoperation with phase-switching behavior trees.",
+    pretty_exceptions_enable=False,
+    rich_markup_mode="markdown",
+)
+app.command()(trees.check)
+app.command()(trees.show)
+app.command()(trees.palette)
+app.command()(trial.run)
+app.command()(trial.replay)
+app.command("eval", cls=study.COMMAND)(study.eval_)
+app.command()(demo.demo)
+
+
+def main() -> None:
+    """Console entry point."""
+    app(prog_name="phast")

@@ -1,0 +1,120 @@
+"""What every ``phast`` command shares: consoles, exit codes, the style of errors.
+
+Exit codes (docs/design.md §6): 0 success (warnings allowed), 1 invalid input (a tree, scene
+or file that breaks a rule), 2 usage error (a missing file, a bad option), 130 interrupted.
+Every error is one line ``phast COMMAND: error: MESSAGE`` on standard error — the command
+line's own parse errors too, followed by where to find help — and never a traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+from importlib import import_module
+from typing import Any, NoReturn
+
+import typer
+import typer.core
+from rich.console import Console
+from typer.core import TyperCommand, TyperGroup
+
+# The click typer runs on: typer's own copy in recent versions, the click package before.
+_CLICK = (getattr(typer.core, "_click", None) or getattr(typer.core, "click")).__name__  # noqa: B009
+_errors: Any = import_module(f"{_CLICK}.exceptions")
+_get_context: Any = import_module(f"{_CLICK}.globals").get_current_context
+ClickException: Any = _errors.ClickException
+UsageError: Any = _errors.UsageError
+_NO_ARGS_IS_HELP: type[Exception] | tuple[()] = getattr(_errors, "NoArgsIsHelpError", ())
+
+EXIT_OK, EXIT_INVALID, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+def out_console() -> Console:
+    console = Console(soft_wrap=True, highlight=False)
+    if not console.is_terminal:
+        console.width = 200
+    return console
+
+
+def err_console() -> Console:
+    return Console(stderr=True, soft_wrap=True, highlight=False)
+
+
+def _command_path() -> str:
+    ctx = _get_context(silent=True)
+    return ctx.command_path if ctx is not None else "phast"
+
+
+def usage(message: str) -> Exception:
+    """A usage error (exit 2) of the running command, to raise."""
+    return UsageError(message, ctx=_get_context(silent=True))
+
+
+def fail(message: str, code: int = EXIT_INVALID) -> NoReturn:
+    """Say what is wrong with the input and exit with ``code`` (1: invalid input)."""
+    print(f"{_command_path()}: error: {message}", file=sys.stderr)
+    raise typer.Exit(code)
+
+
+class PhastGroup(TyperGroup):
+    """The ``phast`` command group: errors in one style, exit codes as documented."""
+
+    def main(self, args: Sequence[str] | None = None, prog_name: str | None = None,
+             complete_var: str | None = None, standalone_mode: bool = True,
+             windows_expand_args: bool = True, **extra: Any) -> Any:
+        try:
+            rv = super().main(args=args, prog_name=prog_name or "phast",
+                              complete_var=complete_var, standalone_mode=False,
+                              windows_expand_args=windows_expand_args, **extra)
+            code = rv if isinstance(rv, int) else EXIT_OK
+        except _NO_ARGS_IS_HELP as exc:
+            exc.show()  # type: ignore[attr-defined]
+            code = exc.exit_code  # type: ignore[attr-defined]
+        except ClickException as exc:
+            err: Any = exc
+            ctx = err.ctx if isinstance(exc, UsageError) else None
+            path = ctx.command_path if ctx is not None else "phast"
+            print(f"{path}: error: {err.format_message()}", file=sys.stderr)
+            if ctx is not None:
+                print(f"Try '{path} --help' for help.", file=sys.stderr)
+            code = err.exit_code
+        except typer.Abort:
+            print("phast: interrupted", file=sys.stderr)
+            code = EXIT_INTERRUPTED
+        if standalone_mode:
+            sys.exit(code)
+        return code
+
+
+def variadic(*names: str) -> type[TyperCommand]:
+    """A command class whose options ``names`` take one or more values after one flag, as in
+    ``--trees a.xml b.xml`` (also ``--trees a.xml --trees b.xml``)."""
+
+    class Variadic(TyperCommand):
+        def parse_args(self, ctx: Any, args: list[str]) -> list[str]:
+            return super().parse_args(ctx, _expand(args, names, ctx))
+
+    return Variadic
+
+
+def _expand(args: list[str], names: Sequence[str], ctx: Any) -> list[str]:
+    out: list[str] = []
+    i = 0
+    while i < len(args):
+        arg = args[i]
+        i += 1
+        if arg == "--":
+            out.extend(args[i - 1:])
+            break
+        if arg not in names:
+            out.append(arg)
+            continue
+        values = []
+        while i < len(args) and not args[i].startswith("-"):
+            values.append(args[i])
+            i += 1
+        if not values:
+            raise UsageError(f"Option '{arg}' requires at least one value.", ctx=ctx)
+        for v in values:
+            out.extend((arg, v))
+    return out

@@ -1,0 +1,191 @@
+"""``phast run`` and ``phast replay``: one closed-loop trial, and a recorded one summarised.
+
+The help texts list what the registries hold: the baselines
+(:data:`phast.baselines.BASELINES`), the simulations (:data:`phast.robots.ROBOTS`), the
+operator presets and input kinds (:data:`phast.inputs.PRESETS`, :data:`phast.inputs.SOURCES`).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from phast.baselines.registry import BASELINES, load_controller
+from phast.cli.common import fail, out_console, usage
+from phast.controller import ControllerError, TreeController
+from phast.inputs.base import SourceError
+from phast.inputs.registry import PRESETS, SOURCES, make_source
+from phast.robots.registry import ROBOTS, RobotUnavailable
+from phast.runtime.observer import Observer
+from phast.runtime.trial import TrialConfig, TrialError, check_duration_s, check_rate_hz, run_trial
+from phast.scene import SceneError, load_scene
+from phast.tasks.base import TaskError
+from phast.tasks.registry import TASKS
+
+
+def _usage_checks(tree: str, scene: str | None, sim: str, operator: str, rate: float,
+                  duration: float | None, input_spec: str | None) -> None:
+    if not Path(tree).is_file() and tree not in BASELINES:
+        raise usage(f"{tree}: no such tree file (or baseline: {BASELINES.listing()})")
+    if scene is not None and not Path(scene).is_file():
+        raise usage(f"{scene}: no such scene file")
+    if sim not in ROBOTS:
+        raise usage(f"--sim {sim}: unknown simulation (choose from {ROBOTS.listing()})")
+    if input_spec is None and operator not in PRESETS:
+        raise usage(f"--operator {operator}: unknown preset (choose from {PRESETS.listing()})")
+    problem = check_rate_hz(rate)
+    if problem:
+        raise usage(f"--rate {rate:g}: {problem}")
+    problem = check_duration_s(duration)
+    if problem:
+        raise usage(f"--duration {duration:g}: {problem}")
+    if input_spec is not None:
+        kind, sep, _ = input_spec.partition(":")
+        if not sep or kind not in SOURCES:
+            raise usage(f"--input {input_spec}: expected KIND:ARGUMENT, e.g. replay:FILE.csv "
+                        f"(kinds: {SOURCES.listing()})")
+
+
+def run(
+    tree: Annotated[str, typer.Argument(
+        help=f"tree file (BT.CPP v4 XML), or a baseline: {BASELINES.listing()}")],
+    scene: Annotated[str | None, typer.Option(help="scene file (TOML); default: the packaged "
+                                              "scene")] = None,
+    sim: Annotated[str, typer.Option(help=f"simulation: {ROBOTS.listing()}")] = "kinematic",
+    operator: Annotated[str, typer.Option(
+        help=f"simulated operator preset: {PRESETS.listing()}")] = "ideal",
+    seed: Annotated[int, typer.Option(help="seed of the operator's noise")] = 0,
+    rate: Annotated[float, typer.Option(help="tick rate, Hz")] = 100.0,
+    duration: Annotated[float | None, typer.Option(help="trial duration, s (default: the "
+                                                   "scene's time limit)")] = None,
+    input_spec: Annotated[str | None, typer.Option(
+        "--input", help=f"KIND:ARGUMENT, recorded input instead of an operator "
+        f"(kinds: {SOURCES.listing()}; replay:FILE.csv)")] = None,
+    record: Annotated[str | None, typer.Option(help="record the trial to this MCAP file")] = None,
+    realtime: Annotated[bool, typer.Option(help="pace the loop in real time (default: as fast "
+                                           "as possible)")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="print the metrics as JSON")] = False,
+    report: Annotated[str | None, typer.Option(help="write a report (metrics, figures, frames "
+                                               "with --sim mujoco) into this directory")] = None,
+) -> None:
+    """Run one closed-loop trial: a tree (or baseline) with a simulated operator."""
+    from phast.inputs.replay import ReplayError
+    from phast.observers.recorder import Recorder, RecordingError
+
+    _usage_checks(tree, scene, sim, operator, rate, duration, input_spec)
+    try:
+        controller = load_controller(tree)
+    except ControllerError as exc:
+        fail(str(exc))
+    try:
+        the_scene = load_scene(scene)
+    except SceneError as exc:
+        fail(str(exc))
+    try:
+        source = make_source(input_spec if input_spec is not None else operator)
+    except SourceError as exc:
+        raise usage(f"--input {input_spec}: {exc}") from None
+    except ReplayError as exc:
+        fail(str(exc))
+    if record is not None and not Path(record).resolve().parent.is_dir():
+        raise usage(f"--record {record}: the directory does not exist")
+    config = TrialConfig(controller, the_scene, source, seed=seed, rate_hz=rate,
+                         duration_s=duration, sim=sim, realtime=realtime)
+    observers: list[Observer] = []
+    trace = frames = None
+    if report is not None:
+        from phast.observers.frames import FrameObserver
+        from phast.observers.trace import TraceObserver
+
+        trace, frames = TraceObserver(), FrameObserver()
+        observers = [trace, frames]
+    if record is not None:
+        try:
+            observers.append(Recorder(record))
+        except RecordingError as exc:
+            raise usage(str(exc)) from None
+    try:
+        result = run_trial(config, observers=observers)
+    except (RobotUnavailable, TrialError) as exc:
+        raise usage(str(exc)) from None
+    except TaskError as exc:
+        fail(str(exc))
+    page = None
+    if report is not None and trace is not None and frames is not None:
+        from phast.report.page import write_trial_report
+
+        notes = [f"No rendered frames: {frames.error}"] if frames.error else []
+        tree_obj = controller.tree if isinstance(controller, TreeController) else None
+        try:
+            page = write_trial_report(report, result, trace.trace, the_scene, frames.frames,
+                                      tree=tree_obj, tree_source=tree, notes=notes)
+        except OSError as exc:
+            raise usage(f"--report {report}: {exc.strerror or exc}") from None
+    if as_json:
+        data = result.to_json()
+        if record is not None:
+            data["record"] = record
+        print(json.dumps(data, indent=2))
+        return
+    out = out_console()
+    if page is not None:
+        out.print(f"report: {page}", markup=False)
+    task = TASKS.get(result.task)
+    verdict = "success" if result.success else "failure"
+    out.print(f"{result.controller} with {result.operator} (seed {result.seed}, {result.sim} at "
+              f"{result.rate_hz:g} Hz): {verdict} — {result.reason} after {result.time_s:.2f} s",
+              markup=False)
+    described = task.describe(result.metrics)
+    out.print(f"  {described + '; ' if described else ''}path {result.path_m:.2f} m",
+              markup=False)
+    phases = ", ".join(f"{k} {v:.2f} s" for k, v in result.phase_time_s.items() if v > 0)
+    out.print(f"  phases: {phases}", markup=False)
+    out.print(f"  input: {result.rejected_inputs} rejected, {result.held_ticks} ticks held, "
+              f"{result.mode_switches} mode switches; safety limited {result.limited_commands} "
+              f"commands; tick {result.tick_us['median']:.0f} µs median, "
+              f"{result.tick_us['p99']:.0f} µs p99", markup=False)
+    if result.realtime:
+        out.print(f"  real time: {result.missed_deadlines} missed deadlines, lateness "
+                  f"{result.lateness_us['median']:.0f} µs median", markup=False)
+    if record is not None:
+        out.print(f"  recorded to {record}", markup=False)
+
+
+def replay(
+    recording: Annotated[str, typer.Argument(help="an MCAP recording of phast run --record")],
+    as_json: Annotated[bool, typer.Option("--json", help="print the summary as JSON")] = False,
+) -> None:
+    """Summarise a recorded trial: duration, phases, the task, input problems, how it ended."""
+    from phast.formats.recording import RecordingError, read_recording, summarize_recording
+
+    if not Path(recording).is_file():
+        raise usage(f"{recording}: no such file")
+    try:
+        summary = summarize_recording(read_recording(recording))
+    except RecordingError as exc:
+        fail(str(exc))
+    if as_json:
+        print(json.dumps(summary, indent=2))
+        return
+    out = out_console()
+    trial = summary["trial"]
+    what = (f"{trial.get('controller', '?')} with {trial.get('operator', '?')} "
+            f"(seed {trial.get('seed', '?')})") if trial else "a trial"
+    cut = " — the file ends early (the run was cut short)" if summary["truncated"] else ""
+    out.print(f"{recording}: {what}, {summary['duration_s']:.2f} s, {summary['ticks']} ticks{cut}",
+              markup=False)
+    end: Any = summary["end"]
+    if end:
+        out.print(f"  ended: {end.get('reason')} ({'success' if end.get('success') else 'failure'})",
+                  markup=False)
+    phases = ", ".join(f"{k} {v:.2f} s" for k, v in summary["phase_time_s"].items() if v > 0)
+    out.print(f"  phases: {phases}", markup=False)
+    if summary["task"] in TASKS:
+        described = TASKS.get(summary["task"]).describe(summary)
+        if described:
+            out.print(f"  {described}", markup=False)
+    out.print(f"  input: {summary['rejected_inputs']} rejected samples, {summary['held_ticks']} "
+              f"ticks held; events: {summary['events']}", markup=False)

@@ -1,0 +1,73 @@
+"""Controllers: what the runtime ticks once per period to turn input into a pose command.
+
+A :class:`Controller` is a picklable description — a PHAST tree (:class:`TreeController`) or a
+baseline (:mod:`phast.baselines`) — that :meth:`~Controller.bind` compiles against a trial's
+:class:`~phast.world.World`. The bound object (a :class:`Policy`) has the interface of
+:class:`~phast.tree.CompiledTree`: ``tick(u, dt) -> Tick``, ``phase_names`` and ``nodes``.
+
+``interface`` names the input interface the operator drives for this controller
+(docs/design.md §8):
+
+``"assisted"``
+    a 3-axis device; the controller reshapes the input (PHAST trees, shared-control
+    baselines). Pushing towards the target moves and pours, pulling back undoes it
+    (docs/design.md §5).
+``"modal"``
+    a 3-axis device with a mode button that switches between translation and rotation
+    (:class:`phast.inputs.interfaces.ModalInterface`), producing 6 components: direct
+    teleoperation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal, Protocol
+
+from phast.tree import NodeInfo, PhastTree, Tick
+from phast.world import World
+
+Interface = Literal["assisted", "modal"]
+
+
+class ControllerError(ValueError):
+    """A controller that cannot be loaded: a missing or invalid tree file, an unknown name."""
+
+
+class Policy(Protocol):
+    """A controller bound to a world; :class:`~phast.tree.CompiledTree` is one.
+
+    ``tree`` is the PHAST tree it runs, if it is one (monitors and reports show its nodes and
+    thresholds); ``None`` for other controllers.
+    """
+
+    phase_names: list[str]
+    nodes: list[NodeInfo]
+    tree: PhastTree | None
+
+    def tick(self, u: Sequence[float], dt: float) -> Tick: ...
+
+
+class Controller(Protocol):
+    """A named, picklable controller description (see the module docstring)."""
+
+    name: str
+    interface: Interface
+
+    def bind(self, world: World) -> Policy: ...
+
+
+@dataclass
+class TreeController:
+    """A PHAST tree as a controller (``name`` defaults to the tree's name)."""
+
+    tree: PhastTree
+    name: str = ""
+    interface: Interface = "assisted"
+
+    def __post_init__(self) -> None:
+        if not self.name:
+            self.name = self.tree.name
+
+    def bind(self, world: World) -> Policy:
+        return self.tree.compile(world)

@@ -1,0 +1,57 @@
+"""What a sweep is asked (:class:`EvalOptions`) and what it produced (:class:`EvalOutcome`)."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from phast.eval.trials import TrialFn, run_spec
+from phast.observers.trace import Trace
+from phast.scene.model import Scene
+from phast.tasks.base import Task
+
+DEFAULT_BASELINES = ("direct",)
+
+
+@dataclass
+class EvalOptions:
+    """The options of ``phast eval`` (``None`` means the default)."""
+
+    trees: Sequence[str] | None = None
+    baselines: Sequence[str] = DEFAULT_BASELINES
+    operators: Sequence[str] | None = None
+    trials: int = 100
+    sim: str = "kinematic"
+    seed: int = 0
+    workers: int | None = None
+    dask: str | None = None
+    out: str | os.PathLike[str] = "eval-out"
+    scene: str | None = None
+    rate_hz: float = 100.0
+    duration_s: float | None = None
+    figures: bool = True
+    progress: bool | None = None
+    trial_fn: TrialFn = run_spec
+
+
+@dataclass
+class EvalOutcome:
+    """What a sweep produced: its rows, its summary, and what its figures are drawn from."""
+
+    out: Path
+    summary: list[dict[str, Any]]
+    rows: list[dict[str, Any]]
+    ran: int
+    skipped: int
+    dropped: int
+    controllers: list[str]
+    operators: list[str]
+    scene: Scene
+    task: type[Task]
+    authoring: dict[str, Any] = field(default_factory=dict)
+    figures: list[Path] = field(default_factory=list)
+    traces: dict[str, tuple[dict[str, Any], Trace]] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)

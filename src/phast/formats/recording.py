@@ -1,0 +1,136 @@
+"""Reading trial recordings (MCAP files written by :class:`phast.observers.recorder.Recorder`).
+
+:func:`read_recording` decodes every message per topic, also of a file cut short (a killed
+run: everything up to the last complete chunk, with ``truncated`` set); :func:`summarize_recording`
+says what a recording shows (``phast replay``). The topics are listed in
+:mod:`phast.observers.recorder`; the trial's metadata names the task and the channel its state
+is on.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from mcap.exceptions import InvalidMagic
+from mcap.records import Channel, Footer, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+
+TREE_STATUS = "/tree/status"
+TREE_STRUCTURE = "/tree/structure"
+EVENTS = "/events"
+FILTERED_INPUT = "/input/filtered"
+
+
+class RecordingError(ValueError):
+    """A file that is not an MCAP recording (or cannot be read at all)."""
+
+
+@dataclass
+class Recording:
+    """A recording read back: decoded messages per topic, ``(log_time_s, message)`` each."""
+
+    path: str
+    topics: dict[str, list[tuple[float, Any]]] = field(default_factory=dict)
+    metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+    truncated: bool = False
+
+    def messages(self, topic: str) -> list[tuple[float, Any]]:
+        return self.topics.get(topic, [])
+
+    @property
+    def end_s(self) -> float:
+        return max((m[-1][0] for m in self.topics.values() if m), default=0.0)
+
+
+def read_recording(path: str | Path) -> Recording:
+    """Read a recording, also one cut short (a killed run): everything up to the last
+    complete chunk is returned and ``truncated`` is set."""
+    name = str(path)
+    try:
+        f = open(path, "rb")  # noqa: SIM115
+    except FileNotFoundError:
+        raise RecordingError(f"{name}: no such file") from None
+    except OSError as exc:
+        raise RecordingError(f"{name}: cannot read: {exc}") from None
+    rec = Recording(name)
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    footer_seen = False
+    with f:
+        reader = StreamReader(f, record_size_limit=1 << 30)
+        try:
+            for record in reader.records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    channels[record.id] = record
+                    rec.topics.setdefault(record.topic, [])
+                elif isinstance(record, Message):
+                    ch = channels.get(record.channel_id)
+                    if ch is None:
+                        continue
+                    data: Any = record.data
+                    if ch.message_encoding == "json":
+                        data = json.loads(record.data)
+                    rec.topics[ch.topic].append((record.log_time / 1e9, data))
+                elif isinstance(record, Metadata):
+                    rec.metadata[record.name] = dict(record.metadata)
+                elif isinstance(record, Footer):
+                    footer_seen = True
+        except InvalidMagic:
+            raise RecordingError(f"{name}: not an MCAP file") from None
+        except Exception:
+            pass
+    rec.truncated = not footer_seen
+    return rec
+
+
+def summarize_recording(rec: Recording) -> dict[str, Any]:
+    """What a recording shows: duration, ticks, time per phase, the task's last state (its
+    numbers at the top level: ``poured_ml``, ...), events, how it ended."""
+    status = rec.messages(TREE_STATUS)
+    structure = rec.messages(TREE_STRUCTURE)
+    phases: list[str] = structure[0][1].get("phases", []) if structure else []
+    per_phase: dict[str, float] = {p: 0.0 for p in phases}
+    per_phase["none"] = 0.0
+    prev = 0.0
+    for t, msg in status:
+        name = msg.get("phase") or "none"
+        per_phase[name] = per_phase.get(name, 0.0) + (t - prev)
+        prev = t
+    trial = rec.metadata.get("trial", {})
+    channel = trial.get("task_channel", "")
+    states = rec.messages(channel) if channel else []
+    last_state = states[-1][1] if states else {}
+    events = rec.messages(EVENTS)
+    kinds = Counter(e[1].get("kind", "?") for e in events)
+    end = next((e[1].get("data", {}) for e in reversed(events) if e[1].get("kind") == "end"), None)
+    rejected = sum(int(e[1].get("data", {}).get("count", 0)) for e in events
+                   if e[1].get("kind") == "input_rejected")
+    filtered = rec.messages(FILTERED_INPUT)
+    holds = sum(1 for _, m in filtered if not m.get("ok", True))
+    out: dict[str, Any] = {
+        "file": rec.path,
+        "truncated": rec.truncated,
+        "trial": trial,
+        "task": trial.get("task", ""),
+        "duration_s": round(status[-1][0], 6) if status else 0.0,
+        "ticks": len(status),
+        "phase_time_s": {k: round(v, 6) for k, v in per_phase.items()},
+    }
+    for key, value in last_state.items():
+        if key != "t" and isinstance(value, (int, float)) and not isinstance(value, bool) \
+                and key not in out:
+            out[key] = round(float(value), 3)
+    out.update({
+        "rejected_inputs": rejected,
+        "held_ticks": holds,
+        "events": dict(kinds),
+        "end": end,
+        "messages": {topic: len(msgs) for topic, msgs in rec.topics.items()},
+    })
+    return out

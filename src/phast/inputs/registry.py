@@ -1,0 +1,58 @@
+"""The input sources by name: operator presets (``--operator``) and source kinds (``--input``).
+
+:data:`PRESETS` holds the simulated operators' presets (:mod:`phast.inputs.presets`): add one
+with ``PRESETS.add("mine", OperatorPreset("mine", "...", reaction_s=0.4))``. :data:`SOURCES`
+holds the kinds of ``--input KIND:ARGUMENT`` specs, each a factory ``(argument) ->
+InputSource``: built in, named lazily, ``replay`` (a CSV file, :mod:`phast.inputs.replay`);
+add a kind with ``SOURCES.add("mydevice", "mypackage.device:open_source")``.
+:func:`make_source` turns a preset, a preset's name or a spec into a source.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+from phast.catalog import Catalog, EntryUnavailable, UnknownName
+from phast.inputs.base import SourceError
+from phast.inputs.presets import BUILTIN_PRESETS, OperatorPreset
+
+if TYPE_CHECKING:
+    from phast.inputs.base import InputSource
+
+PRESETS: Catalog[OperatorPreset] = Catalog("operator preset", {p.name: p for p in BUILTIN_PRESETS})
+"""Preset name → :class:`~phast.inputs.presets.OperatorPreset`."""
+
+SOURCES: Catalog[Callable[[str], InputSource]] = Catalog("input source", {
+    "replay": "phast.inputs.replay:ReplaySource.from_spec",
+})
+"""Input kind → factory of a source from the spec's argument (``replay:FILE.csv``)."""
+
+
+def make_source(spec: str | OperatorPreset | InputSource) -> InputSource:
+    """A source from a preset, a preset's name, a ``KIND:ARGUMENT`` spec or a ready source.
+
+    Raises :class:`~phast.inputs.base.SourceError` for an unknown name or kind, or a source
+    that cannot be opened (a missing file); a file that is there but cannot be used raises its
+    kind's own error (:class:`~phast.inputs.replay.ReplayError`).
+    """
+    from phast.inputs.operators import SimulatedOperator
+
+    if isinstance(spec, OperatorPreset):
+        return SimulatedOperator(spec)
+    if not isinstance(spec, str):
+        return spec
+    if spec in PRESETS:
+        return SimulatedOperator(PRESETS.get(spec))
+    kind, sep, argument = spec.partition(":")
+    if sep and kind in SOURCES:
+        try:
+            factory = SOURCES.get(kind)
+        except EntryUnavailable as exc:
+            raise SourceError(str(exc)) from None
+        return factory(argument)
+    if sep:
+        raise SourceError(str(UnknownName("input source", kind, SOURCES.names(),
+                                          SOURCES.suggest(kind))))
+    raise SourceError(str(UnknownName("operator preset", spec, PRESETS.names(),
+                                      PRESETS.suggest(spec))))

@@ -1,0 +1,81 @@
+"""The Robot seam: what the closed loop needs of a robot, simulated or real.
+
+A robot is driven by end-effector pose commands (world frame, metres, unit quaternion
+``(w, x, y, z)``); it moves the end effector toward the command within its own limits and
+keeps the :class:`~phast.world.World` it is connected to up to date — the end effector's
+measured pose (``world.set_ee_pose``), so that a grasped object follows it.
+
+Lifecycle (docs/design.md §15): :meth:`Robot.connect` binds the robot to a trial's world (a
+simulation puts its arm at the world's start state), :meth:`Robot.command` sets the target,
+:meth:`Robot.state` reports what was measured last, :meth:`Robot.hold` stops where the robot
+is, :meth:`Robot.close` releases it. A :class:`Simulation` advances by :meth:`Simulation.step`;
+the simulated closed loop calls ``command`` then ``step(dt)`` once per tick. A robot that
+cannot go on raises :class:`RobotFault` with the reason; the trial ends cleanly with it.
+
+Optional capabilities are protocols of their own: :class:`Renderable` (offscreen frames).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any, NamedTuple, Protocol, runtime_checkable
+
+from phast.geometry import Pose, Vec3
+from phast.world import World
+
+Marker = tuple[Vec3, float, tuple[float, float, float, float]]
+"""A sphere drawn into one rendered frame: (centre in metres, radius in metres, rgba)."""
+
+
+class RobotFault(RuntimeError):
+    """The robot (simulated or real) cannot go on: crashed, disconnected, unstable."""
+
+
+class RobotState(NamedTuple):
+    """What a robot measured last: its time (s since connect) and the end-effector pose."""
+
+    time_s: float
+    ee_pose: Pose
+
+
+@runtime_checkable
+class Robot(Protocol):
+    """A robot the runtime can drive (see the module docstring)."""
+
+    name: str
+
+    def connect(self, world: World) -> None:
+        """Bind to ``world`` and be ready for commands (a simulation starts at the world's
+        end-effector pose). Raises :class:`RobotFault` when that is not possible."""
+
+    def command(self, ee_pose: Pose) -> None:
+        """Set the end-effector target for what follows."""
+
+    def state(self) -> RobotState:
+        """The last measured state."""
+
+    def hold(self) -> None:
+        """Stop where the robot is now (the target becomes the measured pose)."""
+
+    def close(self) -> None:
+        """Release resources (renderers, connections)."""
+
+
+@runtime_checkable
+class Simulation(Robot, Protocol):
+    """A simulated robot: time advances when the loop says so."""
+
+    def step(self, dt: float) -> None:
+        """Advance by ``dt`` seconds and update the world's end-effector (and grasped) pose.
+
+        Raises :class:`RobotFault` when the simulation cannot continue.
+        """
+
+
+@runtime_checkable
+class Renderable(Protocol):
+    """A robot that can draw its current state offscreen."""
+
+    def render(self, width: int = 640, height: int = 480, markers: Iterable[Marker] = (),
+               **options: Any) -> Any:
+        """An RGB frame, a ``(height, width, 3)`` uint8 array; ``markers`` are extra spheres."""

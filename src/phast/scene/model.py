@@ -1,0 +1,167 @@
+"""The scene model: objects with shapes and keypoints, the grasped one, the arm's limits.
+
+A :class:`Scene` is everything a trial starts from (docs/design.md §7): the support surface
+(:class:`Table`), the objects (:class:`SceneObject`: a start pose, a :class:`Cylinder` or
+:class:`Box` shape, named keypoints, the liquid it holds), which object the gripper holds and
+how (``grasped``, ``grasp_offset``: the object's pose in the end-effector frame), the time
+limit, and the limits every trial obeys: the kinematic arm's (:class:`RobotLimits`), the
+safety stage's (:class:`SafetyLimits`) and the input stage's (:class:`InputSettings`). It names
+its **task** (``"pour"`` by default, :mod:`phast.tasks`) and carries the task's own numbers in
+``task_settings`` (for pouring: ``target_ml``, ``max_spill_fraction``,
+``discharge_coefficient``), which the task reads and checks.
+
+Frames: world frame, x forward, y left, z up; metres; quaternions (w, x, y, z). An object's
+body z axis is its "up" axis. Shapes are given in the object's body frame.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+from phast.geometry import Pose, Vec3, pose_compose, pose_inverse
+from phast.world import World, WorldObject
+
+
+@dataclass(frozen=True, slots=True)
+class Cylinder:
+    """An upright cylinder along the body z axis, from ``bottom_z_m`` up by ``height_m``.
+
+    ``opening_radius_m`` is the radius of a hole centred in its top face: 0 for a closed
+    cylinder, the full ``radius_m`` for a vessel open at the top (a cup), in between for a
+    bottle's neck.
+    """
+
+    radius_m: float
+    height_m: float
+    bottom_z_m: float = 0.0
+    opening_radius_m: float = 0.0
+
+    @property
+    def top_z_m(self) -> float:
+        return self.bottom_z_m + self.height_m
+
+    @property
+    def open_top(self) -> bool:
+        return self.opening_radius_m >= self.radius_m
+
+    @property
+    def capacity_ml(self) -> float:
+        return math.pi * self.radius_m**2 * self.height_m * 1e6
+
+
+@dataclass(frozen=True, slots=True)
+class Box:
+    """A box of ``size_m`` (x, y, z extent) centred on the body origin."""
+
+    size_m: Vec3
+
+
+Shape = Cylinder | Box
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """One object at the start of a trial: where it is, its shape, its named points.
+
+    ``keypoints`` are body-frame points (metres), e.g. a bottle's ``base`` and ``neck``;
+    ``fill_ml`` is the liquid it holds at the start.
+    """
+
+    name: str
+    pose: Pose
+    shape: Shape | None = None
+    keypoints: Mapping[str, Vec3] = field(default_factory=dict)
+    fill_ml: float = 0.0
+
+    def cylinder(self) -> Cylinder:
+        """The object's cylinder; a :class:`ValueError` if it has another shape."""
+        if not isinstance(self.shape, Cylinder):
+            raise ValueError(f"object {self.name!r} is not a cylinder")
+        return self.shape
+
+    def world_object(self) -> WorldObject:
+        radius = height = 0.0
+        if isinstance(self.shape, Cylinder):
+            radius, height = self.shape.radius_m, self.shape.height_m
+        return WorldObject(self.name, self.pose, keypoints=dict(self.keypoints),
+                           radius_m=radius, height_m=height)
+
+
+@dataclass(frozen=True)
+class Table:
+    """The support surface: an axis-aligned table top at height ``top_z_m``."""
+
+    center_m: tuple[float, float]
+    size_m: tuple[float, float]
+    top_z_m: float
+
+
+@dataclass(frozen=True)
+class RobotLimits:
+    """How fast the (kinematic) arm's end effector can move: the robot is not a teleporter."""
+
+    max_speed_m_s: float = 0.5
+    max_accel_m_s2: float = 2.0
+    max_rate_deg_s: float = 180.0
+    max_ang_accel_deg_s2: float = 720.0
+
+
+@dataclass(frozen=True)
+class SafetyLimits:
+    """Bounds the safety stage puts on every command, whatever the tree produced.
+
+    Speeds bound the step between the current end-effector pose and the command (per tick:
+    ``max_speed_m_s · dt`` and ``max_rate_deg_s · dt``); the end-effector position stays in
+    the axis-aligned box ``[workspace_min_m, workspace_max_m]`` (world frame).
+    """
+
+    max_speed_m_s: float = 0.25
+    max_rate_deg_s: float = 90.0
+    workspace_min_m: Vec3 = (-0.2, -0.8, 0.12)
+    workspace_max_m: Vec3 = (1.0, 0.8, 0.9)
+
+
+@dataclass(frozen=True)
+class InputSettings:
+    """The input stage: radial deadband (fraction of full deflection) and the watchdog."""
+
+    deadband: float = 0.05
+    timeout_s: float = 0.25
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A trial's start: objects, grasp, limits and the task (see the module docstring)."""
+
+    name: str
+    time_limit_s: float
+    table: Table
+    objects: tuple[SceneObject, ...]
+    grasped: str | None
+    grasp_offset: Pose
+    task: str = "pour"
+    task_settings: Mapping[str, float] = field(default_factory=dict)
+    source: str = ""
+    robot: RobotLimits = RobotLimits()
+    safety: SafetyLimits = SafetyLimits()
+    input: InputSettings = InputSettings()
+
+    def object(self, name: str) -> SceneObject:
+        for obj in self.objects:
+            if obj.name == name:
+                return obj
+        raise KeyError(f"the scene has no object {name!r} "
+                       f"(objects: {', '.join(o.name for o in self.objects)})")
+
+    def ee_start(self) -> Pose:
+        """End-effector pose at the start: holding the grasped object at its start pose."""
+        if self.grasped is None:
+            raise ValueError("the scene grasps no object; its end effector has no start pose")
+        return pose_compose(self.object(self.grasped).pose, pose_inverse(self.grasp_offset))
+
+    def build_world(self) -> World:
+        """A fresh :class:`World` at the scene's start state, the grasped object held."""
+        return World([o.world_object() for o in self.objects], ee_pose=self.ee_start(),
+                     grasped=self.grasped, grasp_offset=self.grasp_offset)

@@ -1,0 +1,21 @@
+"""Tasks: what a trial is for — a scene's objects, a success rule, metrics, what a simulated
+operator wants and sees (docs/design.md §7).
+
+:mod:`phast.tasks.base` says what a task is, :mod:`phast.tasks.views` what it shows,
+:mod:`phast.tasks.pour` is pouring, and :data:`TASKS` (:mod:`phast.tasks.registry`) names them.
+"""
+
+from phast.tasks.base import STILL, Intent, Metric, OperatorPlan, Series, Task, TaskError
+from phast.tasks.registry import TASKS, task_class
+
+__all__ = [
+    "STILL",
+    "TASKS",
+    "Intent",
+    "Metric",
+    "OperatorPlan",
+    "Series",
+    "Task",
+    "TaskError",
+    "task_class",
+]

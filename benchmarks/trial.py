@@ -22,7 +22,7 @@ from pathlib import Path
 
 from phast.runtime.controller import load_controller
 
-from phast.runtime.trial import TrialConfig, run_trial
+from phast.runtime import TrialConfig, run_trial
 from phast.scene import load_scene
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from phast.baselines.direct import DirectController
-from phast.cli.study import main
+from phast.cli import run_command
 from phast.eval import (
     Columns,
     EvalError,
@@ -108,6 +108,10 @@ def _spec(seed: int = 1, operator: str = "ideal") -> TrialSpec:
 
 
 COLUMNS = Columns.for_task(PourTask)
+
+
+def main(args: list[str]) -> int:
+    return run_command(["eval", *args])
 
 
 def test_the_columns_are_the_loops_and_the_tasks():

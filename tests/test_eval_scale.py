@@ -49,13 +49,14 @@ def test_same_rows_in_process_in_workers_and_on_dask(tmp_path):
 
 def test_an_unreachable_scheduler_is_a_usage_error(tmp_path, capsys, monkeypatch):
     pytest.importorskip("distributed")
-    from phast.cli.study import main
+    from phast.cli import run_command
     from phast.eval import executors
 
     monkeypatch.setattr(executors, "DASK_CONNECT_TIMEOUT_S", 1.0)
 
-    code = main(["--trees", POUR, "--operators", "ideal", "--trials", "1", "--duration", "1",
-                 "--out", str(tmp_path), "--dask", "tcp://127.0.0.1:9", "--no-figures"])
+    code = run_command(["eval", "--trees", POUR, "--operators", "ideal", "--trials", "1",
+                        "--duration", "1", "--out", str(tmp_path), "--dask",
+                        "tcp://127.0.0.1:9", "--no-figures"])
     assert code == 2
     assert "cannot reach the Dask scheduler" in capsys.readouterr().err
 
@@ -72,7 +73,8 @@ def test_a_killed_sweep_resumes_without_lost_or_repeated_trials(tmp_path):
     args = ["--trees", POUR, "--baselines", "direct", "--operators", "ideal", "bci", "tremor",
             "--trials", "8", "--seed", "3", "--duration", "10", "--workers", "1",
             "--no-figures", "--out"]
-    code = "import sys; from phast.cli.study import main; sys.exit(main(sys.argv[1:]))"
+    code = ("import sys; from phast.cli import run_command; "
+            "sys.exit(run_command(['eval', *sys.argv[1:]]))")
     log = tmp_path / "stderr.txt"
     with open(log, "w") as err:
         proc = subprocess.Popen([sys.executable, "-c", code, *args, str(out)],
@@ -112,8 +114,8 @@ def test_a_terminated_parallel_sweep_stops_cleanly_and_resumes(tmp_path):
     args = ["--trees", POUR, "--baselines", "direct", "--operators", "ideal", "bci",
             "--trials", "40", "--seed", "5", "--duration", "10", "--workers", "2",
             "--no-figures", "--out", str(out)]
-    code = ("import sys\nfrom phast.cli.study import main\n"
-            "if __name__ == '__main__':\n    sys.exit(main(sys.argv[1:]))\n")
+    code = ("import sys\nfrom phast.cli import run_command\n"
+            "if __name__ == '__main__':\n    sys.exit(run_command(['eval', *sys.argv[1:]]))\n")
     script = tmp_path / "run_eval.py"
     script.write_text(code)
     proc = subprocess.Popen([sys.executable, str(script), *args],

@@ -16,8 +16,8 @@ from mcap.reader import make_reader
 from phast.baselines.registry import load_controller
 from phast.formats.recording import RecordingError, read_recording, summarize_recording
 from phast.observers.recorder import Recorder
+from phast.runtime import TrialConfig, run_trial
 from phast.runtime.observer import Observer
-from phast.runtime.trial import TrialConfig, run_trial
 
 ROOT = Path(__file__).resolve().parents[1]
 POUR = ROOT / "activities" / "pour.xml"

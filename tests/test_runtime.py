@@ -14,11 +14,11 @@ from phast.geometry import Pose
 from phast.inputs.base import InputError
 from phast.inputs.replay import ReplaySource
 from phast.robots import ROBOTS, RobotFault, RobotUnavailable, make_robot
+from phast.runtime import TrialConfig, TrialError, run_trial
 from phast.runtime import clock as clock_module
 from phast.runtime.clock import RealTimeClock
 from phast.runtime.input_stage import InputStage
 from phast.runtime.observer import Observer
-from phast.runtime.trial import TrialConfig, TrialError, run_trial
 from phast.scene import load_scene
 from phast.sim.kinematic import KinematicRobot
 

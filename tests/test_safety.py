@@ -13,9 +13,9 @@ from phast.geometry import Pose, quat_angle
 from phast.inputs.replay import ReplaySource
 from phast.palette.base import Scan, ScanFn
 from phast.palette.ports import Port
+from phast.runtime import TrialConfig, run_trial
 from phast.runtime.observer import Observer
 from phast.runtime.safety import SafetyStage
-from phast.runtime.trial import TrialConfig, run_trial
 from phast.scene import SafetyLimits, load_scene
 from phast.tree import Phase, PhastTree
 from phast.world import World

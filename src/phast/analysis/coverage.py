@@ -48,7 +48,7 @@ from phast.analysis.intervals import (
     region_intersect_box,
     region_subtract,
 )
-from phast.analysis.sampling import Sample, SamplingError, opaque_conditions, sample_world
+from phast.analysis.sampling import SampledState, SamplingError, opaque_conditions, sample_world
 from phast.diagnostics import Diagnostic, Severity
 from phast.palette.base import Condition, Scan, ThresholdCondition
 from phast.palette.conditions import Distance
@@ -253,7 +253,7 @@ class _Analysis:
         self.world = world
         self.n_samples = samples
         self.seed = seed
-        self.samples: list[Sample] = []
+        self.samples: list[SampledState] = []
         self.file = tree.source
 
     # --- helpers -----------------------------------------------------------------------
@@ -268,7 +268,7 @@ class _Analysis:
         free = self.free(box) if box is not None else []
         return self.space.state_text(list(point), free)
 
-    def sampled_state(self, sample: Sample) -> str:
+    def sampled_state(self, sample: SampledState) -> str:
         """A sampled state in words, its values rounded for reading."""
         return self.space.state_text([f.rounded(x) for f, x in zip(self.space, sample.point,
                                                                    strict=True)])
@@ -276,7 +276,7 @@ class _Analysis:
     def witness(self, point: Sequence[float]) -> dict[str, float]:
         return self.space.point_json(point)
 
-    def holds(self, cond: Condition, point: Sequence[float], sample: Sample | None = None) -> bool:
+    def holds(self, cond: Condition, point: Sequence[float], sample: SampledState | None = None) -> bool:
         if is_threshold(cond):
             assert isinstance(cond, ThresholdCondition)
             i, iv = self.space.interval_of(cond)
@@ -286,14 +286,14 @@ class _Analysis:
         return sample.holds[id(cond)]
 
     def first_failing(self, phase: Phase, point: Sequence[float],
-                      sample: Sample | None = None) -> Condition | None:
+                      sample: SampledState | None = None) -> Condition | None:
         for cond in phase.conditions:
             known = is_threshold(cond) or sample is not None
             if known and not self.holds(cond, point, sample):
                 return cond
         return None
 
-    def truth(self, sample: Sample) -> int:
+    def truth(self, sample: SampledState) -> int:
         for k, phase in enumerate(self.tree.phases):
             if all(self.holds(c, sample.point, sample) for c in phase.conditions):
                 return k

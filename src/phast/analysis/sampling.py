@@ -27,7 +27,7 @@ class SamplingError(ValueError):
 
 
 @dataclass(frozen=True)
-class Sample:
+class SampledState:
     """One sampled state: the feature values and the truth of every opaque condition."""
 
     point: tuple[float, ...]
@@ -71,7 +71,7 @@ def opaque_conditions(tree: PhastTree) -> list[Condition]:
 
 
 def sample_world(tree: PhastTree, space: FeatureSpace, world: World, n: int = 4000,
-                 seed: int = 0) -> list[Sample]:
+                 seed: int = 0) -> list[SampledState]:
     """``n`` states of ``world`` with the controlled object moved around; the world is
     restored afterwards."""
     measures = _measures(tree, space, world)
@@ -114,7 +114,7 @@ def sample_world(tree: PhastTree, space: FeatureSpace, world: World, n: int = 40
                 world.get(controlled).pose = pose
             point = tuple(float(m()) for m in measures)
             holds = {k: bool(fn()) for k, fn in opaque}
-            out.append(Sample(point, holds, pos, math.degrees(tilt)))
+            out.append(SampledState(point, holds, pos, math.degrees(tilt)))
     finally:
         world.restore(saved)
     return out

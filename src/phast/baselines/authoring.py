@@ -25,7 +25,7 @@ Machines compared
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Hashable
+from collections.abc import Hashable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -184,8 +184,9 @@ def authoring_report(pour: PhastTree, others: dict[str, PhastTree] | None = None
 
     ``pour`` and ``pour_hover``: sizes of the tree and of each machine. ``add_hover``: the
     edit from one to the other for the tree, the hand-written machine and the translated
-    ones. ``growth``: sizes as creep bands are added (phases 4, 5, ...). ``others``: sizes of
-    further trees (e.g. ``pour_paper``) and their translated machines.
+    ones (``edit`` says which phase was added to which tree). ``growth``: sizes as creep
+    bands are added (phases 4, 5, ...). ``others``: sizes of further trees (e.g.
+    ``pour_paper``) and their translated machines.
     """
     hover = with_phase(pour, hover_phase(), before="tip")
     report: dict[str, Any] = {
@@ -202,6 +203,7 @@ def authoring_report(pour: PhastTree, others: dict[str, PhastTree] | None = None
         b = fsm_elements(tree_to_fsm(hover, wiring))
         add[f"fsm_{wiring}"] = edit_cost(a, b).to_json()
     report["add_hover"] = add
+    report["edit"] = {"tree": "pour", "phase": "hover", "what": "a slow final approach"}
     growth = []
     for bands in range(max_bands + 1):
         t = banded_tree(pour, bands)
@@ -214,3 +216,16 @@ def authoring_report(pour: PhastTree, others: dict[str, PhastTree] | None = None
     for name, t in (others or {}).items():
         report[name] = compare(t)
     return report
+
+
+def authoring_for(trees: Mapping[str, PhastTree], pour: PhastTree | None) -> dict[str, Any]:
+    """Authoring sizes for a sweep's ``trees`` (by name): the pouring comparison, with the tree
+    named ``pour`` if there is one, else ``pour`` (the shipped activity), and the translated
+    machines of every other tree."""
+    activity = trees.get("pour", pour)
+    if activity is None:
+        return {}
+    try:
+        return authoring_report(activity, {n: t for n, t in trees.items() if n != "pour"})
+    except (ValueError, KeyError) as exc:
+        return {"error": f"authoring sizes not computed: {exc}"}

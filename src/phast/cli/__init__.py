@@ -11,6 +11,8 @@ Errors and exit codes are those of :mod:`phast.cli.common`.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import typer
 
 from phast.cli import demo, study, trees, trial
@@ -37,3 +39,9 @@ app.command()(demo.demo)
 def main() -> None:
     """Console entry point."""
     app(prog_name="phast")
+
+
+def run_command(argv: Sequence[str]) -> int:
+    """``phast ARGV`` as a function, for scripts and tests: its exit status."""
+    code: int = app(list(argv), prog_name="phast", standalone_mode=False)
+    return code

@@ -135,14 +135,3 @@ def eval_(
         for note in outcome.notes:
             print(f"note: {note}")
     raise typer.Exit(EXIT_OK)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``phast eval ARGS`` as a function: the exit status (for scripts and tests)."""
-    import sys
-
-    from phast.cli import app
-
-    args = list(sys.argv[1:] if argv is None else argv)
-    code: int = app(["eval", *args], prog_name="phast", standalone_mode=False)
-    return code

@@ -299,7 +299,7 @@ def authoring_growth(outcome: EvalOutcome, path: Path) -> Path | None:
             label="state machine, neighbour transitions")
     ax.plot(n, [g["fsm_complete"] for g in growth], "^-",
             label="state machine, all transitions (tree-equivalent)")
-    ax.set_xlabel("phases (states) in the pouring activity")
+    ax.set_xlabel("phases (states) in the activity")
     ax.set_ylabel("authoring size (elements)")
     ax.set_xticks(n)
     ax.set_ylim(bottom=0)

@@ -65,7 +65,7 @@ def authoring_tables(a: dict[str, Any]) -> str:
     labels = {"tree": "PHAST tree", "sct": "SCT (hand-written)",
               "fsm_adjacent": "FSM, neighbour transitions", "fsm_complete": "FSM, all transitions"}
     for activity, models in a.items():
-        if activity in ("add_hover", "growth") or not isinstance(models, dict):
+        if activity in ("add_hover", "growth", "edit") or not isinstance(models, dict):
             continue
         for key, label in labels.items():
             m = models.get(key)
@@ -79,9 +79,11 @@ def authoring_tables(a: dict[str, Any]) -> str:
                          + "".join(f"<td>{c}</td>" for c in cells) + f"<td>{m['total']}</td></tr>")
     parts.append("</table>")
     add = a.get("add_hover")
+    edit = a.get("edit", {})
     if add:
-        parts.append("<p>Adding the <code>hover</code> phase (a slow final approach) to "
-                     "<code>pour</code>:</p><table><tr><th class=l>model</th><th>added</th>"
+        parts.append(f"<p>Adding the <code>{_e(edit.get('phase', ''))}</code> phase "
+                     f"({_e(edit.get('what', ''))}) to <code>{_e(edit.get('tree', ''))}</code>:"
+                     "</p><table><tr><th class=l>model</th><th>added</th>"
                      "<th>removed or changed</th><th>edit</th></tr>")
         for key, label in labels.items():
             e = add.get(key)

@@ -24,6 +24,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from phast.baselines.authoring import authoring_for
 from phast.baselines.registry import BASELINES, make_baseline
 from phast.controller import Controller, ControllerError, TreeController
 from phast.diagnostics import TreeFileError
@@ -245,7 +246,8 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     outcome = EvalOutcome(out, summary, rows, ran, len(specs) - len(todo), store.dropped,
                           names, operators, scene, task)
-    outcome.authoring = authoring_for(trees)
+    default = load_tree(_default_tree(DEFAULT_TREES[0])).tree
+    outcome.authoring = authoring_for({n: c.tree for n, c, _ in trees}, default)
     (out / "authoring.json").write_text(json.dumps(outcome.authoring, indent=2) + "\n",
                                         encoding="utf-8")
     if opts.figures:
@@ -258,25 +260,6 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
         outcome.figures = draw_all(outcome)
         write_study_report(outcome, opts)
     return outcome
-
-
-def authoring_for(trees: Sequence[tuple[str, TreeController, Path]]) -> dict[str, Any]:
-    """Authoring sizes: the pouring comparison (with the tree named ``pour`` if swept, else
-    the shipped ``activities/pour.xml``) and the translated machines of every other tree."""
-    from phast.baselines.authoring import authoring_report
-
-    by_name = {n: c.tree for n, c, _ in trees}
-    pour = by_name.get("pour")
-    if pour is None:
-        result = load_tree(_default_tree(DEFAULT_TREES[0]))
-        pour = result.tree
-    others = {n: t for n, t in by_name.items() if n != "pour"}
-    if pour is None:
-        return {}
-    try:
-        return authoring_report(pour, others)
-    except (ValueError, KeyError) as exc:
-        return {"error": f"authoring sizes not computed: {exc}"}
 
 
 def typical_traces(specs: Sequence[TrialSpec], rows: Sequence[dict[str, Any]],

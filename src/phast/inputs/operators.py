@@ -30,7 +30,7 @@ import numpy as np
 from phast.inputs.base import Sample, TrialView
 from phast.inputs.interfaces import AssistedInterface, ModalInterface, make_interface
 from phast.inputs.noise import ar1, dropouts, first_order_alpha, lowpass_white, tremor
-from phast.inputs.presets import OperatorPreset
+from phast.inputs.presets import PRESETS, OperatorPreset
 from phast.tasks.base import STILL, OperatorPlan
 
 
@@ -79,8 +79,6 @@ class SimulatedOperator:
     def __init__(self, preset: OperatorPreset | str = "ideal",
                  decision_period_s: float = 0.02) -> None:
         if isinstance(preset, str):
-            from phast.inputs.registry import PRESETS
-
             preset = PRESETS.get(preset)
         self.preset = preset
         self.decision_period_s = decision_period_s

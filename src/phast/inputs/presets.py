@@ -1,15 +1,18 @@
-"""Operator presets: the noise and delay of kinds of operators and input devices.
+"""Operator presets: the noise and delay of kinds of operators and input devices, by name.
 
 A preset names a realistic level (docs/design.md §8); its numbers and their sources are in
-its description and in :class:`OperatorPreset`. The built-in presets are
-:data:`BUILTIN_PRESETS`; :data:`phast.inputs.registry.PRESETS` names them, and users add
-their own there. A virtual participant is an :class:`OperatorPreset` of its own, with the
-task's plan settings (``plan``) that make it who it is.
+its description and in :class:`OperatorPreset`. :data:`PRESETS` holds them — the built-in
+ones (:data:`BUILTIN_PRESETS`) and whatever users add: ``PRESETS.add("mine",
+OperatorPreset("mine", "...", reaction_s=0.4))``. A virtual participant is an
+:class:`OperatorPreset` of its own, with the task's plan settings (``plan``) that make it who
+it is.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+from phast.catalog import Catalog
 
 
 @dataclass(frozen=True)
@@ -102,3 +105,6 @@ BUILTIN_PRESETS: tuple[OperatorPreset, ...] = (
     ),
 )
 """The presets that come with PHAST: ideal, joystick, tremor, bci, space."""
+
+PRESETS: Catalog[OperatorPreset] = Catalog("operator preset", {p.name: p for p in BUILTIN_PRESETS})
+"""Preset name → :class:`OperatorPreset` (``phast run --operator NAME``)."""

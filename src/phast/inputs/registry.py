@@ -1,10 +1,11 @@
 """The input sources by name: operator presets (``--operator``) and source kinds (``--input``).
 
-:data:`PRESETS` holds the simulated operators' presets (:mod:`phast.inputs.presets`): add one
-with ``PRESETS.add("mine", OperatorPreset("mine", "...", reaction_s=0.4))``. :data:`SOURCES`
-holds the kinds of ``--input KIND:ARGUMENT`` specs, each a factory ``(argument) ->
-InputSource``: built in, named lazily, ``replay`` (a CSV file, :mod:`phast.inputs.replay`);
-add a kind with ``SOURCES.add("mydevice", "mypackage.device:open_source")``.
+:data:`PRESETS` holds the simulated operators' presets (defined with them in
+:mod:`phast.inputs.presets`): add one with
+``PRESETS.add("mine", OperatorPreset("mine", "...", reaction_s=0.4))``. :data:`SOURCES` holds
+the kinds of ``--input KIND:ARGUMENT`` specs, each a factory ``(argument) -> InputSource``:
+built in, named lazily, ``replay`` (a CSV file, :mod:`phast.inputs.replay`); add a kind with
+``SOURCES.add("mydevice", "mypackage.device:open_source")``.
 :func:`make_source` turns a preset, a preset's name or a spec into a source.
 """
 
@@ -15,13 +16,10 @@ from typing import TYPE_CHECKING
 
 from phast.catalog import Catalog, EntryUnavailable, UnknownName
 from phast.inputs.base import SourceError
-from phast.inputs.presets import BUILTIN_PRESETS, OperatorPreset
+from phast.inputs.presets import PRESETS, OperatorPreset
 
 if TYPE_CHECKING:
     from phast.inputs.base import InputSource
-
-PRESETS: Catalog[OperatorPreset] = Catalog("operator preset", {p.name: p for p in BUILTIN_PRESETS})
-"""Preset name → :class:`~phast.inputs.presets.OperatorPreset`."""
 
 SOURCES: Catalog[Callable[[str], InputSource]] = Catalog("input source", {
     "replay": "phast.inputs.replay:ReplaySource.from_spec",

@@ -6,6 +6,7 @@ trial (recorders, traces, live views: :mod:`phast.observers`).
 """
 
 from phast.runtime.clock import FastClock, RealTimeClock
+from phast.runtime.config import TrialConfig
 from phast.runtime.input_stage import InputStage
 from phast.runtime.loop import LoopEnd, run_loop
 from phast.runtime.observer import Observer, RunningTrial
@@ -14,7 +15,6 @@ from phast.runtime.safety import SafetyStage
 from phast.runtime.trial import (
     MAX_DURATION_S,
     MAX_RATE_HZ,
-    TrialConfig,
     TrialError,
     check_duration_s,
     check_rate_hz,

@@ -22,10 +22,10 @@ from phast.tree import Tick
 if TYPE_CHECKING:
     from phast.controller import Policy
     from phast.robots.base import Simulation
+    from phast.runtime.config import TrialConfig
     from phast.runtime.input_stage import InputStage
     from phast.runtime.result import TrialResult
     from phast.runtime.safety import SafetyStage
-    from phast.runtime.trial import TrialConfig
     from phast.scene.model import Scene
     from phast.tasks.base import Task
     from phast.world import World

@@ -1,4 +1,5 @@
-"""One closed-loop trial: assemble the parts from a :class:`TrialConfig`, run the loop, report.
+"""One closed-loop trial: assemble the parts from a
+:class:`~phast.runtime.config.TrialConfig`, run the loop, report.
 
 :func:`run_trial` is what ``phast run`` calls and what a sweep (``phast eval``) calls once per
 trial. It builds the world from the scene, the scene's task (:mod:`phast.tasks`), the bound
@@ -24,26 +25,20 @@ import math
 import statistics
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING
+from dataclasses import replace
 
-from phast.inputs.base import InputError, InputSource, TrialView
-from phast.inputs.presets import OperatorPreset
+from phast.inputs.base import InputError, TrialView
 from phast.inputs.registry import make_source
 from phast.robots.base import RobotFault
 from phast.robots.registry import make_robot
 from phast.runtime.clock import FastClock, RealTimeClock
+from phast.runtime.config import TrialConfig
 from phast.runtime.input_stage import InputStage
 from phast.runtime.loop import LoopEnd, run_loop
 from phast.runtime.observer import Observer, RunningTrial
 from phast.runtime.result import TrialResult
 from phast.runtime.safety import SafetyStage
-from phast.scene import Scene, load_scene
 from phast.tasks.registry import task_class
-
-if TYPE_CHECKING:
-    from phast.controller import Controller
-    from phast.robots.base import Simulation
 
 MAX_RATE_HZ = 10000.0
 """The highest tick rate a trial may have."""
@@ -68,40 +63,6 @@ def check_duration_s(duration_s: float | None) -> str | None:
                                        and 0.0 < duration_s <= MAX_DURATION_S):
         return f"the duration must be in (0, {MAX_DURATION_S:g}] s, got {duration_s:g}"
     return None
-
-
-@dataclass
-class TrialConfig:
-    """Everything that defines a trial. ``duration_s`` defaults to the scene's time limit.
-
-    ``operator`` is a preset's name (``ideal``, ``joystick``, ``tremor``, ``bci``,
-    ``space``, or one a user registered), an :class:`~phast.inputs.presets.OperatorPreset`, an
-    input spec (``replay:FILE.csv``) or any :class:`~phast.inputs.base.InputSource`.
-    ``robot`` overrides the robot made from ``sim``. ``time_ticks`` measures each tick's cost
-    (``TrialResult.tick_us``).
-    """
-
-    controller: Controller
-    scene: Scene = field(default_factory=load_scene)
-    operator: str | OperatorPreset | InputSource = "ideal"
-    seed: int = 0
-    rate_hz: float = 100.0
-    duration_s: float | None = None
-    sim: str = "kinematic"
-    realtime: bool = False
-    robot: Simulation | None = None
-    time_ticks: bool = True
-
-    @property
-    def dt(self) -> float:
-        return 1.0 / self.rate_hz
-
-    @property
-    def operator_name(self) -> str:
-        op = self.operator
-        if isinstance(op, str):
-            return op
-        return op.name
 
 
 def _quantiles(values: list[float]) -> dict[str, float]:

@@ -6,7 +6,7 @@
 
 from phast.scene.file import SceneError, load_scene, scene_from_dict
 from phast.scene.model import (
-    Box,
+    Cuboid,
     Cylinder,
     InputSettings,
     RobotLimits,
@@ -18,7 +18,7 @@ from phast.scene.model import (
 )
 
 __all__ = [
-    "Box",
+    "Cuboid",
     "Cylinder",
     "InputSettings",
     "RobotLimits",

@@ -2,7 +2,7 @@
 
 A :class:`Scene` is everything a trial starts from (docs/design.md §7): the support surface
 (:class:`Table`), the objects (:class:`SceneObject`: a start pose, a :class:`Cylinder` or
-:class:`Box` shape, named keypoints, the liquid it holds), which object the gripper holds and
+:class:`Cuboid` shape, named keypoints, the liquid it holds), which object the gripper holds and
 how (``grasped``, ``grasp_offset``: the object's pose in the end-effector frame), the time
 limit, and the limits every trial obeys: the kinematic arm's (:class:`RobotLimits`), the
 safety stage's (:class:`SafetyLimits`) and the input stage's (:class:`InputSettings`). It names
@@ -52,13 +52,13 @@ class Cylinder:
 
 
 @dataclass(frozen=True, slots=True)
-class Box:
+class Cuboid:
     """A box of ``size_m`` (x, y, z extent) centred on the body origin."""
 
     size_m: Vec3
 
 
-Shape = Cylinder | Box
+Shape = Cylinder | Cuboid
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,297 @@
+"""The package's imports run one way (docs/design.md §2): from a layer to the layers below it,
+never up, and never in a circle; and no two public things share a name.
+
+The imports are read from the source with ``ast`` — every ``import`` and ``from ... import``
+anywhere in a module, inside functions and ``if TYPE_CHECKING:`` blocks too: a lazy or a
+type-only import is a dependency all the same. An import of a package counts as an import of
+its ``__init__``; ``from package import module`` as an import of the module.
+"""
+
+from __future__ import annotations
+
+import ast
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+
+LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    # bottom first; a module belongs to the layer of its longest listed prefix
+    ("foundation", ("phast.geometry", "phast.diagnostics", "phast.catalog", "phast.colours",
+                    "phast.images", "phast.bt")),
+    ("world", ("phast.world",)),
+    ("scene", ("phast.scene",)),
+    ("palette", ("phast.palette",)),
+    ("tree", ("phast.tree", "phast.controller")),
+    ("tree files and analysis", ("phast.formats", "phast.analysis")),
+    ("robots", ("phast.robots",)),
+    ("simulations", ("phast.sim",)),
+    ("tasks", ("phast.tasks",)),
+    ("input", ("phast.inputs", "phast.devices")),
+    ("baselines", ("phast.baselines",)),
+    ("runtime", ("phast.runtime",)),
+    ("observers", ("phast.observers", "phast.interop")),
+    ("reports", ("phast.report",)),
+    ("evaluation", ("phast.eval",)),
+    ("applications", ("phast.demo", "phast.studio")),
+    ("command line", ("phast.cli",)),
+    ("facade", ("phast", "phast.__main__")),
+)
+"""The layers, bottom first. ``phast.devices``, ``phast.interop`` and ``phast.studio`` have
+their rooms before they exist."""
+
+
+# --- reading the imports ------------------------------------------------------------------
+
+def modules(src: Path, package: str = "phast") -> dict[str, Path]:
+    """Module name → file, for every module of ``package`` under ``src``."""
+    out = {}
+    for path in sorted((src / package).rglob("*.py")):
+        parts = path.relative_to(src).with_suffix("").parts
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = path
+    return out
+
+
+def _resolve(module: str, is_package: bool, node: ast.ImportFrom) -> str:
+    if not node.level:
+        return node.module or ""
+    base = module.split(".")
+    if not is_package:
+        base = base[:-1]
+    base = base[:len(base) - (node.level - 1)]
+    return ".".join([*base, *([node.module] if node.module else [])])
+
+
+def imports(src: Path, package: str = "phast") -> dict[str, set[str]]:
+    """Module → the modules of ``package`` it imports (see the module docstring)."""
+    mods = modules(src, package)
+    graph: dict[str, set[str]] = {}
+    for name, path in mods.items():
+        targets: set[str] = set()
+        tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                for alias in node.names:
+                    targets.add(alias.name)
+            elif isinstance(node, ast.ImportFrom):
+                base = _resolve(name, path.name == "__init__.py", node)
+                for alias in node.names:
+                    sub = f"{base}.{alias.name}"
+                    targets.add(sub if sub in mods else base)
+        graph[name] = {t for t in targets if t in mods and t != name}
+        graph[name] |= {t for t in targets if t == name}  # a module importing itself
+    return graph
+
+
+def layer_of(module: str, layers: Iterable[tuple[str, tuple[str, ...]]] = LAYERS) -> int | None:
+    """The index of the layer ``module`` belongs to, or ``None``."""
+    best: tuple[int, int] | None = None
+    for k, (_, prefixes) in enumerate(layers):
+        for prefix in prefixes:
+            exact_only = "." not in prefix and prefix == module.split(".")[0]
+            inside = module == prefix or (not exact_only and module.startswith(prefix + "."))
+            if inside and (best is None or len(prefix) > best[0]):
+                best = (len(prefix), k)
+    return None if best is None else best[1]
+
+
+def upward(graph: Mapping[str, set[str]],
+           layers: tuple[tuple[str, tuple[str, ...]], ...] = LAYERS) -> list[str]:
+    """Every import from a lower layer to a higher one, in words."""
+    out = []
+    for a, targets in sorted(graph.items()):
+        la = layer_of(a, layers)
+        for b in sorted(targets):
+            lb = layer_of(b, layers)
+            if la is not None and lb is not None and lb > la:
+                out.append(f"{a} ({layers[la][0]}) imports {b} ({layers[lb][0]})")
+    return out
+
+
+def cycles(graph: Mapping[str, set[str]]) -> list[list[str]]:
+    """The import cycles: strongly connected components of more than one module, and modules
+    that import themselves (Tarjan's algorithm)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+    counter = 0
+
+    def visit(v: str) -> None:
+        nonlocal counter
+        index[v] = low[v] = counter
+        counter += 1
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1 or v in graph.get(v, ()):
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def public_names(src: Path, package: str = "phast") -> dict[str, list[str]]:
+    """Public top-level class, function and type-alias names → the modules defining them."""
+    out: dict[str, list[str]] = {}
+    for name, path in modules(src, package).items():
+        for node in ast.parse(path.read_text(encoding="utf-8")).body:
+            defined: list[str] = []
+            if isinstance(node, (ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+                defined = [node.name]
+            elif isinstance(node, (ast.Assign, ast.AnnAssign)):
+                targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+                defined = [t.id for t in targets if isinstance(t, ast.Name)
+                           and t.id[:1].isupper() and not t.id.isupper()]
+            for d in defined:
+                if not d.startswith("_"):
+                    out.setdefault(d, []).append(name)
+    return out
+
+
+# --- the package ---------------------------------------------------------------------------
+
+GRAPH = imports(SRC)
+
+
+def test_the_package_is_read():
+    assert len(GRAPH) > 80
+    assert "phast.tasks.pour" in GRAPH["phast.tasks.registry"] or \
+        "phast.tasks.base" in GRAPH["phast.tasks.registry"]
+    assert "phast.runtime.loop" in GRAPH["phast.runtime.trial"]
+
+
+def test_every_module_has_a_layer():
+    assert [m for m in GRAPH if layer_of(m) is None] == []
+
+
+def test_no_import_runs_from_a_lower_layer_to_a_higher_one():
+    assert upward(GRAPH) == []
+
+
+def test_no_import_cycles():
+    assert cycles(GRAPH) == []
+
+
+def test_one_name_for_one_thing():
+    twice = {name: mods for name, mods in public_names(SRC).items() if len(mods) > 1}
+    assert twice == {}
+
+
+GENERIC = ("phast.runtime", "phast.inputs", "phast.observers", "phast.report", "phast.eval",
+           "phast.cli", "phast.robots", "phast.catalog", "phast.colours", "phast.controller")
+"""Modules that must name no object of a task: the task names them."""
+OBJECT_WORDS = ("bottle", "cup", "liquid", "spill", "pour")
+
+
+def named_objects(path: Path) -> list[str]:
+    """Identifiers and string constants (not docstrings; not paths of ``activities/``) that
+    contain one of :data:`OBJECT_WORDS`, with their lines."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    docstrings = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            body = node.body
+            if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
+                docstrings.add(id(body[0].value))
+    out = []
+    for node in ast.walk(tree):
+        text = ""
+        if isinstance(node, ast.Name):
+            text = node.id
+        elif isinstance(node, ast.Attribute):
+            text = node.attr
+        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            text = node.name
+        elif isinstance(node, ast.arg):
+            text = node.arg
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str) \
+                and id(node) not in docstrings and "activities/" not in node.value:
+            text = node.value
+        if any(w in text.lower() for w in OBJECT_WORDS):
+            out.append(f"{path.name}:{getattr(node, 'lineno', 0)}: {text[:60]!r}")
+    return out
+
+
+def test_the_generic_modules_name_no_object():
+    """The loop, the operators, the observers, the reports and the evaluation know no bottle,
+    cup or liquid: the task does (docs/design.md §7)."""
+    found = {m: named_objects(p) for m, p in modules(SRC).items()
+             if any(m == g or m.startswith(g + ".") for g in GENERIC)}
+    assert {m: f for m, f in found.items() if f} == {}
+
+
+def test_the_object_check_sees_code_not_docstrings(tmp_path: Path):
+    path = tmp_path / "m.py"
+    path.write_text('"""Pours from the bottle."""\n\ndef f(cup):\n    """The cup."""\n'
+                    '    return "activities/pour.xml", cup.liquid\n')
+    assert [x.split(": ")[1] for x in named_objects(path)] == ["'cup'", "'liquid'", "'cup'"]
+
+
+# --- the checker itself ----------------------------------------------------------------------
+
+def _write(root: Path, files: Mapping[str, str]) -> None:
+    for rel, text in files.items():
+        path = root / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+
+
+@pytest.fixture
+def toy(tmp_path: Path) -> Path:
+    _write(tmp_path, {
+        "phast/__init__.py": "",
+        "phast/geometry.py": "import math\n",
+        "phast/world.py": "from phast.geometry import dot\n",
+        "phast/runtime/__init__.py": "from phast.runtime.loop import run\n",
+        "phast/runtime/loop.py": "from phast import world\nfrom .clock import Clock\n",
+        "phast/runtime/clock.py": "",
+        "phast/cli/__init__.py": "from phast.runtime import run\n",
+    })
+    return tmp_path
+
+
+def test_the_checker_reads_absolute_relative_and_lazy_imports(toy: Path):
+    _write(toy, {"phast/world.py": "def f():\n    from .geometry import dot\n"})
+    graph = imports(toy)
+    assert graph["phast.world"] == {"phast.geometry"}
+    assert graph["phast.runtime.loop"] == {"phast.world", "phast.runtime.clock"}
+    assert graph["phast.runtime"] == {"phast.runtime.loop"}
+    assert upward(graph) == [] and cycles(graph) == []
+
+
+def test_the_checker_finds_an_upward_import(toy: Path):
+    _write(toy, {"phast/world.py": "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n"
+                                   "    from phast.runtime.clock import Clock\n"})
+    assert upward(imports(toy)) == [
+        "phast.world (world) imports phast.runtime.clock (runtime)"]
+
+
+def test_the_checker_finds_a_cycle(toy: Path):
+    _write(toy, {"phast/runtime/clock.py": "def now():\n    from phast.runtime import loop\n"})
+    assert cycles(imports(toy)) == [["phast.runtime.clock", "phast.runtime.loop"]]
+
+
+def test_a_module_without_a_layer_is_found(toy: Path):
+    _write(toy, {"phast/gizmo.py": ""})
+    assert [m for m in imports(toy) if layer_of(m) is None] == ["phast.gizmo"]

@@ -1,6 +1,6 @@
 """Shared parts of the tick benchmarks: the benchmark trees, the three engines, the timer.
 
-Every engine ticks the same tree with the same leaf callables (DESIGN §9):
+Every engine ticks the same tree with the same leaf callables (docs/design.md §9):
 
 * ``phast``: :class:`phast.tree.CompiledTree`, ticked with :meth:`~CompiledTree.tick`.
 * ``py_trees``: the :func:`phast.formats.py_trees.to_py_trees` export (``memory=False``

@@ -20,8 +20,7 @@ import json
 import sys
 from pathlib import Path
 
-from phast.runtime.controller import load_controller
-
+from phast.baselines import load_controller
 from phast.runtime import TrialConfig, run_trial
 from phast.scene import load_scene
 
@@ -29,7 +28,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def measure(rate: float, duration: float, operator: str) -> dict:
-    scene = dataclasses.replace(load_scene(), target_ml=1e4, time_limit_s=duration)
+    scene = load_scene()
+    scene = dataclasses.replace(scene, task_settings={**scene.task_settings, "target_ml": 1e4},
+                                time_limit_s=duration)
     config = TrialConfig(load_controller(ROOT / "activities" / "pour.xml"), scene, operator,
                          rate_hz=rate, realtime=True)
     result = run_trial(config)

@@ -128,7 +128,7 @@ def limit(solver: ik.IKSolver) -> dict[str, float]:
 def sim(name: str) -> dict[str, float]:
     world = load_scene().build_world()
     robot = MujocoRobot(ik=name, commands="absolute")
-    robot.reset(world)
+    robot.connect(world)
     driver = Driver(world, 0.01)
     errs = []
     for _ in range(3000):
@@ -148,22 +148,17 @@ def pour(name: str, seeds: int, rate: float = 100.0) -> dict[str, object]:
     """``activities/pour.xml`` through the runtime on the MuJoCo arm: successes per operator."""
     from pathlib import Path
 
-    from phast.runtime.controller import load_controller
-
-    import phast.runtime.trial as trial
+    from phast.baselines import load_controller
+    from phast.runtime import TrialConfig, run_trial
 
     tree = load_controller(str(Path(__file__).resolve().parents[1] / "activities" / "pour.xml"))
-    saved = trial.SIMS["mujoco"]
-    trial.SIMS["mujoco"] = lambda scene: MujocoRobot(scene, ik=name)
+    scene = load_scene()
     out: dict[str, object] = {}
-    try:
-        for op in ("ideal", "joystick", "bci"):
-            results = [trial.run_trial(trial.TrialConfig(controller=tree, sim="mujoco",
-                                                         operator=op, seed=s, rate_hz=rate))
-                       for s in range(seeds)]
-            out[op] = f"{sum(r.success for r in results)}/{seeds}"
-    finally:
-        trial.SIMS["mujoco"] = saved
+    for op in ("ideal", "joystick", "bci"):
+        results = [run_trial(TrialConfig(controller=tree, scene=scene, operator=op, seed=s,
+                                         rate_hz=rate, robot=MujocoRobot(scene, ik=name)))
+                   for s in range(seeds)]
+        out[op] = f"{sum(r.success for r in results)}/{seeds}"
     return out
 
 

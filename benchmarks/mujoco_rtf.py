@@ -159,7 +159,7 @@ def run(ik: str, rate_hz: float, seconds: float, particles: int = 0) -> dict[str
     world = scene.build_world()
     robot = (ParticleRobot(particles, ik, "absolute") if particles
              else MujocoRobot(scene, ik=ik, commands="absolute"))
-    robot.reset(world)
+    robot.connect(world)
     dt = 1.0 / rate_hz
     driver = Driver(world, dt)
     ticks = round(seconds * rate_hz)

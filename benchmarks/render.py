@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from phast.images import write_png
 from phast.scene import load_scene
 from phast.sim import render
 from phast.sim.mujoco_robot import MujocoRobot
@@ -49,7 +50,7 @@ def measure(robot: MujocoRobot, width: int, height: int, frames: int, backend: s
            "frames": frames, "backend": r.backend}
     if save is not None:
         t = clock()
-        render.save_png(imgs[-1], save / f"render_{width}x{height}{'_shadows' if shadows else ''}.png")
+        write_png(imgs[-1], save / f"render_{width}x{height}{'_shadows' if shadows else ''}.png")
         out["png_ms"] = round(1e3 * (clock() - t), 1)
     return out
 
@@ -65,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     robot = MujocoRobot()
-    robot.reset(load_scene().build_world())
+    robot.connect(load_scene().build_world())
     results = {}
     for shadows in (False, True):
         key = f"{args.width}x{args.height}{'+shadows' if shadows else ''}"

@@ -1,4 +1,4 @@
-"""Tick time of PHAST against py_trees and BehaviorTree.CPP (behaviortreepy), DESIGN §9.
+"""Tick time of PHAST against py_trees and BehaviorTree.CPP (behaviortreepy), docs/design.md §9.
 
     python benchmarks/tick.py                 # a table
     python benchmarks/tick.py --json          # one JSON object: {"IMPL:TREE": {...}, ...}

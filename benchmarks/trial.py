@@ -20,8 +20,7 @@ import sys
 import time
 from pathlib import Path
 
-from phast.runtime.controller import load_controller
-
+from phast.baselines import load_controller
 from phast.runtime import TrialConfig, run_trial
 from phast.scene import load_scene
 
@@ -41,7 +40,8 @@ def controller(name: str):
 
 def measure(tree: str, operator: str, repeats: int, rate: float, duration: float) -> dict:
     scene = load_scene()
-    scene = dataclasses.replace(scene, target_ml=1e4, time_limit_s=duration)
+    scene = dataclasses.replace(scene, task_settings={**scene.task_settings, "target_ml": 1e4},
+                                time_limit_s=duration)
     ctrl = controller(tree)
     run_trial(TrialConfig(ctrl, scene, operator, seed=0, rate_hz=rate, duration_s=1.0))  # warm
     walls, ticks = [], 0

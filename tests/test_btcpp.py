@@ -1,4 +1,4 @@
-"""Reading and writing BT.CPP v4 tree files (DESIGN §4)."""
+"""Reading and writing BT.CPP v4 tree files (docs/design.md §4)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""``phast check`` and ``phast show`` on good and broken files (DESIGN §6)."""
+"""``phast check`` and ``phast show`` on good and broken files (docs/design.md §6)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""``phast run`` and ``phast replay`` (DESIGN §6): metrics, baselines, user errors."""
+"""``phast run`` and ``phast replay`` (docs/design.md §6): metrics, baselines, user errors."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The maths of the built-in SCANs (DESIGN §5, paper §4 with its errata fixed)."""
+"""The maths of the built-in SCANs (docs/design.md §5, paper §4 with its errata fixed)."""
 
 from __future__ import annotations
 

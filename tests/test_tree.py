@@ -1,4 +1,4 @@
-"""Tick semantics of PHAST trees (DESIGN §3)."""
+"""Tick semantics of PHAST trees (docs/design.md §3)."""
 
 from __future__ import annotations
 
@@ -152,7 +152,7 @@ def test_pour_is_a_full_partition(world, pour_path):
 
 
 def test_paper_tree_tilts_far_from_the_cup(world, pour_paper_path):
-    """The paper's flaw (DESIGN §1 errata): far and upright, rotate_neck is active."""
+    """The paper's flaw (docs/design.md §1 errata): far and upright, rotate_neck is active."""
     tree = read_tree(pour_paper_path).compile(world)
     assert world.distance_m("bottle", "cup") > 0.5
     u = g.horizontal_unit(world.pose_of("bottle").position, world.pose_of("cup").position)

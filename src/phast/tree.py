@@ -1,6 +1,6 @@
 """PHAST trees: a Fallback root over phases, each a Sequence of Conditions then SCANs.
 
-Tick semantics (DESIGN §3, contract):
+Tick semantics (docs/design.md §3, contract):
 
 1. Every tick re-evaluates from the first phase (reactive, memoryless). The **active phase**
    is the first whose Conditions all hold; its SCANs run in order and compose, each receiving
@@ -41,7 +41,7 @@ def _is_identity(p: Pose) -> bool:
 
 
 class TreeError(ValueError):
-    """A tree that breaks a structural rule of DESIGN §4 (built in Python, not from a file)."""
+    """A tree that breaks a structural rule of docs/design.md §4 (built in Python, not from a file)."""
 
 
 @dataclass

@@ -4,7 +4,7 @@ A :class:`World` holds named rigid objects (each with a pose and named keypoints
 frame), the end-effector pose, and — when an object is grasped — its name and the grasp offset
 (the object's pose in the end-effector frame). The **controlled object** is the grasped object
 if one is held, else the end effector (named ``ee``). A pose command for the controlled object
-becomes an end-effector command through the grasp offset (DESIGN §3.5).
+becomes an end-effector command through the grasp offset (docs/design.md §3.5).
 
 Frames: world frame, x forward, y left, z up; metres; quaternions (w, x, y, z).
 Each object's body z axis is its "up" axis: the tilt of an object is the angle between it and

@@ -1,4 +1,4 @@
-"""Node statuses. ``NOT_TICKED`` marks nodes a tick skipped (DESIGN §3.2)."""
+"""Node statuses. ``NOT_TICKED`` marks nodes a tick skipped (docs/design.md §3.2)."""
 
 from __future__ import annotations
 

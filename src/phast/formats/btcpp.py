@@ -1,10 +1,10 @@
-"""Tree files in BehaviorTree.CPP v4 XML (DESIGN §4, contract).
+"""Tree files in BehaviorTree.CPP v4 XML (docs/design.md §4, contract).
 
 Reading
     :func:`load_tree` parses a file (and the files it ``<include>``\\ s) with ``defusedxml``
     — entities, DTD tricks and external references are refused — keeping the line of every
     element, selects the main tree, expands ``SubTree`` phases, and checks every structural
-    rule of DESIGN §4. It never raises for a bad file: it returns every finding as a
+    rule of docs/design.md §4. It never raises for a bad file: it returns every finding as a
     :class:`~phast.diagnostics.Diagnostic` naming file, line, node and rule, with a fix.
     :func:`read_tree` is the raising form.
 

@@ -1,6 +1,6 @@
 """PHAST trees as py_trees 2.6 trees.
 
-Two ways to get a py_trees tree with PHAST semantics (DESIGN §3):
+Two ways to get a py_trees tree with PHAST semantics (docs/design.md §3):
 
 Export
     :func:`to_py_trees` turns a :class:`~phast.tree.CompiledTree` into a py_trees tree of the
@@ -85,7 +85,7 @@ class PyTreesBinding:
     ``world`` is the world the leaves were compiled against; ``u`` and ``dt`` the input and
     period of the current tick; ``pose`` the controlled object's pose as composed so far. Call
     :meth:`begin` before each tick: it resets ``pose`` to the controlled object's current pose,
-    the starting point of the first SCAN of the active phase (DESIGN §3.1).
+    the starting point of the first SCAN of the active phase (docs/design.md §3.1).
     """
 
     __slots__ = ("_obj", "dt", "pose", "u", "world")
@@ -199,7 +199,7 @@ class PyTreesTree:
 
     @property
     def command(self) -> Pose:
-        """The end-effector pose for :attr:`pose` (through the grasp offset, DESIGN §3.5)."""
+        """The end-effector pose for :attr:`pose` (through the grasp offset, docs/design.md §3.5)."""
         gi = self._grasp_inv
         return self.binding.pose if gi is None else pose_compose(self.binding.pose, gi)
 

@@ -1,4 +1,4 @@
-"""Built-in Conditions: ``Distance`` and ``Tilt`` (DESIGN §5)."""
+"""Built-in Conditions: ``Distance`` and ``Tilt`` (docs/design.md §5)."""
 
 from __future__ import annotations
 

@@ -13,13 +13,10 @@ Called once per control tick, they track a moving target; called repeatedly (see
   as inequality constraints), solved with daqp.
 
 Both get the same error caps, speed limits, limit margin (:data:`LIMIT_MARGIN_RAD`), weighting
-and damping. ``benchmarks/mujoco_ik.py`` compares them: they reach reachable targets exactly and
-stop on a joint limit in the same place without overshooting it or chattering; they track the
-benchmark pour trajectory equally well (IK alone, median 0.07 mm at 100 Hz); a DLS step takes
-about 40 µs, a mink step about 115 µs; in the full simulation DLS followed the trajectory more
-closely (median 0.5 mm against 2 mm), and with the runtime pouring (``activities/pour.xml``,
-operators ideal/joystick/bci, seeds 0-2) 8 of 9 trials succeeded with DLS, 3 of 9 with mink.
-Hence :data:`DEFAULT_IK` is ``"dls"``.
+and damping. ``benchmarks/mujoco_ik.py`` compares them — reaching, stopping on a joint limit,
+tracking the benchmark pour trajectory, the cost of a step, the full simulation, and pours
+through the runtime (``--pour``) — and prints the figures. :data:`DEFAULT_IK` is ``"dls"``: in
+the full simulation it follows the trajectory more closely and pours more reliably.
 
 Errors: position in metres, orientation as the rotation vector (radians) of target ⊖ current,
 both in the world frame. ``rot_weight`` converts radians to "metres" in the least-squares sense

@@ -1,0 +1,62 @@
+"""The project's documents: the design document that code cites, and the README's layout."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DESIGN = ROOT / "docs" / "design.md"
+CITATION = re.compile(r"docs/design\.md §(\d+)([a-z]?)(?:\.(\d+))?")
+
+
+def _sections() -> set[str]:
+    heads = re.findall(r"^#{2,3} (\d+)([a-z]?)\. ", DESIGN.read_text(encoding="utf-8"), re.M)
+    return {n + letter for n, letter in heads}
+
+
+def _sources() -> list[Path]:
+    return sorted([*(ROOT / "src").rglob("*.py"), *(ROOT / "tests").rglob("*.py"),
+                   *(ROOT / "benchmarks").glob("*.py"), ROOT / "README.md"])
+
+
+def test_every_citation_names_a_section_of_the_design_document():
+    sections = _sections()
+    assert {"2", "3", "4", "5", "6", "6a", "7", "8"} <= sections
+    cited = []
+    for path in _sources():
+        for m in CITATION.finditer(path.read_text(encoding="utf-8")):
+            cited.append((path.name, m.group(1) + m.group(2)))
+    assert cited, "the code cites the design document"
+    assert [c for c in cited if c[1] not in sections] == []
+
+
+def test_numbered_items_cited_exist():
+    """``§3.5`` is the fifth item of §3's list."""
+    text = DESIGN.read_text(encoding="utf-8")
+    tick = text.split("## 3. ")[1].split("\n## ")[0]
+    items = re.findall(r"^(\d+)\. ", tick, re.M)
+    for path in _sources():
+        for m in CITATION.finditer(path.read_text(encoding="utf-8")):
+            if m.group(1) == "3" and m.group(3):
+                assert m.group(3) in items, (path.name, m.group(0))
+
+
+def test_nothing_cites_a_document_outside_the_repository():
+    pattern = re.compile(r"DESIGN\b|\.\./shared|/work/")
+    hits = [f"{p.relative_to(ROOT)}:{n}" for p in _sources()
+            for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
+            if pattern.search(line) and p.name != "test_docs.py"]
+    assert hits == []
+
+
+def test_the_readme_layout_names_every_part_of_the_package():
+    readme = ROOT / "README.md"
+    text = readme.read_text(encoding="utf-8")
+    layout = text.split("## Layout")[1].split("```")[1]
+    package = ROOT / "src" / "phast"
+    parts = [p.name + ("/" if p.is_dir() else "") for p in package.iterdir()
+             if not p.name.startswith(("_", ".")) and (p.is_dir() or p.suffix == ".py")
+             and p.name != "data"]
+    assert [p for p in parts if p not in layout] == []
+    assert "docs/design.md" in text

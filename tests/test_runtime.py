@@ -296,3 +296,46 @@ def test_realtime_clock_counts_missed_deadlines(monkeypatch):
     assert clock.missed == 2
     clock.wait(5)
     assert now[0] == pytest.approx(100.05) and clock.missed == 2
+
+
+def test_observers_are_closed_when_a_trial_cannot_start():
+    import dataclasses
+
+    from phast.tasks import TaskError
+
+    closed = []
+
+    class Closing(Observer):
+        def close(self) -> None:
+            closed.append(True)
+
+    scene = dataclasses.replace(load_scene(), task="serve")
+    with pytest.raises(TaskError, match="unknown task"):
+        run_trial(TrialConfig(load_controller(POUR), scene), observers=[Closing()])
+    assert closed == [True]
+
+
+def test_a_registered_robot_is_found_by_name_and_held_at_the_end():
+    from phast.scene import RobotLimits
+
+    made: list[KinematicRobot] = []
+
+    class Slow(KinematicRobot):
+        held = False
+
+        def hold(self) -> None:
+            self.held = True
+            super().hold()
+
+    def slow(scene):
+        made.append(Slow(RobotLimits(max_speed_m_s=0.02)))
+        return made[-1]
+
+    ROBOTS.add("slow", slow)
+    try:
+        r = run_trial(TrialConfig(load_controller(POUR), sim="slow", duration_s=2.0))
+        fast = run_trial(TrialConfig(load_controller(POUR), duration_s=2.0))
+    finally:
+        ROBOTS.remove("slow")
+    assert r.sim == "slow" and made and made[0].held
+    assert r.path_m < fast.path_m

@@ -1,8 +1,8 @@
 """The colours of phases, one map for every figure: reports, the evaluation and phase maps.
 
 A phase gets the colour of its position in the order phases are first met (matplotlib's
-``tab10`` cycle, written out so that no plotting library is imported to know it); "no phase
-active" (the robot holds) is grey. The same phase name keeps its colour across the trees and
+``tab10`` cycle without its grey, written out so that no plotting library is imported to know
+it); "no phase active" (the robot holds) is grey. The same phase name keeps its colour across the trees and
 state machines drawn in one figure.
 """
 
@@ -12,7 +12,7 @@ from collections.abc import Iterable
 
 PHASE_CYCLE: tuple[str, ...] = (
     "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
-    "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf",
+    "#8c564b", "#e377c2", "#bcbd22", "#17becf",
 )
 """Phase colours in the order phases are met."""
 NO_PHASE = "#bdbdbd"

@@ -19,6 +19,7 @@ from typing import Any
 from phast.analysis.coverage import CoverageReport, Finding
 from phast.analysis.features import Feature, condition_feature_id, feature_id, is_threshold
 from phast.analysis.intervals import Box, Interval, nice_point, region_contains
+from phast.colours import phase_colours
 
 GAP_FACE = "#d4d4d4"
 GAP_EDGE = "#6e6e6e"
@@ -95,6 +96,7 @@ def draw_phase_map(report: CoverageReport, path: str | Path,
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.colors import to_rgba
     from matplotlib.patches import Patch, Rectangle
 
     path = Path(path)
@@ -114,8 +116,8 @@ def draw_phase_map(report: CoverageReport, path: str | Path,
     cols = min(3, len(pairs))
     rows = math.ceil(len(pairs) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(7.6 * cols, 5.2 * rows), squeeze=False)
-    cmap = plt.get_cmap("tab10")
-    colours = {pc.index: cmap(pc.index % 10) for pc in report.phases}
+    by_name = phase_colours([pc.name for pc in report.phases])
+    colours = {pc.index: to_rgba(by_name[pc.name]) for pc in report.phases}
     tree = report.tree
     lines: list[str] = []
     for n, pair in enumerate(pairs):

@@ -39,12 +39,12 @@ def _table(summary: list[dict[str, Any]], columns: Sequence[Any]) -> str:
     shown = [c for c in columns if c.short]
     lines = [f"{'controller':<12} {'operator':<9} {'trials':>6} {'success':>8} "
              f"{'95% interval':>15} {'median s':>9} "
-             + "".join(f"{c.short:>9} " for c in shown) + f"{'switches':>8}"]
+             + "".join(f"{c.short:>{len(c.short) + 1}} " for c in shown) + f"{'switches':>8}"]
     for s in summary:
         lo, hi = s["success_ci95"]
         med = "—" if s["median_time_s"] is None else f"{s['median_time_s']:.1f}"
         cells = "".join(
-            f"{'—' if s.get(c.key) is None else format(s[c.key], f'.{c.digits}f'):>9} "
+            f"{'—' if s.get(c.key) is None else format(s[c.key], f'.{c.digits}f'):>{len(c.short) + 1}} "
             for c in shown)
         lines.append(
             f"{s['controller']:<12} {s['operator']:<9} {s['trials']:>6} "

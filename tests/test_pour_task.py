@@ -1,0 +1,106 @@
+"""The pouring task: its scene, its success rule, its metrics, what its operator sees."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+
+from phast import geometry as g
+from phast.scene import load_scene
+from phast.tasks import TASKS, TaskError, task_class
+from phast.tasks.pour import Observation, PouringPlan, PourTask
+
+
+def _task(**settings):
+    scene = load_scene()
+    if settings:
+        scene = dataclasses.replace(scene, task_settings={**scene.task_settings, **settings})
+    world = scene.build_world()
+    task = PourTask(scene, world)
+    task.start()
+    return scene, world, task
+
+
+def _tip_over_the_cup(world, tilt_deg: float) -> None:
+    """Put the bottle beside the cup, tipped towards it."""
+    cup = world.pose_of("cup").position
+    q = g.quat_from_axis_angle((0.0, 1.0, 0.0), math.radians(tilt_deg))
+    world.set_ee_pose(world.ee_command_for(g.Pose((cup[0] - 0.12, cup[1], cup[2] + 0.05), q)))
+
+
+def test_the_scene_names_the_task():
+    scene = load_scene()
+    assert scene.task == "pour" and task_class(scene) is PourTask and TASKS.get("pour") is PourTask
+    with pytest.raises(TaskError, match="unknown task 'serve'"):
+        task_class(dataclasses.replace(scene, task="serve"))
+
+
+def test_a_scene_without_a_cup_or_a_bottle_is_refused():
+    scene = load_scene()
+    no_cup = dataclasses.replace(scene, objects=tuple(o for o in scene.objects if o.name != "cup"))
+    with pytest.raises(TaskError, match="'cup' to pour into"):
+        PourTask.check_scene(no_cup)
+    with pytest.raises(TaskError, match="lack target_ml"):
+        PourTask.check_scene(dataclasses.replace(scene, task_settings={}))
+    with pytest.raises(TaskError, match="no object is grasped"):
+        PourTask.check_scene(dataclasses.replace(scene, grasped=None))
+
+
+def test_pouring_into_the_cup_succeeds_and_ends_the_trial():
+    scene, world, task = _task(target_ml=20.0)
+    _tip_over_the_cup(world, 100.0)
+    over = False
+    for _ in range(200):
+        over = task.step(0.01)
+        if over:
+            break
+    assert over
+    success, reason = task.outcome(5.0)
+    assert success and reason == "target reached"
+    m = task.metrics()
+    assert list(m) == [x.name for x in PourTask.METRICS]
+    assert m["poured_ml"] >= 20.0 and m["spill_pct"] <= 5.0 and m["max_tilt_deg"] > 90.0
+    assert task.outcome(scene.time_limit_s + 1.0) == (False, "target reached after the time limit")
+
+
+def test_pouring_beside_the_cup_spills_and_the_sample_follows():
+    _, world, task = _task()
+    cup = world.pose_of("cup").position
+    q = g.quat_from_axis_angle((0.0, 1.0, 0.0), math.radians(120.0))
+    world.set_ee_pose(world.ee_command_for(g.Pose((cup[0] - 0.4, cup[1], cup[2] + 0.1), q)))
+    for _ in range(100):
+        task.step(0.01)
+    m = task.metrics()
+    assert m["spilled_ml"] > 0.0 and m["poured_ml"] == 0.0 and m["max_tilt_far_deg"] > 100.0
+    sample = dict(zip((s.name for s in PourTask.SERIES), task.sample(), strict=True))
+    assert sample["spilled_ml"] == pytest.approx(task.liquid.spilled_ml)
+    assert sample["distance_m"] == pytest.approx(world.distance_m("bottle", "cup"))
+    assert task.markers() and task.moment() == "liquid starts to flow"
+
+
+def test_what_the_operator_sees_and_wants():
+    _, world, task = _task()
+    seen = task.perceive()
+    assert isinstance(seen, Observation)
+    assert seen.centre == world.pose_of("bottle").position and seen.axis == pytest.approx((0, 0, 1))
+    plan = task.operator_plan({"stance_margin_m": 0.02})
+    assert isinstance(plan, PouringPlan) and plan.stance_margin_m == 0.02
+    intent, hold = plan.decide(seen, 0.0)
+    cup, bottle = world.pose_of("cup").position, seen.centre
+    toward = (cup[0] - bottle[0], cup[1] - bottle[1])
+    assert intent.v[0] * toward[0] + intent.v[1] * toward[1] > 0.0 and hold > 0.0
+    with pytest.raises(TaskError, match="no setting 'cup_centre'"):
+        task.operator_plan({"cup_centre": 1.0})
+
+
+def test_summary_figures_over_trials():
+    rows = [{"poured_ml": 150.0, "spilled_ml": 0.0, "left_bottle_ml": 150.0},
+            {"poured_ml": 100.0, "spilled_ml": 10.0, "left_bottle_ml": 110.0},
+            {"poured_ml": 0.0, "spilled_ml": 0.0, "left_bottle_ml": 0.0}]
+    s = PourTask.aggregate(rows)
+    assert s["mean_poured_ml"] == pytest.approx(83.33, abs=0.01)
+    assert s["max_spill_pct"] == pytest.approx(100 * 10 / 110, abs=1e-3)
+    assert s["mean_spill_pct"] == pytest.approx(50 * 10 / 110, abs=1e-3)  # two bottles poured
+    assert PourTask.aggregate([])["mean_poured_ml"] is None

@@ -142,3 +142,28 @@ def test_invalid_files_exit_1(tmp_path):
         assert res.exit_code == 1, (args, res.output)
         assert message in res.stderr
         assert "Traceback" not in res.output
+
+
+def test_help_lists_what_the_registries_hold():
+    from phast.baselines import BASELINES
+    from phast.inputs import PRESETS, SOURCES
+    from phast.robots import ROBOTS
+
+    res = runner.invoke(app, ["run", "--help"], env={"COLUMNS": "300"})
+    assert res.exit_code == 0
+    text = " ".join(res.stdout.split())
+    for names in (BASELINES, ROBOTS, PRESETS, SOURCES):
+        assert names.listing() in text, names
+    res = runner.invoke(app, ["eval", "--help"], env={"COLUMNS": "300"})
+    text = " ".join(res.stdout.split())
+    assert BASELINES.listing() in text and ROBOTS.listing() in text
+    assert " ".join(PRESETS.names()) in text
+
+
+def test_errors_have_one_style():
+    for args in (["run", "nope.xml"], ["run", POUR, "--rate", "many"], ["check", "--frobnicate"],
+                 ["eval", "--trials", "0"]):
+        res = run(*args)
+        assert res.exit_code == 2, args
+        first = res.stderr.splitlines()[0]
+        assert first.startswith(f"phast {args[0]}: error: "), first

@@ -43,7 +43,7 @@ class WorldObject:
 
     ``keypoints`` are points in the body frame (metres), e.g. a bottle's ``base`` and ``neck``.
     ``radius_m`` and ``height_m`` describe the object's cylinder where that matters (a cup's
-    opening). A cup's pouring point is computed by :meth:`World.pouring_point`.
+    opening, :meth:`World.rim_point`).
     """
 
     name: str
@@ -144,13 +144,14 @@ class World:
         """Angle between the object's up axis and world vertical, degrees (0 upright)."""
         return math.degrees(tilt_rad(self.pose_of(name).quat))
 
-    def pouring_point(self, cup: str, toward: Vec3) -> Vec3:
-        """The point on ``cup``'s rim facing ``toward`` (horizontally), world frame.
+    def rim_point(self, name: str, toward: Vec3) -> Vec3:
+        """The point on the rim of object ``name`` facing ``toward`` (horizontally), world frame:
+        a vessel's pouring point.
 
-        The cup's origin is the centre of its opening; the rim is a circle of ``radius_m``
-        around it in the cup's horizontal plane. Directly above the centre, the centre is used.
+        The object's origin is the centre of its opening; the rim is a circle of ``radius_m``
+        around it in its horizontal plane. Directly above the centre, the centre is used.
         """
-        obj = self.get(cup)
+        obj = self.get(name)
         centre = obj.pose.position
         h = horizontal_unit(centre, toward)
         if h is None or obj.radius_m <= 0.0:

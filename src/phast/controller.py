@@ -51,13 +51,16 @@ class Policy(Protocol):
 class Controller(Protocol):
     """A named, picklable controller description (see the module docstring)."""
 
-    name: str
-    interface: Interface
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def interface(self) -> Interface: ...
 
     def bind(self, world: World) -> Policy: ...
 
 
-@dataclass
+@dataclass(frozen=True)
 class TreeController:
     """A PHAST tree as a controller (``name`` defaults to the tree's name)."""
 
@@ -67,7 +70,7 @@ class TreeController:
 
     def __post_init__(self) -> None:
         if not self.name:
-            self.name = self.tree.name
+            object.__setattr__(self, "name", self.tree.name)
 
     def bind(self, world: World) -> Policy:
         return self.tree.compile(world)

@@ -10,7 +10,7 @@ from phast.tree import Phase, PhastTree
 from phast.world import World
 
 
-@dataclass
+@dataclass(frozen=True)
 class DirectController:
     """Direct teleoperation: one always-active phase with the ``Direct`` SCAN.
 

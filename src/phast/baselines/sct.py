@@ -158,7 +158,7 @@ def pour_hover_sct(bottle: str = "bottle", cup: str = "cup") -> StateMachine:
     )
 
 
-@dataclass
+@dataclass(frozen=True)
 class SCTController:
     """The Shared Control Template baseline as a controller (``phast eval --baselines sct``).
 

@@ -14,7 +14,7 @@ if TYPE_CHECKING:
     from phast.robots.base import Simulation
 
 
-@dataclass
+@dataclass(frozen=True)
 class TrialConfig:
     """Everything that defines a trial. ``duration_s`` defaults to the scene's time limit.
 

@@ -94,11 +94,11 @@ def run_trial(config: TrialConfig, observers: Sequence[Observer] = ()) -> TrialR
         world = scene.build_world()
         task = task_class(scene)(scene, world)
         policy = config.controller.bind(world)
+        source = make_source(config.operator)
         robot = config.robot if config.robot is not None else make_robot(config.sim, scene)
-    except BaseException:
+    except BaseException:  # nothing to release but the observers yet
         _close(observers)
         raise
-    source = make_source(config.operator)
     inputs = InputStage(scene.input.deadband, scene.input.timeout_s)
     safety = SafetyStage(scene.safety, dt)
     trial = RunningTrial(config, scene, world, task, policy, robot, source, inputs, safety)

@@ -1,4 +1,5 @@
-"""The closed loop: input stage, controllers, trial outcomes, faults, pacing."""
+"""Trials in the closed loop: outcomes, metrics, faults, registered robots
+(phast.runtime.trial, phast.runtime.loop)."""
 
 from __future__ import annotations
 
@@ -9,15 +10,11 @@ import pytest
 
 from phast.baselines.direct import DirectController
 from phast.baselines.registry import load_controller
-from phast.controller import ControllerError, TreeController
 from phast.geometry import Pose
 from phast.inputs.base import InputError
 from phast.inputs.replay import ReplaySource
 from phast.robots import ROBOTS, RobotFault, RobotUnavailable, make_robot
 from phast.runtime import TrialConfig, TrialError, run_trial
-from phast.runtime import clock as clock_module
-from phast.runtime.clock import RealTimeClock
-from phast.runtime.input_stage import InputStage
 from phast.runtime.observer import Observer
 from phast.scene import load_scene
 from phast.sim.kinematic import KinematicRobot
@@ -27,69 +24,6 @@ POUR = ROOT / "activities" / "pour.xml"
 PAPER = ROOT / "activities" / "pour_paper.xml"
 JSON_KEYS = {"success", "time_s", "poured_ml", "spilled_ml", "ticks", "phase_time_s",
              "rejected_inputs", "tick_us"}
-
-
-# --- input stage ------------------------------------------------------------------------
-
-
-def test_input_stage_rejects_bad_samples_and_holds():
-    stage = InputStage(deadband=0.05, timeout_s=0.25)
-    u, ok = stage.update(0.0, [(0.0, (0.5, 0.0, 0.0))])
-    assert ok and u[0] > 0
-    for bad in [(math.nan, 0.0, 0.0), (math.inf, 0, 0), (1.5, 0, 0), (0.1, 0.2),
-                (0.1, 0.2, 0.3, 0.4), ("x", 0, 0), (-1e300, 0, 0)]:
-        u, ok = stage.update(0.01, [(0.01, bad)])
-        assert not ok and u == (0.0, 0.0, 0.0)
-    assert stage.rejected == 7
-    u, ok = stage.update(0.02, [(0.02, (0.0, -0.5, 0.0, 0.0, 0.0, 0.3))])
-    assert ok and len(u) == 6
-
-
-def test_deadband_is_radial_continuous_and_keeps_full_deflection():
-    stage = InputStage(deadband=0.1, timeout_s=1.0)
-    assert stage.filter((0.05, 0.05, 0.0)) == (0.0, 0.0, 0.0)
-    just_above = stage.filter((0.1001, 0.0, 0.0))
-    assert 0.0 < just_above[0] < 1e-3
-    assert stage.filter((1.0, 0.0, 0.0)) == (1.0, 0.0, 0.0)
-    assert stage.filter((1.0, 1.0, -1.0)) == (1.0, 1.0, -1.0)
-    half = stage.filter((0.55, 0.0, 0.0))
-    assert half[0] == pytest.approx(0.5)
-    # direction is kept
-    x, y, _ = stage.filter((0.3, 0.4, 0.0))
-    assert y / x == pytest.approx(0.4 / 0.3)
-
-
-def test_watchdog_holds_on_stale_input_and_recovers():
-    stage = InputStage(deadband=0.0, timeout_s=0.25)
-    assert stage.update(0.0, [(0.0, (0.2, 0.0, 0.0))])[1]
-    assert stage.update(0.2, [])[1]  # the last sample holds until the timeout
-    assert not stage.update(0.3, [])[1]
-    assert stage.stale and stage.stale_ticks == 1
-    assert stage.update(0.31, [(0.31, (0.2, 0.0, 0.0))])[1]
-    assert not stage.stale
-
-
-# --- controllers ------------------------------------------------------------------------
-
-
-def test_load_controller_by_file_or_name():
-    c = load_controller(POUR)
-    assert isinstance(c, TreeController) and c.name == "pour" and c.interface == "assisted"
-    d = load_controller("direct")
-    assert isinstance(d, DirectController) and d.interface == "modal"
-    with pytest.raises(ControllerError, match="no such tree file"):
-        load_controller("nothing.xml")
-
-
-def test_invalid_tree_file_is_a_controller_error(tmp_path):
-    bad = tmp_path / "bad.xml"
-    bad.write_text('<root BTCPP_format="4"><BehaviorTree ID="T"><Sequence/></BehaviorTree>'
-                   "</root>")
-    with pytest.raises(ControllerError):
-        load_controller(bad)
-
-
-# --- trials -----------------------------------------------------------------------------
 
 
 def test_pour_succeeds_with_the_ideal_operator():
@@ -273,29 +207,6 @@ def test_realtime_trial_reports_its_timing():
                               realtime=True))
     assert r.realtime and r.ticks == 10
     assert set(r.lateness_us) == {"median", "p99", "max"}
-
-
-def test_realtime_clock_counts_missed_deadlines(monkeypatch):
-    now = [100.0]
-    monkeypatch.setattr(clock_module.time, "perf_counter", lambda: now[0])
-
-    def sleep(s: float) -> None:
-        now[0] += s
-
-    monkeypatch.setattr(clock_module.time, "sleep", sleep)
-    clock = RealTimeClock(0.01, spin_s=0.0)
-    clock.start()
-    clock.wait(0)  # on time
-    now[0] += 0.004  # work shorter than the period
-    clock.wait(1)
-    assert now[0] == pytest.approx(100.01) and clock.missed == 0
-    now[0] += 0.025  # work overran two periods
-    clock.wait(2)
-    assert clock.missed == 1
-    clock.wait(3)  # still late: the grid is kept, no catching up by sleeping
-    assert clock.missed == 2
-    clock.wait(5)
-    assert now[0] == pytest.approx(100.05) and clock.missed == 2
 
 
 def test_observers_are_closed_when_a_trial_cannot_start():

@@ -67,7 +67,10 @@ class InputStage:
         """Right length, every component finite and within [-1, 1]."""
         if len(values) not in self.dims:
             return False
-        return all(-1.0 <= v <= 1.0 for v in values)
+        for v in values:  # noqa: SIM110 (a plain loop: no generator on the tick's path)
+            if not -1.0 <= v <= 1.0:  # also false for NaN
+                return False
+        return True
 
     def filter(self, values: Sequence[float]) -> tuple[float, ...]:
         """The radial deadband on the linear (and angular) part of a valid sample."""

@@ -6,12 +6,12 @@ import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-DESIGN = ROOT / "docs" / "design.md"
+DOC = ROOT / "docs" / "design.md"
 CITATION = re.compile(r"docs/design\.md §(\d+)([a-z]?)(?:\.(\d+))?")
 
 
 def _sections() -> set[str]:
-    heads = re.findall(r"^#{2,3} (\d+)([a-z]?)\. ", DESIGN.read_text(encoding="utf-8"), re.M)
+    heads = re.findall(r"^#{2,3} (\d+)([a-z]?)\. ", DOC.read_text(encoding="utf-8"), re.M)
     return {n + letter for n, letter in heads}
 
 
@@ -33,7 +33,7 @@ def test_every_citation_names_a_section_of_the_design_document():
 
 def test_numbered_items_cited_exist():
     """``§3.5`` is the fifth item of §3's list."""
-    text = DESIGN.read_text(encoding="utf-8")
+    text = DOC.read_text(encoding="utf-8")
     tick = text.split("## 3. ")[1].split("\n## ")[0]
     items = re.findall(r"^(\d+)\. ", tick, re.M)
     for path in _sources():
@@ -42,11 +42,18 @@ def test_numbered_items_cited_exist():
                 assert m.group(3) in items, (path.name, m.group(0))
 
 
-def test_nothing_cites_a_document_outside_the_repository():
-    pattern = re.compile(r"DESIGN\b|\.\./shared|/work/")
-    hits = [f"{p.relative_to(ROOT)}:{n}" for p in _sources()
-            for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
-            if pattern.search(line) and p.name != "test_docs.py"]
+def test_every_section_cited_is_one_of_this_repository():
+    """A ``§`` cites docs/design.md (or the paper), never a document outside the repository."""
+    section = re.compile(r"(\S+) §\d")
+    outside = re.compile(r"\.\./shared|/work/")
+    hits = []
+    for p in _sources():
+        for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1):
+            for m in section.finditer(line):
+                if not m.group(1).endswith(("docs/design.md", "paper", "of")):
+                    hits.append(f"{p.relative_to(ROOT)}:{n}: {m.group(0)}")
+            if outside.search(line) and p.name != "test_docs.py":
+                hits.append(f"{p.relative_to(ROOT)}:{n}: {line.strip()}")
     assert hits == []
 
 

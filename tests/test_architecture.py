@@ -193,6 +193,31 @@ def test_no_import_cycles():
     assert cycles(GRAPH) == []
 
 
+NEVER: tuple[tuple[str, str, str], ...] = (
+    ("phast.inputs", "phast.sim", "an operator perceives through the task, not the simulation"),
+    ("phast.inputs", "phast.tasks.pour", "operators know no task by name"),
+    ("phast.runtime", "phast.sim", "the loop drives robots through the Robot seam"),
+    ("phast.runtime", "phast.tasks.pour", "the loop knows no task by name"),
+    ("phast.observers", "phast.tasks.pour", "observers know no task by name"),
+    ("phast.report", "phast.tasks.pour", "reports draw the task's views"),
+    ("phast.eval", "phast.tasks.pour", "the evaluation takes its columns from the task"),
+    ("phast.cli", "phast.tasks.pour", "the command line goes through the registries"),
+    ("phast.robots", "phast.sim", "the registry names the simulations lazily"),
+)
+"""Imports that no module of the first part may make, even where the layers would allow it."""
+
+
+def _within(module: str, part: str) -> bool:
+    return module == part or module.startswith(part + ".")
+
+
+def test_the_seams_are_kept():
+    broken = [f"{a} imports {b}: {why}" for part, target, why in NEVER
+              for a, targets in sorted(GRAPH.items()) if _within(a, part)
+              for b in sorted(targets) if _within(b, target)]
+    assert broken == []
+
+
 def test_one_name_for_one_thing():
     twice = {name: mods for name, mods in public_names(SRC).items() if len(mods) > 1}
     assert twice == {}

@@ -231,7 +231,7 @@ def run(ik: str, rate_hz: float, seconds: float, particles: int = 0,
     world = scene.build_world()
     robot = (ParticleRobot(particles, ik, "absolute") if particles
              else MujocoRobot(scene, ik=ik, commands="absolute"))
-    robot.reset(world)
+    robot.connect(world)
     parts = TickParts(robot) if breakdown else None
     dt = 1.0 / rate_hz
     driver = Driver(world, dt)

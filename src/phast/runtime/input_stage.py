@@ -2,7 +2,7 @@
 
 A *sample* is ``(t_s, values)``: the time it was produced (seconds from the trial's start)
 and its components, 3 (linear) or 6 (linear then angular), each normalised to [-1, 1] in the
-world frame (DESIGN §3.4).
+world frame (docs/design.md §3.4).
 
 Per tick, :meth:`InputStage.update` takes the samples that arrived since the last tick:
 
@@ -67,7 +67,10 @@ class InputStage:
         """Right length, every component finite and within [-1, 1]."""
         if len(values) not in self.dims:
             return False
-        return all(-1.0 <= v <= 1.0 for v in values)
+        for v in values:  # noqa: SIM110 (a plain loop: no generator on the tick's path)
+            if not -1.0 <= v <= 1.0:  # also false for NaN
+                return False
+        return True
 
     def filter(self, values: Sequence[float]) -> tuple[float, ...]:
         """The radial deadband on the linear (and angular) part of a valid sample."""

@@ -1,4 +1,5 @@
-"""The closed loop: input stage, controllers, trial outcomes, faults, pacing."""
+"""Trials in the closed loop: outcomes, metrics, faults, registered robots
+(phast.runtime.trial, phast.runtime.loop)."""
 
 from __future__ import annotations
 
@@ -7,21 +8,15 @@ from pathlib import Path
 
 import pytest
 
+from phast.baselines.direct import DirectController
+from phast.baselines.registry import load_controller
 from phast.geometry import Pose
 from phast.inputs.base import InputError
 from phast.inputs.replay import ReplaySource
-from phast.runtime import clock as clock_module
-from phast.runtime.clock import RealTimeClock
-from phast.runtime.controller import (
-    ControllerError,
-    DirectController,
-    TreeController,
-    load_controller,
-)
-from phast.runtime.input_stage import InputStage
-from phast.runtime.trial import SIMS, SimUnavailable, TrialConfig, make_robot, run_trial
+from phast.robots import ROBOTS, RobotFault, RobotUnavailable, make_robot
+from phast.runtime import TrialConfig, TrialError, run_trial
+from phast.runtime.observer import Observer
 from phast.scene import load_scene
-from phast.sim.base import RobotFault
 from phast.sim.kinematic import KinematicRobot
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -31,79 +26,16 @@ JSON_KEYS = {"success", "time_s", "poured_ml", "spilled_ml", "ticks", "phase_tim
              "rejected_inputs", "tick_us"}
 
 
-# --- input stage ------------------------------------------------------------------------
-
-
-def test_input_stage_rejects_bad_samples_and_holds():
-    stage = InputStage(deadband=0.05, timeout_s=0.25)
-    u, ok = stage.update(0.0, [(0.0, (0.5, 0.0, 0.0))])
-    assert ok and u[0] > 0
-    for bad in [(math.nan, 0.0, 0.0), (math.inf, 0, 0), (1.5, 0, 0), (0.1, 0.2),
-                (0.1, 0.2, 0.3, 0.4), ("x", 0, 0), (-1e300, 0, 0)]:
-        u, ok = stage.update(0.01, [(0.01, bad)])
-        assert not ok and u == (0.0, 0.0, 0.0)
-    assert stage.rejected == 7
-    u, ok = stage.update(0.02, [(0.02, (0.0, -0.5, 0.0, 0.0, 0.0, 0.3))])
-    assert ok and len(u) == 6
-
-
-def test_deadband_is_radial_continuous_and_keeps_full_deflection():
-    stage = InputStage(deadband=0.1, timeout_s=1.0)
-    assert stage.filter((0.05, 0.05, 0.0)) == (0.0, 0.0, 0.0)
-    just_above = stage.filter((0.1001, 0.0, 0.0))
-    assert 0.0 < just_above[0] < 1e-3
-    assert stage.filter((1.0, 0.0, 0.0)) == (1.0, 0.0, 0.0)
-    assert stage.filter((1.0, 1.0, -1.0)) == (1.0, 1.0, -1.0)
-    half = stage.filter((0.55, 0.0, 0.0))
-    assert half[0] == pytest.approx(0.5)
-    # direction is kept
-    x, y, _ = stage.filter((0.3, 0.4, 0.0))
-    assert y / x == pytest.approx(0.4 / 0.3)
-
-
-def test_watchdog_holds_on_stale_input_and_recovers():
-    stage = InputStage(deadband=0.0, timeout_s=0.25)
-    assert stage.update(0.0, [(0.0, (0.2, 0.0, 0.0))])[1]
-    assert stage.update(0.2, [])[1]  # the last sample holds until the timeout
-    assert not stage.update(0.3, [])[1]
-    assert stage.stale and stage.stale_ticks == 1
-    assert stage.update(0.31, [(0.31, (0.2, 0.0, 0.0))])[1]
-    assert not stage.stale
-
-
-# --- controllers ------------------------------------------------------------------------
-
-
-def test_load_controller_by_file_or_name():
-    c = load_controller(POUR)
-    assert isinstance(c, TreeController) and c.name == "pour" and c.interface == "assisted"
-    d = load_controller("direct")
-    assert isinstance(d, DirectController) and d.interface == "modal"
-    with pytest.raises(ControllerError, match="no such tree file"):
-        load_controller("nothing.xml")
-
-
-def test_invalid_tree_file_is_a_controller_error(tmp_path):
-    bad = tmp_path / "bad.xml"
-    bad.write_text('<root BTCPP_format="4"><BehaviorTree ID="T"><Sequence/></BehaviorTree>'
-                   "</root>")
-    with pytest.raises(ControllerError):
-        load_controller(bad)
-
-
-# --- trials -----------------------------------------------------------------------------
-
-
 def test_pour_succeeds_with_the_ideal_operator():
     r = run_trial(TrialConfig(load_controller(POUR), operator="ideal"))
     assert r.success and r.reason == "target reached"
-    assert r.poured_ml >= r.target_ml
-    assert r.spilled_ml <= 0.05 * r.left_bottle_ml
+    assert r["poured_ml"] >= r["target_ml"]
+    assert r["spilled_ml"] <= 0.05 * r["left_bottle_ml"]
     assert set(r.to_json()) >= JSON_KEYS
     assert set(r.phase_time_s) == {"free_motion", "approach", "tip", "pour", "none"}
     assert sum(r.phase_time_s.values()) == pytest.approx(r.time_s)
     assert r.no_phase_s == 0.0 and r.mode_switches == 0
-    assert r.min_rim_clearance_m is not None and r.min_rim_clearance_m > 0.0
+    assert r["min_rim_clearance_m"] is not None and r["min_rim_clearance_m"] > 0.0
 
 
 @pytest.mark.parametrize("operator", ["joystick", "tremor"])
@@ -118,8 +50,8 @@ def test_pour_paper_tilts_far_from_the_cup_and_gets_stuck():
     # tips the bottle; past 30° far away, no phase is active and the robot holds.
     r = run_trial(TrialConfig(load_controller(PAPER), operator="ideal"))
     assert not r.success and r.reason == "time limit"
-    assert r.max_tilt_far_deg > 30.0
-    assert r.distance_at_max_tilt_m > 0.5
+    assert r["max_tilt_far_deg"] > 30.0
+    assert r["distance_at_max_tilt_m"] > 0.5
     assert r.no_phase_s > 0.9 * r.time_s
     assert r.phase_time_s["translate"] == 0.0
 
@@ -166,11 +98,7 @@ def test_replay_with_bad_samples_and_a_gap_holds_and_never_commands_garbage():
         rows.append((t, u))
     poses: list[tuple[float, Pose, bool]] = []
 
-    class Watch:
-        def on_start(self, trial): pass
-        def on_event(self, trial, kind, data): pass
-        def on_end(self, trial, result): pass
-
+    class Watch(Observer):
         def on_tick(self, trial):
             assert all(math.isfinite(v) for v in (*trial.command.position, *trial.command.quat))
             poses.append((trial.t, trial.world.ee_pose, trial.ok))
@@ -205,7 +133,7 @@ def test_a_robot_fault_ends_the_trial_cleanly():
 
 
 class UnreachableStart(KinematicRobot):
-    def reset(self, world) -> None:
+    def connect(self, world) -> None:
         raise RobotFault("the start pose is out of reach")
 
 
@@ -216,6 +144,9 @@ def test_a_fault_before_the_first_tick_ends_the_trial_cleanly():
 
 
 class BrokenDevice:
+    name = "broken"
+    mode_switches = 0
+
     def start(self, view, seed): self.k = 0
 
     def read(self, t):
@@ -241,6 +172,7 @@ def test_a_raising_controller_ends_the_trial_cleanly():
             class P:
                 phase_names = policy.phase_names
                 nodes = policy.nodes
+                tree = None
 
                 def tick(self, u, dt):
                     raise ZeroDivisionError("user SCAN divided by zero")
@@ -252,9 +184,17 @@ def test_a_raising_controller_ends_the_trial_cleanly():
 
 
 def test_unknown_simulation_is_reported():
-    with pytest.raises(SimUnavailable, match="unknown simulation"):
+    with pytest.raises(RobotUnavailable, match="unknown simulation"):
         make_robot("gazebo", load_scene())
-    assert {"kinematic", "mujoco"} <= set(SIMS)
+    assert {"kinematic", "mujoco"} <= set(ROBOTS)
+
+
+@pytest.mark.parametrize(("rate", "duration"), [(0.0, None), (math.nan, None), (20000.0, None),
+                                                (100.0, 0.0), (100.0, -1.0), (100.0, 3601.0),
+                                                (100.0, math.inf)])
+def test_rates_and_durations_out_of_range_are_refused(rate, duration):
+    with pytest.raises(TrialError):
+        run_trial(TrialConfig(load_controller(POUR), rate_hz=rate, duration_s=duration))
 
 
 def test_duration_shorter_than_the_time_limit():
@@ -269,24 +209,44 @@ def test_realtime_trial_reports_its_timing():
     assert set(r.lateness_us) == {"median", "p99", "max"}
 
 
-def test_realtime_clock_counts_missed_deadlines(monkeypatch):
-    now = [100.0]
-    monkeypatch.setattr(clock_module.time, "perf_counter", lambda: now[0])
+def test_observers_are_closed_when_a_trial_cannot_start():
+    import dataclasses
 
-    def sleep(s: float) -> None:
-        now[0] += s
+    from phast.tasks import TaskError
 
-    monkeypatch.setattr(clock_module.time, "sleep", sleep)
-    clock = RealTimeClock(0.01, spin_s=0.0)
-    clock.start()
-    clock.wait(0)  # on time
-    now[0] += 0.004  # work shorter than the period
-    clock.wait(1)
-    assert now[0] == pytest.approx(100.01) and clock.missed == 0
-    now[0] += 0.025  # work overran two periods
-    clock.wait(2)
-    assert clock.missed == 1
-    clock.wait(3)  # still late: the grid is kept, no catching up by sleeping
-    assert clock.missed == 2
-    clock.wait(5)
-    assert now[0] == pytest.approx(100.05) and clock.missed == 2
+    closed = []
+
+    class Closing(Observer):
+        def close(self) -> None:
+            closed.append(True)
+
+    scene = dataclasses.replace(load_scene(), task="serve")
+    with pytest.raises(TaskError, match="unknown task"):
+        run_trial(TrialConfig(load_controller(POUR), scene), observers=[Closing()])
+    assert closed == [True]
+
+
+def test_a_registered_robot_is_found_by_name_and_held_at_the_end():
+    from phast.scene import RobotLimits
+
+    made: list[KinematicRobot] = []
+
+    class Slow(KinematicRobot):
+        held = False
+
+        def hold(self) -> None:
+            self.held = True
+            super().hold()
+
+    def slow(scene):
+        made.append(Slow(RobotLimits(max_speed_m_s=0.02)))
+        return made[-1]
+
+    ROBOTS.add("slow", slow)
+    try:
+        r = run_trial(TrialConfig(load_controller(POUR), sim="slow", duration_s=2.0))
+        fast = run_trial(TrialConfig(load_controller(POUR), duration_s=2.0))
+    finally:
+        ROBOTS.remove("slow")
+    assert r.sim == "slow" and made and made[0].held
+    assert r.path_m < fast.path_m

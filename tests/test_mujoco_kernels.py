@@ -137,7 +137,7 @@ def test_servo_inputs_follow_their_formula(monkeypatch: pytest.MonkeyPatch) -> N
 
     world = load_scene().build_world()
     robot = mr.MujocoRobot(commands="absolute")
-    robot.reset(world)
+    robot.connect(world)
     m = robot.model
     arm = robot.sm.arm_qpos
     ff = np.array(mr.SERVO_KV) / np.array(mr.SERVO_KP)

@@ -459,8 +459,9 @@ class MujocoRobot:
 
     def hold(self) -> None:
         """Make the pose last reported to the world the target."""
-        if self._rep_pos is not None and self._rep_rot is not None:
-            self._tgt_pos, self._tgt_rot = self._rep_pos.copy(), self._rep_rot.copy()
+        rep = self._rep_pose
+        if rep is not None:
+            self._tgt_pos, self._tgt_rot = np.array(rep.position), quat_to_mat(rep.quat)
 
     def close(self) -> None:
         if self._renderer is not None:

@@ -4,48 +4,16 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
+from phast.analysis.check import TreeCheck, check_tree
 from phast.cli.common import EXIT_INVALID, EXIT_OK, err_console, fail, out_console, usage
-from phast.diagnostics import Diagnostic
-from phast.formats.btcpp import LoadResult, load_tree
+from phast.formats.btcpp import load_tree
 from phast.formats.text import tree_renderable
 from phast.palette.registry import PALETTE
 from phast.scene import SceneError, load_scene
-
-
-def check_file(path: str, scene_path: str | None = None) -> LoadResult:
-    """Load a tree and, with a scene, check every name it uses against the scene's world."""
-    result = load_tree(path)
-    if result.tree is not None and scene_path is not None:
-        world = load_scene(scene_path).build_world()
-        for phase, node, problem in result.tree.check_world(world):
-            result.diagnostics.append(Diagnostic(
-                "error", "scene", problem, phase.source or path, node.line, node.name,
-                f"use a name from the scene {scene_path}",
-            ))
-        if result.errors:
-            result.tree = None
-    return result
-
-
-def _result_json(result: LoadResult) -> dict[str, Any]:
-    def entry(d: Diagnostic) -> dict[str, Any]:
-        return {"line": d.line, "node": d.node, "message": d.message, "rule": d.rule,
-                "hint": d.hint, "file": d.file}
-
-    out: dict[str, Any] = {
-        "file": result.file,
-        "valid": result.valid,
-        "tree": result.main_tree or None,
-        "errors": [entry(d) for d in result.errors],
-        "warnings": [entry(d) for d in result.warnings],
-    }
-    if result.tree is not None:
-        out["phases"] = [p.name for p in result.tree.phases]
-    return out
 
 
 def check(
@@ -72,23 +40,22 @@ def check(
         if not Path(path).is_file():
             raise usage(f"{path}: no such file" if not Path(path).exists()
                         else f"{path}: not a regular file")
+    the_scene = None
     if scene is not None:
         try:
-            load_scene(scene)
+            the_scene = load_scene(scene)
         except SceneError as exc:
             raise usage(str(exc)) from None
-    results = [check_file(path, scene) for path in trees]
-    coverage = _coverage(results, scene, strict, map_file, features)
+    checks = [check_tree(path, the_scene, scene_name=scene or "", strict=strict)
+              for path in trees]
+    maps = _draw_maps(checks, map_file, features)
     if as_json:
-        payload: Any = [_result_json(r) for r in results]
-        for k, (report, written) in coverage.items():
-            payload[k]["coverage"] = report.to_json()
-            if written:
-                payload[k]["map"] = written
+        payload = [c.to_json(maps.get(k, "")) for k, c in enumerate(checks)]
         print(json.dumps(payload[0] if len(payload) == 1 else payload, indent=2))
     else:
         out = out_console()
-        for k, r in enumerate(results):
+        for k, c in enumerate(checks):
+            r = c.result
             for d in r.diagnostics:
                 out.print(d.format(), markup=False)
             if r.valid and r.tree is not None:
@@ -100,46 +67,37 @@ def check(
             else:
                 e = len(r.errors)
                 out.print(f"{r.file}: invalid, {e} error{'s' if e != 1 else ''}", markup=False)
-            if k in coverage:
-                report, written = coverage[k]
-                out.print(f"{r.file}: {report.summary()}", markup=False)
-                if written:
-                    out.print(f"{r.file}: phase map written to {written}", markup=False)
-    raise typer.Exit(EXIT_OK if all(r.valid for r in results) else EXIT_INVALID)
+            if c.coverage is not None:
+                out.print(f"{r.file}: {c.coverage.summary()}", markup=False)
+                if k in maps:
+                    out.print(f"{r.file}: phase map written to {maps[k]}", markup=False)
+    raise typer.Exit(EXIT_OK if all(c.valid for c in checks) else EXIT_INVALID)
 
 
-def _coverage(results: list[LoadResult], scene: str | None, strict: bool, map_file: str | None,
-              features: str | None) -> dict[int, tuple[Any, str]]:
-    """Coverage analysis of every valid tree (by index): its findings join the diagnostics;
-    with ``map_file`` a phase map is written per tree."""
-    from phast.analysis import analyze
+def _draw_maps(checks: list[TreeCheck], map_file: str | None,
+               features: str | None) -> dict[int, str]:
+    """With ``map_file``, the phase map of every analysed tree (by index): the file written."""
+    if map_file is None:
+        return {}
+    if Path(map_file).suffix.lower() not in (".png", ".svg", ".pdf"):
+        raise usage(f"--map {map_file}: give a .png, .svg or .pdf file")
+    from phast.analysis.phasemap import draw_phase_map
 
     names = [f for f in (features or "").split(",") if f.strip()] or None
-    if map_file is not None and Path(map_file).suffix.lower() not in (".png", ".svg", ".pdf"):
-        raise usage(f"--map {map_file}: give a .png, .svg or .pdf file")
-    valid = [k for k, r in enumerate(results) if r.valid and r.tree is not None]
-    world = load_scene(scene).build_world() if scene is not None and valid else None
-    out: dict[int, tuple[Any, str]] = {}
-    for k in valid:
-        r = results[k]
-        assert r.tree is not None
-        report = analyze(r.tree, world)
-        r.diagnostics.extend(report.diagnostics(strict=strict))
-        written = ""
-        if map_file is not None:
-            from phast.analysis.phasemap import draw_phase_map
-
-            target = Path(map_file)
-            if len(results) > 1:
-                target = target.with_name(f"{target.stem}-{Path(r.file).stem}{target.suffix}")
-            try:
-                draw_phase_map(report, target, names)
-            except ValueError as exc:
-                raise usage(f"--map: {r.file}: {exc}") from None
-            except OSError as exc:
-                raise usage(f"--map {target}: cannot write: {exc.strerror or exc}") from None
-            written = str(target)
-        out[k] = (report, written)
+    out: dict[int, str] = {}
+    for k, c in enumerate(checks):
+        if c.coverage is None:
+            continue
+        target = Path(map_file)
+        if len(checks) > 1:
+            target = target.with_name(f"{target.stem}-{Path(c.result.file).stem}{target.suffix}")
+        try:
+            draw_phase_map(c.coverage, target, names)
+        except ValueError as exc:
+            raise usage(f"--map: {c.result.file}: {exc}") from None
+        except OSError as exc:
+            raise usage(f"--map {target}: cannot write: {exc.strerror or exc}") from None
+        out[k] = str(target)
     return out
 
 

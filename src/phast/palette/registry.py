@@ -72,7 +72,14 @@ class Registry:
         return other
 
     def describe(self) -> list[dict[str, Any]]:
-        """The palette as plain data (for docs, the studio and ``--json`` outputs)."""
+        """The palette as plain data (for docs, the studio and ``--json`` outputs).
+
+        Each port has ``name``, ``kind``, ``unit``, ``default`` (``None``: required),
+        ``range`` (in words) and ``description``, and what a form needs to refuse a bad
+        value: ``required``, ``choices`` (an enum's), ``low`` and ``high`` (``None``:
+        unbounded), ``low_open`` and ``high_open`` (exclusive bounds) and ``keypoint_of``
+        (the port naming the object whose keypoint this is).
+        """
         out = []
         for cls in self._types.values():
             out.append(
@@ -88,6 +95,13 @@ class Registry:
                             "default": None if p.required else p.default,
                             "range": p.range_text(),
                             "description": p.description,
+                            "required": p.required,
+                            "choices": list(p.choices),
+                            "low": p.low,
+                            "high": p.high,
+                            "low_open": p.low_open,
+                            "high_open": p.high_open,
+                            "keypoint_of": p.keypoint_of,
                         }
                         for p in cls.PORTS
                     ],

@@ -4,7 +4,8 @@
 :mod:`phast.inputs.presets`): add one with
 ``PRESETS.add("mine", OperatorPreset("mine", "...", reaction_s=0.4))``. :data:`SOURCES` holds
 the kinds of ``--input KIND:ARGUMENT`` specs, each a factory ``(argument) -> InputSource``:
-built in, named lazily, ``replay`` (a CSV file, :mod:`phast.inputs.replay`); add a kind with
+built in, named lazily, ``replay`` (a CSV file, :mod:`phast.inputs.replay`) and ``browser``
+(a page of the studio, :mod:`phast.inputs.browser`); add a kind with
 ``SOURCES.add("mydevice", "mypackage.device:open_source")``.
 :func:`make_source` turns a preset, a preset's name or a spec into a source.
 """
@@ -23,8 +24,10 @@ if TYPE_CHECKING:
 
 SOURCES: Catalog[Callable[[str], InputSource]] = Catalog("input source", {
     "replay": "phast.inputs.replay:ReplaySource.from_spec",
+    "browser": "phast.inputs.browser:BrowserInput.from_spec",
 })
-"""Input kind → factory of a source from the spec's argument (``replay:FILE.csv``)."""
+"""Input kind → factory of a source from the spec's argument (``replay:FILE.csv``,
+``browser:NAME``)."""
 
 
 def make_source(spec: str | OperatorPreset | InputSource) -> InputSource:

@@ -4,7 +4,8 @@ formats the result; a module per command group:
 * :mod:`phast.cli.trees` — ``check``, ``show``, ``palette``;
 * :mod:`phast.cli.trial` — ``run``, ``replay``;
 * :mod:`phast.cli.study` — ``eval``;
-* :mod:`phast.cli.demo` — ``demo``.
+* :mod:`phast.cli.demo` — ``demo``;
+* :mod:`phast.cli.studio` — ``studio``.
 
 Errors and exit codes are those of :mod:`phast.cli.common`.
 """
@@ -15,7 +16,7 @@ from collections.abc import Sequence
 
 import typer
 
-from phast.cli import demo, study, trees, trial
+from phast.cli import demo, studio, study, trees, trial
 from phast.cli.common import PhastGroup
 
 app = typer.Typer(
@@ -34,6 +35,7 @@ app.command()(trial.run)
 app.command()(trial.replay)
 app.command("eval", cls=study.COMMAND)(study.eval_)
 app.command()(demo.demo)
+app.command()(studio.studio)
 
 
 def main() -> None:

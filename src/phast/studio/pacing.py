@@ -1,0 +1,85 @@
+"""Real-time pacing of a studio run, with pause: :class:`Pacer`.
+
+A studio run is simulated tick by tick as fast as the computer goes, and the pacer — an
+observer, called after every tick — holds the trial's thread until the wall clock has caught
+up with the trial: after the tick that ends at trial time ``t`` it waits until
+``t0 + t + paused`` (``t0`` the wall time of the start, ``paused`` the time spent paused).
+Deadlines are absolute, so lateness never accumulates into drift, as with
+:class:`~phast.runtime.clock.RealTimeClock`; a tick that comes back after the next deadline
+counts as missed (``missed``), and the trial goes on at once.
+
+:meth:`Pacer.pause` holds the trial's thread after the current tick until :meth:`resume`;
+paused time is not trial time, so a paused trial neither moves nor catches up afterwards.
+:meth:`Pacer.release` lets a paused or waiting trial go on at once (to be stopped).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any
+
+from phast.runtime.observer import Observer, RunningTrial
+
+
+class Pacer(Observer):
+    """Holds a trial to wall-clock time; pause and resume (see the module docstring)."""
+
+    def __init__(self) -> None:
+        self._wake = threading.Event()
+        self._paused = False
+        self._released = False
+        self._t0 = 0.0
+        self._paused_s = 0.0
+        self.missed = 0
+        self.max_late_s = 0.0
+        self._dt = 0.0
+
+    @property
+    def paused(self) -> bool:
+        return self._paused
+
+    def pause(self) -> None:
+        self._paused = True
+        self._wake.set()
+
+    def resume(self) -> None:
+        self._paused = False
+        self._wake.set()
+
+    def release(self) -> None:
+        """No more waiting: the trial runs on as fast as it can (to be stopped)."""
+        self._released = True
+        self._paused = False
+        self._wake.set()
+
+    def on_start(self, trial: RunningTrial) -> None:
+        self._dt = trial.config.dt
+        self._t0 = time.perf_counter()
+
+    def on_tick(self, trial: RunningTrial) -> None:
+        clock = time.perf_counter
+        wake = self._wake
+        if self._paused and not self._released:
+            began = clock()
+            while self._paused and not self._released:
+                wake.wait()
+                wake.clear()
+            self._paused_s += clock() - began
+        deadline = self._t0 + self._paused_s + trial.t
+        while not self._released:
+            rest = deadline - clock()
+            if rest <= 0.0:
+                late = -rest
+                if late > self._dt:
+                    self.missed += 1
+                self.max_late_s = max(self.max_late_s, late)
+                return
+            if wake.wait(rest):
+                wake.clear()
+                if self._paused:
+                    self.on_tick(trial)  # paused while waiting: hold here, then pace again
+                    return
+
+    def on_end(self, trial: RunningTrial, result: Any) -> None:
+        self._released = True

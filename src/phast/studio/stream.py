@@ -1,0 +1,144 @@
+"""The run view's stream: an observer turning a trial into websocket messages (docs/design.md §13).
+
+:class:`FrameStream` is attached to a studio run like any observer (docs/design.md §2) and
+never changes the trial. It publishes, as JSON text:
+
+``start``
+    once, before the first tick: the controller and its nodes (slot, name, kind, phase,
+    node type), the phases and their colours, the scene (:func:`~phast.studio.scene_view.
+    scene_json`), the task's series and panels with the tree's thresholds per feature, the
+    tick rate, the duration and the input interface;
+``frame``
+    every ``stride`` ticks (about ``frame_hz`` a second of trial time): the tick's index
+    ``k`` and time ``t`` (s), the active phase (index, ``-1`` none, and name), every node's
+    status (:class:`~phast.bt.status.Status` as ints, in the nodes' order), the poses of the
+    world's objects (the end effector ``ee`` among them), the arm's chain when the simulation has one,
+    the task's markers (a stream of liquid: ``[x, y, z, radius]``), the task's series now,
+    the filtered input ``u`` and whether it was usable (``ok``; false: the robot held);
+``event``
+    every event of the trial (``phase``, ``input_rejected``, ``watchdog_hold``, ...).
+
+Messages are encoded in the trial's thread and handed to ``publish(kind, text)``, which must
+not block (the studio passes them to its event loop).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from typing import Any
+
+from phast.colours import phase_colours
+from phast.geometry import Vec3
+from phast.observers.trace import tree_thresholds
+from phast.runtime.observer import Observer, RunningTrial
+from phast.studio.scene_view import arm_reader, pose_list, scene_json
+
+FRAME_HZ = 30.0
+"""Frames a second of trial time the stream aims at (the run view's target is ≥ 20 Hz)."""
+
+
+def _finite(x: float) -> float | None:
+    return x if math.isfinite(x) else None
+
+
+class FrameStream(Observer):
+    """Publishes a trial as ``start``, ``frame`` and ``event`` messages (module docstring)."""
+
+    def __init__(self, publish: Callable[[str, str], None], frame_hz: float = FRAME_HZ) -> None:
+        self.publish = publish
+        self.frame_hz = frame_hz
+        self.stride = 1
+        self.frames = 0
+        self._names: tuple[str, ...] = ()
+        self._arm: Callable[[], list[Vec3]] | None = None
+
+    def on_start(self, trial: RunningTrial) -> None:
+        config = trial.config
+        self.stride = max(1, round(config.rate_hz / self.frame_hz))
+        world = trial.world
+        self._names = tuple(world.names())
+        self._arm = arm_reader(trial.robot)
+        policy = trial.policy
+        ids: list[str] = []
+        if policy.tree is not None:
+            ids.append(policy.tree.root_name or policy.tree.name)
+            for phase in policy.tree.phases:
+                ids.append("Sequence")
+                ids.extend(n.ID for n in (*phase.conditions, *phase.scans))
+        nodes = [{"slot": n.slot, "name": n.name, "kind": n.kind, "phase": n.phase,
+                  "id": ids[n.slot] if n.slot < len(ids) and n.slot > 0 else ""}
+                 for n in policy.nodes]
+        colours = phase_colours(policy.phase_names)
+        task = trial.task
+        views = task.views(trial.scene)
+        panels = [_panel(p) for f in views.figures for p in f.panels]
+        self.publish("start", json.dumps({
+            "type": "start",
+            "controller": config.controller.name,
+            "interface": config.controller.interface,
+            "operator": config.operator_name,
+            "sim": config.sim if config.robot is None else trial.robot.name,
+            "rate_hz": config.rate_hz,
+            "duration_s": config.duration_s if config.duration_s is not None
+            else trial.scene.time_limit_s,
+            "frame_every": self.stride,
+            "nodes": nodes,
+            "phases": list(policy.phase_names),
+            "phase_colours": [colours[n] for n in policy.phase_names],
+            "no_phase_colour": colours[None],
+            "scene": scene_json(trial.scene),
+            "controlled": world.controlled,
+            "arm": "links" if self._arm is not None else "schematic",
+            "task": task.NAME,
+            "series": [{"name": s.name, "label": s.label, "unit": s.unit,
+                        "feature": s.feature} for s in task.SERIES],
+            "panels": panels,
+            "thresholds": {k: [[v, name] for v, name in items]
+                           for k, items in tree_thresholds(policy).items()},
+            "deadband": trial.inputs.deadband,
+            "watchdog_s": trial.inputs.timeout_s,
+        }))
+        self._frame(trial, -1, [])
+
+    def on_tick(self, trial: RunningTrial) -> None:
+        if trial.k % self.stride == 0 and trial.tick is not None:
+            self._frame(trial, trial.tick.active, trial.tick.statuses)
+
+    def on_event(self, trial: RunningTrial, kind: str, data: dict[str, Any]) -> None:
+        self.publish("event", json.dumps({"type": "event", "kind": kind, "t": trial.t, "data": data},
+                                default=str))
+
+    def on_end(self, trial: RunningTrial, result: Any) -> None:
+        if trial.tick is not None:
+            self._frame(trial, trial.tick.active, trial.tick.statuses)
+
+    def _frame(self, trial: RunningTrial, active: int, statuses: list[int]) -> None:
+        world = trial.world
+        poses = {name: pose_list(world.get(name).pose) for name in self._names}
+        markers = [[c[0], c[1], c[2], r] for c, r, _ in trial.task.markers()]
+        names = trial.policy.phase_names
+        self.frames += 1
+        self.publish("frame", json.dumps({
+            "type": "frame",
+            "k": trial.k,
+            "t": trial.t,
+            "active": active,
+            "phase": names[active] if 0 <= active < len(names) else None,
+            "status": list(statuses),
+            "poses": poses,
+            "arm": self._arm() if self._arm is not None else None,
+            "markers": markers,
+            "sample": [_finite(float(v)) for v in trial.task.sample()],
+            "u": [_finite(float(v)) for v in trial.u],
+            "ok": trial.ok,
+        }))
+
+
+def _panel(panel: Any) -> dict[str, Any]:
+    return {"ylabel": panel.ylabel, "feature": panel.feature, "feature_unit": panel.feature_unit,
+            "lines": [{"series": ln.series, "label": ln.label, "colour": ln.colour,
+                       "scale": ln.scale} for ln in panel.lines],
+            "references": [{"value": r.value, "label": r.label, "colour": r.colour}
+                           for r in panel.references]}

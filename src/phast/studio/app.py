@@ -270,7 +270,8 @@ def create_app(settings: StudioSettings) -> Any:
         run = runs.get(run_id)
         if run is None:
             raise HTTPException(404, f"no run {run_id}")
-        return {"id": run.id, "state": run.state, "result": run.result, "error": run.error}
+        return {"id": run.id, "state": run.state, "t": run.stream.last_t, "frames": run.stream.frames,
+                "result": run.result, "error": run.error}
 
     @app.get("/api/runs/{run_id}/report/{name}")
     def run_report(run_id: str, name: str) -> Response:

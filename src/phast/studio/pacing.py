@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from typing import Any
 
 from phast.runtime.observer import Observer, RunningTrial
@@ -25,7 +26,8 @@ from phast.runtime.observer import Observer, RunningTrial
 class Pacer(Observer):
     """Holds a trial to wall-clock time; pause and resume (see the module docstring)."""
 
-    def __init__(self) -> None:
+    def __init__(self, clock: Callable[[], float] = time.perf_counter) -> None:
+        self.clock = clock
         self._wake = threading.Event()
         self._paused = False
         self._released = False
@@ -55,31 +57,37 @@ class Pacer(Observer):
 
     def on_start(self, trial: RunningTrial) -> None:
         self._dt = trial.config.dt
-        self._t0 = time.perf_counter()
+        self._t0 = self.clock()
 
     def on_tick(self, trial: RunningTrial) -> None:
-        clock = time.perf_counter
+        self.wait_for(trial.t)
+
+    def wait_for(self, t: float) -> None:
+        """Return when the wall clock reaches trial time ``t`` (s), holding while paused."""
+        clock = self.clock
         wake = self._wake
-        if self._paused and not self._released:
-            began = clock()
-            while self._paused and not self._released:
-                wake.wait()
-                wake.clear()
-            self._paused_s += clock() - began
-        deadline = self._t0 + self._paused_s + trial.t
         while not self._released:
-            rest = deadline - clock()
+            if self._paused:
+                began = clock()
+                while self._paused and not self._released:
+                    self._wait(None)
+                self._paused_s += clock() - began
+                continue
+            rest = self._t0 + self._paused_s + t - clock()
             if rest <= 0.0:
                 late = -rest
                 if late > self._dt:
                     self.missed += 1
                 self.max_late_s = max(self.max_late_s, late)
                 return
-            if wake.wait(rest):
-                wake.clear()
-                if self._paused:
-                    self.on_tick(trial)  # paused while waiting: hold here, then pace again
-                    return
+            self._wait(rest)
+        wake.clear()
+
+    def _wait(self, timeout_s: float | None) -> None:
+        """Sleep up to ``timeout_s`` (``None``: until woken) or until pause, resume or
+        release."""
+        if self._wake.wait(timeout_s):
+            self._wake.clear()
 
     def on_end(self, trial: RunningTrial, result: Any) -> None:
         self._released = True

@@ -51,6 +51,8 @@ class FrameStream(Observer):
         self.frame_hz = frame_hz
         self.stride = 1
         self.frames = 0
+        self.last_t = 0.0
+        """The trial time of the newest frame (s)."""
         self._names: tuple[str, ...] = ()
         self._arm: Callable[[], list[Vec3]] | None = None
 
@@ -120,6 +122,7 @@ class FrameStream(Observer):
         markers = [[c[0], c[1], c[2], r] for c, r, _ in trial.task.markers()]
         names = trial.policy.phase_names
         self.frames += 1
+        self.last_t = trial.t
         self.publish("frame", json.dumps({
             "type": "frame",
             "k": trial.k,

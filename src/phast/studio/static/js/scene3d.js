@@ -17,7 +17,7 @@ class OrbitCamera {
     this.target = new THREE.Vector3(0.45, 0, 0.15);
     this.azimuth = (-150 * Math.PI) / 180;
     this.elevation = (28 * Math.PI) / 180;
-    this.distance = 1.7;
+    this.distance = 1.35;
     let drag = null;
     element.addEventListener("contextmenu", (e) => e.preventDefault());
     element.addEventListener("pointerdown", (e) => {
@@ -93,7 +93,7 @@ function cylinderMesh(shape, colour, opacity) {
 export class SceneView {
   constructor(canvas) {
     this.canvas = canvas;
-    this.renderer = new THREE.WebGLRenderer({canvas, antialias: true, preserveDrawingBuffer: true});
+    this.renderer = new THREE.WebGLRenderer({canvas, antialias: true});
     this.renderer.setPixelRatio(Math.min(2, window.devicePixelRatio || 1));
     this.scene = new THREE.Scene();
     this.scene.background = new THREE.Color(0x20242c);
@@ -180,12 +180,12 @@ export class SceneView {
     base.position.set(0, 0, 0.08);
     this.content.add(base);
     this.armKind = start.arm;
-    this.markers = new THREE.InstancedMesh(new THREE.SphereGeometry(1, 8, 6), material(0x3d85c6, {transparent: true, opacity: 0.8}), MAX_MARKERS);
+    this.markers = new THREE.InstancedMesh(new THREE.SphereGeometry(1, 8, 6), material(0x4aa3ff, {transparent: true, opacity: 0.85, emissive: 0x103a66}), MAX_MARKERS);
     this.markers.count = 0;
     this.content.add(this.markers);
     const goal = sc.objects.find((o) => o.name !== sc.grasped);
     if (goal) {
-      this.orbit.target.set(goal.pose[0] * 0.7, goal.pose[1] * 0.5, 0.15);
+      this.orbit.target.set(goal.pose[0] * 0.75, goal.pose[1] * 0.6, 0.12);
       this.orbit.update();
     }
     this.requestRender();
@@ -223,7 +223,8 @@ export class SceneView {
     const n = Math.min(frame.markers.length, MAX_MARKERS);
     for (let i = 0; i < n; i++) {
       const [x, y, z, r] = frame.markers[i];
-      m.makeScale(r, r, r).setPosition(x, y, z);
+      const shown = Math.max(r * 1.6, 0.006); // drops drawn a little larger than they are, to be seen
+      m.makeScale(shown, shown, shown).setPosition(x, y, z);
       this.markers.setMatrixAt(i, m);
     }
     this.markers.count = n;

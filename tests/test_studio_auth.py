@@ -4,6 +4,7 @@ workspace rule seen through the HTTP API — against the application and a serve
 
 from __future__ import annotations
 
+import contextlib
 import http.client
 import json
 import shutil
@@ -85,16 +86,16 @@ def _run(client) -> str:
 
 def test_a_websocket_needs_the_token_and_the_studio_s_own_origin(client):
     run_id = _run(client)
-    with pytest.raises(WebSocketDenialResponse) as denied:
-        with client.websocket_connect(f"/api/runs/{run_id}"):
-            pass
+    with pytest.raises(WebSocketDenialResponse) as denied, \
+            client.websocket_connect(f"/api/runs/{run_id}"):
+        pass
     assert denied.value.status_code == 401
     for origin in ("http://evil.example", "http://testserver:8080", "https://testserver",
                    "null"):
-        with pytest.raises(WebSocketDenialResponse) as denied:
-            with client.websocket_connect(f"/api/runs/{run_id}?token={TOKEN}",
-                                          headers={"origin": origin}):
-                pass
+        with pytest.raises(WebSocketDenialResponse) as denied, \
+                client.websocket_connect(f"/api/runs/{run_id}?token={TOKEN}",
+                                         headers={"origin": origin}):
+            pass
         assert denied.value.status_code == 403, origin
     with client.websocket_connect(f"/api/runs/{run_id}?token={TOKEN}",
                                   headers={"origin": "http://testserver"}) as ws:
@@ -152,10 +153,9 @@ def test_a_served_studio_refuses_dot_dot_sent_as_is_and_a_3_mib_body(workspace: 
             s.sendall(b"POST /api/check HTTP/1.1\r\nHost: 127.0.0.1\r\nAuthorization: Bearer "
                       + studio.token.encode() + b"\r\nContent-Type: application/json\r\n"
                       b"Content-Length: " + str(3 * MiB).encode() + b"\r\n\r\n")
-            try:  # the studio may answer and close before the whole body is sent
+            # the studio may answer and close before the whole body is sent
+            with contextlib.suppress(BrokenPipeError, ConnectionResetError):
                 s.sendall(b"x" * (3 * MiB))
-            except (BrokenPipeError, ConnectionResetError):
-                pass
             reply = http.client.HTTPResponse(s)
             reply.begin()
             assert reply.status == 413

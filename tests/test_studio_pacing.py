@@ -42,6 +42,17 @@ def test_a_late_tick_goes_at_once_and_counts_as_missed():
     p.now = 0.05
     p.wait_for(0.01)
     assert p.waits == [] and p.missed == 1 and p.max_late_s == pytest.approx(0.04)
+    p.wait_for(0.02)  # caught up with: no wait, the grid stays
+    assert p.waits == [] and p.missed == 2
+
+
+def test_a_stall_moves_the_grid_rather_than_rushing_through_the_missed_ticks():
+    p = FakePacer()
+    p.now = 1.01  # tick 1 came back a second late
+    p.wait_for(0.01)
+    assert p.stalls == 1 and p.missed == 0 and p.waits == []
+    p.wait_for(0.02)  # the next tick waits its period from there
+    assert p.waits == pytest.approx([0.01]) and p.now == pytest.approx(1.02)
 
 
 def test_paused_time_is_not_trial_time():

@@ -6,7 +6,10 @@ up with the trial: after the tick that ends at trial time ``t`` it waits until
 ``t0 + t + paused`` (``t0`` the wall time of the start, ``paused`` the time spent paused).
 Deadlines are absolute, so lateness never accumulates into drift, as with
 :class:`~phast.runtime.clock.RealTimeClock`; a tick that comes back after the next deadline
-counts as missed (``missed``), and the trial goes on at once.
+counts as missed (``missed``), and the trial goes on at once. A tick later than
+:data:`MAX_CATCH_UP_S` (the computer stalled: a slow first step, a busy machine) is a
+*stall* (``stalls``): the grid moves by the delay, as for a pause, instead of the trial
+rushing through the missed ticks — a person watching sees the scene stop, never jump.
 
 :meth:`Pacer.pause` holds the trial's thread after the current tick until :meth:`resume`;
 paused time is not trial time, so a paused trial neither moves nor catches up afterwards.
@@ -22,6 +25,9 @@ from typing import Any
 
 from phast.runtime.observer import Observer, RunningTrial
 
+MAX_CATCH_UP_S = 0.1
+"""The most a run catches up at once after being late (s); beyond it the grid moves."""
+
 
 class Pacer(Observer):
     """Holds a trial to wall-clock time; pause and resume (see the module docstring)."""
@@ -34,6 +40,7 @@ class Pacer(Observer):
         self._t0 = 0.0
         self._paused_s = 0.0
         self.missed = 0
+        self.stalls = 0
         self.max_late_s = 0.0
         self._dt = 0.0
 
@@ -76,9 +83,12 @@ class Pacer(Observer):
             rest = self._t0 + self._paused_s + t - clock()
             if rest <= 0.0:
                 late = -rest
-                if late > self._dt:
-                    self.missed += 1
                 self.max_late_s = max(self.max_late_s, late)
+                if late > MAX_CATCH_UP_S:
+                    self.stalls += 1
+                    self._paused_s += late
+                elif late > self._dt:
+                    self.missed += 1
                 return
             self._wait(rest)
         wake.clear()

@@ -6,8 +6,8 @@ simulated preset, or ``"browser"`` for the page's keyboard or gamepad — and go
 same runtime as ``phast run``: :func:`~phast.runtime.trial.run_trial` with its input stage,
 watchdog and safety stage. The studio only attaches observers: a :class:`~phast.studio.
 pacing.Pacer` holding the trial to wall-clock time (with pause), a :class:`~phast.studio.
-stream.FrameStream` publishing it, and the trace (and, for a simulation that renders, the
-frames) that the trial's report is drawn from at the end.
+stream.FrameStream` publishing it, and the trace that the trial's report is drawn from at
+the end (without rendered frames: rendering would stall the live view).
 
 The browser operator is the input source ``browser:RUN_ID`` (:mod:`phast.inputs.browser`):
 the run opens its link, the websocket feeds it. Every source is wrapped so that *stop* ends
@@ -247,14 +247,10 @@ class Run:
 
     # --- the trial (in its thread) ---------------------------------------------------------
     def _work(self) -> None:
-        from phast.observers.frames import FrameObserver
         from phast.observers.trace import TraceObserver
 
         trace = TraceObserver()
-        frames = FrameObserver(max_frames=4) if self.config.sim != "kinematic" else None
         observers: list[Observer] = [self.pacer, self.stream, trace]
-        if frames is not None:
-            observers.append(frames)
         try:
             result = run_trial(self.config, observers=observers)
         except Exception as exc:  # a trial that cannot be set up: say why, in the page
@@ -265,7 +261,7 @@ class Run:
             if self.request.operator == BROWSER:
                 close_link(self.id)
         data = result.to_json()
-        data["pacing"] = {"missed_deadlines": self.pacer.missed,
+        data["pacing"] = {"missed_deadlines": self.pacer.missed, "stalls": self.pacer.stalls,
                           "max_late_ms": round(self.pacer.max_late_s * 1e3, 2),
                           "frames": self.stream.frames}
         self.result = data
@@ -273,7 +269,7 @@ class Run:
         self._publish("end", json.dumps({"type": "end", "result": data, "reason": result.reason,
                                   "success": result.success}))
         try:
-            self._report(result, trace, frames)
+            self._report(result, trace)
         except Exception as exc:  # the run is over; the report is a bonus
             self._publish("report", json.dumps({"type": "report", "url": None,
                                       "error": f"no report: {exc}"}))
@@ -287,18 +283,20 @@ class Run:
         with contextlib.suppress(RuntimeError):
             self.loop.call_soon_threadsafe(self._on_finish, self)
 
-    def _report(self, result: Any, trace: Any, frames: Any) -> None:
+    def _report(self, result: Any, trace: Any) -> None:
         from phast.report.page import write_trial_report
         from phast.studio.plotting import PLOT_LOCK
 
         controller = self.config.controller
         tree = controller.tree if isinstance(controller, TreeController) else None
-        notes = [f"No rendered frames: {frames.error}"] if frames is not None and frames.error \
-            else []
+        notes = []
+        if self.config.sim != "kinematic":
+            notes.append("The studio's report has no rendered frames: the run view showed the "
+                         "scene live, and rendering would stall it. phast run --report renders "
+                         "them.")
         with PLOT_LOCK:
-            write_trial_report(self.report_dir, result, trace.trace, self.config.scene,
-                               frames.frames if frames is not None else (), tree=tree,
-                               tree_source=self.tree_source, notes=notes)
+            write_trial_report(self.report_dir, result, trace.trace, self.config.scene, (),
+                               tree=tree, tree_source=self.tree_source, notes=notes)
         self._publish("report", json.dumps({"type": "report",
                                             "url": f"/api/runs/{self.id}/report/report.html"}))
 

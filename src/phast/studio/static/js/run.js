@@ -30,6 +30,7 @@ export class RunView {
     this.state = "none";
     this.keys = new Set();
     this.frameTimes = [];
+    this.received = {frames: 0, first: 0, last: 0, maxGapMs: 0}; // what benchmarks/studio_stream.py reads
     this.el = {
       tree: $("#run-tree"), sim: $("#run-sim"), operator: $("#run-operator"), start: $("#run-start"),
       pause: $("#run-pause"), stop: $("#run-stop"), reset: $("#run-reset"), state: $("#run-state"),
@@ -138,6 +139,7 @@ export class RunView {
     }
     this.run = null;
     this.frameTimes = [];
+    this.received = {frames: 0, first: 0, last: 0, maxGapMs: 0};
     this.started = null;
     this.el.end.hidden = true;
     this.el.report.removeAttribute("src");
@@ -185,6 +187,11 @@ export class RunView {
 
   onFrame(f) {
     const now = performance.now();
+    const got = this.received;
+    if (got.frames) got.maxGapMs = Math.max(got.maxGapMs, now - got.last);
+    else got.first = now;
+    got.frames += 1;
+    got.last = now;
     this.frameTimes.push(now);
     while (this.frameTimes.length > 2 && now - this.frameTimes[0] > 2000) this.frameTimes.shift();
     const m = this.started;
@@ -220,6 +227,7 @@ export class RunView {
   }
 
   onEnd(m) {
+    this.lastResult = m.result;
     this.setState("done");
     this.el.end.hidden = false;
     const r = m.result;

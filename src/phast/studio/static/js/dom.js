@@ -36,8 +36,9 @@ export function setOptions(select, options, keep = true) {
   if (keep && options.some(([value]) => value === old)) select.value = old;
 }
 
-/** Text with ``literal`` spans (docstrings use them) shown as code. */
+/** Text with ``literal`` and *emphasis* spans (docstrings use them) as code and emphasis. */
 export function richText(text) {
   const parts = String(text).split(/``([^`]+)``/);
-  return parts.map((part, i) => (i % 2 ? h("code", {}, part) : part));
+  return parts.flatMap((part, i) => (i % 2 ? [h("code", {}, part)]
+    : part.split(/\*([^*]+)\*/).map((p, k) => (k % 2 ? h("em", {}, p) : p))));
 }

@@ -38,6 +38,8 @@ export class Editor {
       mapNote: $("#map-note"), fileName: $("#file-name"), undo: $("#undo"), redo: $("#redo"),
       showXml: $("#show-xml"), savePath: $("#save-path"),
     };
+    this.el.map.title = "open the phase map at full size";
+    this.el.map.addEventListener("click", () => this.mapUrl && window.open(this.mapUrl, "_blank"));
     this.renderPalette();
     this.bind();
     this.render();

@@ -17,7 +17,7 @@ class OrbitCamera {
     this.target = new THREE.Vector3(0.45, 0, 0.15);
     this.azimuth = (-150 * Math.PI) / 180;
     this.elevation = (28 * Math.PI) / 180;
-    this.distance = 1.35;
+    this.distance = 1.15;
     let drag = null;
     element.addEventListener("contextmenu", (e) => e.preventDefault());
     element.addEventListener("pointerdown", (e) => {
@@ -182,6 +182,7 @@ export class SceneView {
     this.armKind = start.arm;
     this.markers = new THREE.InstancedMesh(new THREE.SphereGeometry(1, 8, 6), material(0x4aa3ff, {transparent: true, opacity: 0.85, emissive: 0x103a66}), MAX_MARKERS);
     this.markers.count = 0;
+    this.markers.frustumCulled = false; // its bounds change every frame
     this.content.add(this.markers);
     const goal = sc.objects.find((o) => o.name !== sc.grasped);
     if (goal) {

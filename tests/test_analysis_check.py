@@ -1,5 +1,6 @@
 """Checking a tree as one result (``phast.analysis.check``): what ``phast check --json`` prints
-for a file and what the studio returns come from the same function (docs/design.md §6, §13)."""
+for a file (docs/design.md §6) and what the studio returns (docs/design.md §13) come from the
+same function."""
 
 from __future__ import annotations
 

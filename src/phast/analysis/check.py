@@ -1,8 +1,8 @@
 """Checking a tree file: the structural rules, the scene's names and the coverage, as one result.
 
-This is what ``phast check`` runs for each file and what the studio's ``POST /api/check`` and
-``GET /api/trees/{path}`` return (docs/design.md §6, §13): one code path, so the command line
-and the studio say the same about the same tree.
+This is what ``phast check`` runs for each file (docs/design.md §6) and what the studio's
+``POST /api/check`` and ``GET /api/trees/{path}`` return (docs/design.md §13): one code path,
+so the command line and the studio say the same about the same tree.
 
 1. the file is read and checked against the rules of docs/design.md §4
    (:func:`phast.formats.btcpp.load_tree`);

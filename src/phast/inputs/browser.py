@@ -1,4 +1,6 @@
-"""Input from a browser page: the studio's keyboard and gamepad operator (docs/design.md §12, §13).
+"""Input from a browser page: the studio's keyboard and gamepad operator.
+
+See docs/design.md §12 (devices) and docs/design.md §13 (the studio).
 
 The page reads its keyboard or a gamepad (the browser's Gamepad API), maps it to the six axes
 ``ux uy uz wx wy wz`` (world frame, each in [-1, 1]) and sends them over the run's websocket

@@ -2,7 +2,7 @@
 // 3D scene, the tree's node states lit live, the task's features — and read its report.
 // With the operator "you", the keyboard or a gamepad (the browser's Gamepad API) is sent
 // over the run's websocket; the server passes it through the same input stage and watchdog
-// as every device (docs/design.md §12, §13).
+// as every device (docs/design.md §12 and docs/design.md §13).
 
 import {api} from "./api.js";
 import {$, h, setOptions} from "./dom.js";

@@ -156,6 +156,7 @@ def test_a_run_streams_its_trial_and_ends_with_the_report(client):
     assert len(last["status"]) == len(start["nodes"]) and set(last["poses"]) == {"ee", "cup",
                                                                                  "bottle"}
     assert len(last["sample"]) == len(start["series"]) and len(last["u"]) == 3
+    assert start["task_channel"] == "/liquid" and "poured_ml" in last["task"]
     moved = [f["poses"]["bottle"][0] for f in frames]
     assert moved[-1] != moved[0]
     end = next(m for m in got if m["type"] == "end")

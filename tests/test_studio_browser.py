@@ -278,3 +278,103 @@ def test_security_token_origin_workspace_and_body_limit(browser: Browser, studio
         headers: {'content-type': 'application/json'},
         body: JSON.stringify({xml: 'x'.repeat(3 * 1024 * 1024)})})).status""")
     assert status == 413
+
+
+# --- the palette comes from the registry; the Gamepad API -------------------------------------
+
+@pytest.fixture
+def lifted_studio(tmp_path: Path, monkeypatch) -> Iterator[str]:
+    """A studio served in this process, whose palette has a node type registered here."""
+    import time
+
+    import uvicorn
+
+    from phast.geometry import Pose
+    from phast.palette import Port, Scan
+    from phast.palette.registry import PALETTE
+    from phast.studio.app import StudioSettings, create_app
+    from phast.studio.auth import allowed_hosts
+    from phast.studio.server import address, bind
+    from phast.studio.workspace import Workspace
+
+    class Lift(Scan):
+        """Move *straight up* with the input's ``z``."""
+
+        ID = "Lift"
+        PORTS = (Port("object", "object", "the controlled object"),
+                 Port("speed", "float", "speed at full input", unit="m/s", default=0.05,
+                      low=0, high=1))
+
+        def compile(self, world):
+            self._object(world)
+            k = self.params["speed"]
+            return lambda pose, u, dt: Pose((pose.position[0], pose.position[1],
+                                             pose.position[2] + k * dt * u[2]), pose.quat)
+
+    monkeypatch.setattr(PALETTE, "_types", {**PALETTE._types, "Lift": Lift})
+    sock = bind("127.0.0.1", 0)
+    port = sock.getsockname()[1]
+    app = create_app(StudioSettings(Workspace(tmp_path), "tok", port, allowed_hosts("127.0.0.1"),
+                                    tmp_path / "reports"))
+    server = uvicorn.Server(uvicorn.Config(app, log_level="warning", lifespan="on"))
+    thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
+    thread.start()
+    while not server.started:
+        time.sleep(0.01)
+    yield address("127.0.0.1", port, "tok")
+    server.should_exit = True
+    thread.join(15)
+
+
+def test_a_node_type_registered_in_python_is_in_the_palette_and_its_form(browser: Browser,
+                                                                          lifted_studio: str):
+    context = browser.new_context(viewport={"width": 1500, "height": 1000})
+    try:
+        p = context.new_page()
+        p.goto(lifted_studio)
+        expect(p.locator("body")).to_have_attribute("data-ready", "true", timeout=20000)
+        card = p.locator('.palette-group[data-kind="Action"] .palette-card[data-id="Lift"]')
+        expect(card).to_contain_text("straight up")
+        p.select_option("#template-select", "empty")
+        drag(p, "Lift", ".new-phase")
+        expect(p.locator('.port[data-port="speed"] label')).to_contain_text("(m/s)")
+        speed = p.locator("#port-speed")
+        speed.fill("2")
+        expect(p.locator('.port[data-port="speed"] .error')).to_contain_text("[0, 1] m/s")
+        speed.fill("0.2")
+        p.select_option("#port-object", "bottle")
+        expect(p.locator("#check-summary")).to_have_text("valid: 1 phase, no findings",
+                                                        timeout=10000)
+    finally:
+        context.close()
+
+
+GAMEPAD = """() => {
+  window.testPad = {id: "test pad", connected: true, axes: [0, 0, 0, 0], buttons: []};
+  navigator.getGamepads = () => [window.testPad];
+}"""
+
+
+def test_a_gamepad_drives_the_bottle_through_the_gamepad_api(browser: Browser,
+                                                             studio: LiveStudio):
+    context = browser.new_context(viewport={"width": 1500, "height": 1000})
+    try:
+        p = context.new_page()
+        p.add_init_script(f"({GAMEPAD})()")
+        p.goto(studio.url)
+        expect(p.locator("body")).to_have_attribute("data-ready", "true", timeout=20000)
+        start_run(p, "pour.xml", "browser")
+        p.wait_for_function(READOUT_ABOVE, arg=["k", 10], timeout=20000)
+        x0, _ = readout(p)
+        p.evaluate("() => { window.testPad.axes = [0, -1, 0, 0]; }")  # the left stick pushed
+        p.wait_for_function(READOUT_ABOVE, arg=["x", x0 + 0.03], timeout=10000)
+        p.evaluate("() => { window.testPad.axes = [0, 0, 0, 0]; }")
+        p.wait_for_timeout(600)
+        x1, k1 = readout(p)
+        p.wait_for_timeout(800)
+        x2, k2 = readout(p)
+        assert k2 > k1 and x2 == x1 > x0 + 0.03
+        p.click("#run-stop")
+        expect(p.locator("#run-verdict")).to_contain_text("stopped in the studio", timeout=20000)
+    finally:
+        context.close()

@@ -258,9 +258,8 @@ def create_app(settings: StudioSettings) -> Any:
                              scene=None if body.scene in (None, "", DEFAULT_SCENE)
                              else body.scene, seed=body.seed, rate_hz=body.rate,
                              duration_s=body.duration, xml=body.xml)
-        loop = asyncio.get_running_loop()
-        try:
-            run = await asyncio.to_thread(runs.create, request, loop)
+        try:  # reads a tree and a scene file: quick, and the runs are the event loop's to change
+            run = runs.create(request, asyncio.get_running_loop())
         except RunError as exc:
             raise HTTPException(400, str(exc)) from None
         return {"id": run.id}

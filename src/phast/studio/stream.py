@@ -13,8 +13,9 @@ never changes the trial. It publishes, as JSON text:
     ``k`` and time ``t`` (s), the active phase (index, ``-1`` none, and name), every node's
     status (:class:`~phast.bt.status.Status` as ints, in the nodes' order), the poses of the
     world's objects (the end effector ``ee`` among them), the arm's chain when the simulation has one,
-    the task's markers (a stream of liquid: ``[x, y, z, radius]``), the task's series now,
-    the filtered input ``u`` and whether it was usable (``ok``; false: the robot held);
+    the task's markers (a stream of liquid: ``[x, y, z, radius]``), the task's series now and
+    its state (``task``: what recordings write on the task's channel, pouring's liquid), the
+    filtered input ``u`` and whether it was usable (``ok``; false: the robot held);
 ``event``
     every event of the trial (``phase``, ``input_rejected``, ``watchdog_hold``, ...).
 
@@ -94,6 +95,7 @@ class FrameStream(Observer):
             "controlled": world.controlled,
             "arm": "links" if self._arm is not None else "schematic",
             "task": task.NAME,
+            "task_channel": task.CHANNEL,
             "series": [{"name": s.name, "label": s.label, "unit": s.unit,
                         "feature": s.feature} for s in task.SERIES],
             "panels": panels,
@@ -134,9 +136,10 @@ class FrameStream(Observer):
             "arm": self._arm() if self._arm is not None else None,
             "markers": markers,
             "sample": [_finite(float(v)) for v in trial.task.sample()],
+            "task": trial.task.state(),
             "u": [_finite(float(v)) for v in trial.u],
             "ok": trial.ok,
-        }))
+        }, default=float))
 
 
 def _panel(panel: Any) -> dict[str, Any]:

@@ -167,6 +167,17 @@ def test_the_paper_tree_s_coverage_gap_is_shown_on_its_root(page: Page):
     for other in page.locator(".phase, .node").all():
         assert "coverage-gap" not in (other.get_attribute("data-findings") or "")
     expect(page.locator('#diagnostics li[data-rule="coverage-gap"]')).to_contain_text("pour:")
+    # reorder two conditions of a phase by dragging one onto the other, then undo it
+    conditions = page.locator(f'{phase("translate")} .lane.conditions .node')
+    expect(conditions).to_have_count(2)
+    assert [c.get_attribute("data-name") for c in conditions.all()] == ["near_cup",
+                                                                         "not_too_close"]
+    page.drag_and_drop(f'{phase("translate")} .node[data-name="not_too_close"]',
+                       f'{phase("translate")} .node[data-name="near_cup"]')
+    expect(conditions.first).to_have_attribute("data-name", "not_too_close")
+    expect(page.locator("#file-name")).to_have_class(re.compile("dirty"))
+    page.keyboard.press("Control+z")
+    expect(conditions.first).to_have_attribute("data-name", "near_cup")
 
 
 # --- the run view --------------------------------------------------------------------------
@@ -183,6 +194,14 @@ def test_a_kinematic_run_with_the_joystick_pours_and_ends_with_the_report(page: 
     start_run(page, "pour.xml", "joystick")
     history = page.locator("#phase-history li")
     expect(history.first).to_have_attribute("data-phase", "free_motion", timeout=20000)
+    page.click("#run-pause")
+    expect(page.locator("#run-state")).to_have_attribute("data-state", "paused")
+    page.wait_for_timeout(300)
+    _, k1 = readout(page)
+    page.wait_for_timeout(700)
+    assert readout(page)[1] == k1  # paused: no tick
+    page.click("#run-pause")  # now "Resume"
+    expect(page.locator("#run-state")).to_have_attribute("data-state", "running")
     expect(page.locator('#phase-history li[data-phase="pour"]')).to_have_count(1, timeout=60000)
     expect(page.locator("#run-end")).to_have_attribute("data-report", "ready", timeout=60000)
     expect(page.locator("#run-verdict")).to_contain_text("Success: target reached")
@@ -223,6 +242,10 @@ def test_you_drive_the_bottle_with_the_keyboard_and_releasing_holds(page: Page):
     page.keyboard.up("s")
     page.click("#run-stop")
     expect(page.locator("#run-verdict")).to_contain_text("stopped in the studio", timeout=20000)
+    page.click("#run-reset")
+    expect(page.locator("#run-state")).to_have_attribute("data-state", "none")
+    expect(page.locator("#run-start")).to_be_enabled()
+    expect(page.locator("#run-end")).to_be_hidden()
 
 
 # --- security ------------------------------------------------------------------------------

@@ -265,3 +265,16 @@ def test_input_to_a_simulated_operator_s_run_is_refused(client):
         ws.send_text(json.dumps({"type": "stop"}))
     assert "operator is ideal" in errors[0] and errors[1] == "not JSON"
     assert "unknown message type" in errors[2]
+
+
+def test_runs_nobody_watches_do_not_keep_others_from_starting(client, monkeypatch):
+    from phast.studio import runs
+
+    body = {"tree": "trees/pour.xml", "operator": "ideal", "duration": 1}
+    first = [client.post("/api/runs", json=body) for _ in range(runs.MAX_ACTIVE_RUNS)]
+    assert all(r.status_code == 200 for r in first)
+    refused = client.post("/api/runs", json=body)
+    assert refused.status_code == 400 and "stop one first" in refused.json()["detail"]
+    monkeypatch.setattr(runs, "UNWATCHED_S", 0.0)
+    assert client.post("/api/runs", json=body).status_code == 200
+    assert client.get(f"/api/runs/{first[0].json()['id']}").json()["state"] == "done"

@@ -14,7 +14,8 @@ the run opens its link, the websocket feeds it. Every source is wrapped so that 
 the trial at the next tick, cleanly, as a device's stop button does (the trial's reason
 says so).
 
-A run starts when its first watcher connects, runs in a daemon thread (the event loop is
+A run starts when its first watcher connects (one nobody watches within
+:data:`UNWATCHED_S` is dropped), runs in a daemon thread (the event loop is
 never blocked) and hands its messages to the event loop, which passes them to every watcher
 (:class:`Watcher`); a watcher that falls behind loses the oldest frames, never the order. A
 watcher that joins late gets the ``start`` message, the newest frame and, when the run is
@@ -58,6 +59,8 @@ MAX_ACTIVE_RUNS = 2
 """Runs that may be set up or running at once (the machine's cores)."""
 MAX_KEPT_RUNS = 16
 """Finished runs kept with their reports; older ones are forgotten."""
+UNWATCHED_S = 30.0
+"""A run nobody has watched this long after it was made is dropped (it never started)."""
 WATCHER_BACKLOG = 256
 """Messages a watcher may fall behind before its oldest are dropped."""
 
@@ -312,6 +315,9 @@ class RunManager:
     def create(self, request: RunRequest, loop: asyncio.AbstractEventLoop) -> Run:
         """Check ``request`` and make its run (not started); :class:`RunError` says what is
         wrong."""
+        for old in list(self.runs.values()):
+            if old.state == "ready" and time.time() - old.created > UNWATCHED_S:
+                old.stop()
         active = [r for r in self.runs.values() if r.active]
         if len(active) >= MAX_ACTIVE_RUNS:
             raise RunError(f"{len(active)} runs are going on already; stop one first "

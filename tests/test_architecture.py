@@ -203,6 +203,7 @@ NEVER: tuple[tuple[str, str, str], ...] = (
     ("phast.eval", "phast.tasks.pour", "the evaluation takes its columns from the task"),
     ("phast.cli", "phast.tasks.pour", "the command line goes through the registries"),
     ("phast.robots", "phast.sim", "the registry names the simulations lazily"),
+    ("phast.studio", "phast.tasks.pour", "the studio shows what the task declares"),
 )
 """Imports that no module of the first part may make, even where the layers would allow it."""
 
@@ -224,7 +225,8 @@ def test_one_name_for_one_thing():
 
 
 GENERIC = ("phast.runtime", "phast.inputs", "phast.observers", "phast.report", "phast.eval",
-           "phast.cli", "phast.robots", "phast.catalog", "phast.colours", "phast.controller")
+           "phast.cli", "phast.robots", "phast.catalog", "phast.colours", "phast.controller",
+           "phast.studio")
 """Modules that must name no object of a task: the task names them."""
 OBJECT_WORDS = ("bottle", "cup", "liquid", "spill", "pour")
 

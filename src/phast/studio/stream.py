@@ -97,7 +97,7 @@ class FrameStream(Observer):
             "task": task.NAME,
             "task_channel": task.CHANNEL,
             "series": [{"name": s.name, "label": s.label, "unit": s.unit,
-                        "feature": s.feature} for s in task.SERIES],
+                        "feature": s.feature, "digits": _digits(s.fmt)} for s in task.SERIES],
             "panels": panels,
             "thresholds": {k: [[v, name] for v, name in items]
                            for k, items in tree_thresholds(policy).items()},
@@ -140,6 +140,12 @@ class FrameStream(Observer):
             "u": [_finite(float(v)) for v in trial.u],
             "ok": trial.ok,
         }, default=float))
+
+
+def _digits(fmt: str) -> int:
+    """The decimals a series' format shows (``".2f"`` → 2), 3 when it does not say."""
+    digits = fmt.lstrip(".").rstrip("f")
+    return int(digits) if digits.isdigit() else 3
 
 
 def _panel(panel: Any) -> dict[str, Any]:

@@ -212,7 +212,7 @@ export class RunView {
     this.el.phase.style.color = f.active >= 0 ? m.phase_colours[f.active] : "";
     this.el.time.textContent = `t = ${f.t.toFixed(2)} s of ${m.duration_s.toFixed(0)} s${f.ok ? "" : " · holding: no usable input"}`;
     const pose = f.poses[m.controlled];
-    const live = m.series.map((s, i) => (f.sample[i] === null ? "" : `${s.label} ${f.sample[i].toFixed(s.unit === "ml" ? 0 : 3)} ${s.unit}`)).filter(Boolean);
+    const live = m.series.map((s, i) => (f.sample[i] === null ? "" : `${s.label} ${f.sample[i].toFixed(s.digits)} ${s.unit}`)).filter(Boolean);
     this.el.readout.textContent = `${m.controlled} at (${pose.slice(0, 3).map((v) => v.toFixed(3)).join(", ")}) m · ${live.join(" · ")}`;
     Object.assign(this.el.readout.dataset, {x: pose[0], y: pose[1], z: pose[2], t: f.t, k: f.k});
     this.renderState();

@@ -1,7 +1,7 @@
 """World state read by conditions and SCANs.
 
-A :class:`World` holds named rigid objects (each with a pose and named keypoints in its body
-frame), the end-effector pose, and — when an object is grasped — its name and the grasp offset
+A :class:`World` holds named rigid objects (each with a pose, named keypoints in its body
+frame and its collision shape), the scene's named paths, the end-effector pose, and — when an object is grasped — its name and the grasp offset
 (the object's pose in the end-effector frame). The **controlled object** is the grasped object
 if one is held, else the end effector (named ``ee``). A pose command for the controlled object
 becomes an end-effector command through the grasp offset (docs/design.md §3.5).
@@ -28,6 +28,8 @@ from phast.geometry import (
     pose_transform_point,
     tilt_rad,
 )
+from phast.paths import PathCurve
+from phast.shapes import Shape
 
 EE = "ee"
 """Name of the end effector as an object."""
@@ -43,7 +45,8 @@ class WorldObject:
 
     ``keypoints`` are points in the body frame (metres), e.g. a bottle's ``base`` and ``neck``.
     ``radius_m`` and ``height_m`` describe the object's cylinder where that matters (a cup's
-    opening, :meth:`World.rim_point`).
+    opening, :meth:`World.rim_point`). ``shape`` is its collision shape in the body frame
+    (:mod:`phast.shapes`), if it has one.
     """
 
     name: str
@@ -51,6 +54,7 @@ class WorldObject:
     keypoints: dict[str, Vec3] = field(default_factory=dict)
     radius_m: float = 0.0
     height_m: float = 0.0
+    shape: Shape | None = None
 
     def keypoint_world(self, keypoint: str, pose: Pose | None = None) -> Vec3:
         """World position of ``keypoint`` for the object at ``pose`` (default: its current pose)."""
@@ -71,7 +75,7 @@ class World:
     only read it.
     """
 
-    __slots__ = ("ee", "grasp_offset", "grasped", "objects", "time_s")
+    __slots__ = ("ee", "grasp_offset", "grasped", "objects", "paths", "time_s")
 
     def __init__(
         self,
@@ -79,6 +83,7 @@ class World:
         ee_pose: Pose = IDENTITY_POSE,
         grasped: str | None = None,
         grasp_offset: Pose = IDENTITY_POSE,
+        paths: Iterable[PathCurve] = (),
     ) -> None:
         self.ee = WorldObject(EE, ee_pose)
         self.objects: dict[str, WorldObject] = {EE: self.ee}
@@ -88,6 +93,7 @@ class World:
             self.objects[obj.name] = obj
         self.grasped = grasped
         self.grasp_offset = grasp_offset
+        self.paths: dict[str, PathCurve] = {p.name: p for p in paths}
         self.time_s = 0.0
         if grasped is not None and grasped not in self.objects:
             raise WorldError(f"grasped object {grasped!r} is not in the world")
@@ -114,6 +120,15 @@ class World:
         except KeyError:
             raise WorldError(
                 f"no object named {name!r} (objects: {', '.join(self.names())})"
+            ) from None
+
+    def path(self, name: str) -> PathCurve:
+        """The named path (:mod:`phast.paths`)."""
+        try:
+            return self.paths[name]
+        except KeyError:
+            raise WorldError(
+                f"no path named {name!r} (paths: {', '.join(self.paths) or 'none'})"
             ) from None
 
     # --- poses ---------------------------------------------------------------------------

@@ -14,6 +14,7 @@ from phast.scene.model import (
     Scene,
     SceneObject,
     Shape,
+    Sphere,
     Table,
 )
 
@@ -27,6 +28,7 @@ __all__ = [
     "SceneError",
     "SceneObject",
     "Shape",
+    "Sphere",
     "Table",
     "load_scene",
     "scene_from_dict",

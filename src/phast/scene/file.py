@@ -30,15 +30,20 @@ from typing import Any
 
 from phast.geometry import IDENTITY_QUAT, Pose, pose_compose, pose_inverse, quat_mul
 from phast.geometry import quat_from_axis_angle as _qaa
+from phast.paths import PathCurve, PathError
 from phast.scene.model import (
+    Cuboid,
     Cylinder,
     InputSettings,
     RobotLimits,
     SafetyLimits,
     Scene,
     SceneObject,
+    Shape,
+    Sphere,
     Table,
 )
+from phast.world import EE
 
 
 class SceneError(ValueError):
@@ -50,7 +55,9 @@ class SceneError(ValueError):
 _SCHEMA: dict[str, dict[str, tuple[str, float | None, float | None]]] = {
     "": {"name": ("str", None, None), "task": ("str", None, None),
          "time_limit_s": ("num", 1.0, 3600.0),
-         "target_ml": ("num", 1.0, 10000.0), "max_spill_fraction": ("num", 0.0, 1.0)},
+         "target_ml": ("num", 1.0, 10000.0), "max_spill_fraction": ("num", 0.0, 1.0),
+         "grasped": ("str", None, None), "goals": ("strs", None, None),
+         "place_tolerance_m": ("num", 0.001, 1.0)},
     "table": {"center_m": ("vec2", -5.0, 5.0), "size_m": ("vec2", 0.05, 10.0),
               "top_z_m": ("num", -2.0, 2.0)},
     "cup": {"position_m": ("vec2", -5.0, 5.0), "radius_m": ("num", 0.01, 0.5),
@@ -67,10 +74,32 @@ _SCHEMA: dict[str, dict[str, tuple[str, float | None, float | None]]] = {
     "input": {"deadband": ("num", 0.0, 0.5), "timeout_s": ("num", 0.001, 60.0)},
     "liquid": {"discharge_coefficient": ("num", 0.05, 1.0)},
 }
-_OPTIONAL_SECTIONS = {"grasp", "robot", "safety", "input", "liquid"}
+_OPTIONAL_SECTIONS = {"grasp", "robot", "safety", "input", "liquid", "cup", "bottle"}
 _OPTIONAL = {("grasp", "offset_m"), ("grasp", "rpy_deg"), ("", "name"), ("", "task"),
-             ("", "max_spill_fraction")} | {
-    (sec, key) for sec in _OPTIONAL_SECTIONS - {"grasp"} for key in _SCHEMA[sec]}
+             ("", "max_spill_fraction"), ("", "target_ml"), ("", "grasped"), ("", "goals"),
+             ("", "place_tolerance_m")} | {
+    (sec, key) for sec in _OPTIONAL_SECTIONS - {"grasp", "cup", "bottle"}
+    for key in _SCHEMA[sec]}
+_COLLECTIONS = {"objects", "paths"}
+"""Tables of tables: ``[objects.NAME]`` and ``[paths.NAME]``."""
+
+_OBJECT_FIELDS: dict[str, tuple[str, float | None, float | None]] = {
+    "shape": ("str", None, None), "position_m": ("vec23", -5.0, 5.0),
+    "rpy_deg": ("vec3", -360.0, 360.0), "obstacle": ("bool", None, None),
+    "fill_ml": ("num", 0.0, 20000.0), "keypoints": ("table", None, None),
+}
+_SHAPE_FIELDS: dict[str, dict[str, tuple[str, float | None, float | None]]] = {
+    "cylinder": {"radius_m": ("num", 0.005, 1.0), "height_m": ("num", 0.005, 2.0),
+                 "open": ("bool", None, None), "neck_radius_m": ("num", 0.002, 1.0)},
+    "box": {"size_m": ("vec3", 0.005, 5.0)},
+    "sphere": {"radius_m": ("num", 0.005, 2.0)},
+}
+_SHAPE_REQUIRED = {"cylinder": ("radius_m", "height_m"), "box": ("size_m",),
+                   "sphere": ("radius_m",)}
+_PATH_FIELDS: dict[str, tuple[str, float | None, float | None]] = {
+    "waypoints_m": ("list", None, None), "smooth": ("bool", None, None),
+    "step_m": ("num", 0.001, 0.1),
+}
 
 
 def _check(kind: str, lo: float | None, hi: float | None, value: Any) -> str | None:
@@ -79,6 +108,17 @@ def _check(kind: str, lo: float | None, hi: float | None, value: Any) -> str | N
 
     if kind == "str":
         return None if isinstance(value, str) else "must be a string"
+    if kind == "bool":
+        return None if isinstance(value, bool) else "must be true or false"
+    if kind == "strs":
+        ok = isinstance(value, list) and all(isinstance(v, str) for v in value)
+        return None if ok else "must be a list of names"
+    if kind == "table":
+        return None if isinstance(value, dict) else "must be a table"
+    if kind == "list":
+        return None if isinstance(value, list) else "must be a list"
+    if kind == "vec23":
+        kind = "vec3" if isinstance(value, list) and len(value) == 3 else "vec2"
     n = {"num": 0, "vec2": 2, "vec3": 3}[kind]
     items = [value] if n == 0 else value
     if n and (not isinstance(value, list) or len(value) != n):
@@ -111,14 +151,157 @@ def load_scene(path: str | Path | None = None) -> Scene:
     return scene_from_dict(data, source)
 
 
+def _rpy_quat(rpy_deg: list[Any]) -> tuple[float, float, float, float]:
+    rpy = [math.radians(float(v)) for v in rpy_deg]
+    return quat_mul(_qaa((0.0, 0.0, 1.0), rpy[2]),
+                    quat_mul(_qaa((0.0, 1.0, 0.0), rpy[1]), _qaa((1.0, 0.0, 0.0), rpy[0])))
+
+
+def _check_fields(where: str, table: dict[str, Any],
+                  fields: dict[str, tuple[str, float | None, float | None]],
+                  required: set[str], problems: list[str]) -> None:
+    for key in table:
+        if key not in fields:
+            close = [f for f in fields if f.split("_")[0] == key.split("_")[0]]
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            problems.append(f"{where} unknown key {key!r}{hint}")
+    for key, (kind, lo, hi) in fields.items():
+        if key not in table:
+            if key in required:
+                problems.append(f"{where} {key} is missing")
+            continue
+        msg = _check(kind, lo, hi, table[key])
+        if msg:
+            problems.append(f"{where} {key} {msg}")
+
+
+def _object_problems(name: str, table: Any, problems: list[str]) -> bool:
+    """Check one ``[objects.NAME]`` table; ``True`` when it can be built."""
+    where = f"[objects.{name}]"
+    if not isinstance(table, dict):
+        problems.append(f"{where} must be a table")
+        return False
+    before = len(problems)
+    if not name.isidentifier() or name == EE:
+        problems.append(f"{where}: an object name must be an identifier other than {EE!r}")
+    kind = table.get("shape")
+    if kind not in _SHAPE_FIELDS:
+        problems.append(f"{where} shape must be one of {', '.join(_SHAPE_FIELDS)}"
+                        + ("" if kind is None else f", got {kind!r}"))
+        return False
+    fields = {**_OBJECT_FIELDS, **_SHAPE_FIELDS[kind]}
+    required = {"shape", "position_m", *_SHAPE_REQUIRED[kind]}
+    _check_fields(where, table, fields, required, problems)
+    pos = table.get("position_m")
+    if isinstance(pos, list) and len(pos) not in (2, 3):
+        problems.append(f"{where} position_m must be [x, y] (standing on the table) or "
+                        "[x, y, z] (its origin)")
+    kps = table.get("keypoints", {})
+    if not isinstance(kps, dict):
+        problems.append(f"{where} keypoints must be a table of name = [x, y, z]")
+    else:
+        for kp, value in kps.items():
+            msg = _check("vec3", -5.0, 5.0, value)
+            if msg:
+                problems.append(f"{where} keypoints.{kp} {msg}")
+    if kind == "cylinder" and table.get("open") is True and "neck_radius_m" in table:
+        problems.append(f"{where}: an open cylinder has no neck_radius_m")
+    if kind == "cylinder" and len(problems) == before:
+        r = float(table["radius_m"])
+        if "neck_radius_m" in table and float(table["neck_radius_m"]) > r:
+            problems.append(f"{where} neck_radius_m is larger than radius_m")
+        cap = math.pi * r * r * float(table["height_m"]) * 1e6
+        if float(table.get("fill_ml", 0.0)) > cap:
+            problems.append(f"{where} fill_ml {float(table['fill_ml']):g} is more than it "
+                            f"holds ({cap:.0f} ml)")
+    elif "fill_ml" in table and kind != "cylinder":
+        problems.append(f"{where} fill_ml: only a cylinder holds liquid")
+    return len(problems) == before
+
+
+def _build_object(name: str, t: dict[str, Any], top_z: float) -> SceneObject:
+    """A :class:`SceneObject` from a checked ``[objects.NAME]`` table (see the module doc)."""
+    kind = t["shape"]
+    shape: Shape
+    if kind == "cylinder":
+        r, h = float(t["radius_m"]), float(t["height_m"])
+        if t.get("open", False):
+            shape = Cylinder(r, h, -h, r)
+            keypoints = {"rim": (0.0, 0.0, 0.0), "bottom": (0.0, 0.0, -h),
+                         "centre": (0.0, 0.0, -0.5 * h)}
+            above = h
+        else:
+            shape = Cylinder(r, h, -0.5 * h, float(t.get("neck_radius_m", 0.0)))
+            keypoints = {"base": (0.0, 0.0, -0.5 * h), "top": (0.0, 0.0, 0.5 * h),
+                         "centre": (0.0, 0.0, 0.0)}
+            if shape.opening_radius_m > 0.0:
+                keypoints["neck"] = (0.0, 0.0, 0.5 * h)
+            above = 0.5 * h
+    elif kind == "box":
+        size = (float(t["size_m"][0]), float(t["size_m"][1]), float(t["size_m"][2]))
+        shape = Cuboid(size)
+        above = 0.5 * size[2]
+        keypoints = {"centre": (0.0, 0.0, 0.0), "top": (0.0, 0.0, above)}
+    else:
+        shape = Sphere(float(t["radius_m"]))
+        above = shape.radius_m
+        keypoints = {"centre": (0.0, 0.0, 0.0), "top": (0.0, 0.0, above)}
+    for kp, value in t.get("keypoints", {}).items():
+        keypoints[kp] = (float(value[0]), float(value[1]), float(value[2]))
+    pos = [float(v) for v in t["position_m"]]
+    position = (pos[0], pos[1], pos[2] if len(pos) == 3 else top_z + above)
+    quat = _rpy_quat(t.get("rpy_deg", [0.0, 0.0, 0.0]))
+    return SceneObject(name, Pose(position, quat), shape, keypoints,
+                       fill_ml=float(t.get("fill_ml", 0.0)),
+                       obstacle=bool(t.get("obstacle", True)))
+
+
+def _paths(data: dict[str, Any], problems: list[str]) -> tuple[PathCurve, ...]:
+    tables = data.get("paths", {})
+    if not isinstance(tables, dict):
+        problems.append("paths must be tables [paths.NAME]")
+        return ()
+    out = []
+    for name, t in tables.items():
+        where = f"[paths.{name}]"
+        if not isinstance(t, dict):
+            problems.append(f"{where} must be a table")
+            continue
+        before = len(problems)
+        _check_fields(where, t, _PATH_FIELDS, {"waypoints_m"}, problems)
+        wps = t.get("waypoints_m")
+        if not isinstance(wps, list) or len(wps) < 2:
+            if "waypoints_m" in t:
+                problems.append(f"{where} waypoints_m must be a list of at least two [x, y, z]")
+            continue
+        for k, w in enumerate(wps):
+            msg = _check("vec3", -5.0, 5.0, w)
+            if msg:
+                problems.append(f"{where} waypoints_m[{k}] {msg}")
+        if len(problems) > before:
+            continue
+        try:
+            out.append(PathCurve.from_waypoints(
+                name, wps, smooth=bool(t.get("smooth", True)), step_m=float(t.get("step_m", 0.01))))
+        except PathError as exc:
+            problems.append(f"{where} {exc}")
+    return tuple(out)
+
+
 def scene_from_dict(data: dict[str, Any], source: str = "<scene>") -> Scene:
     """A validated :class:`Scene` from the tables of a scene file (``source`` names it)."""
     problems: list[str] = []
     for key in data:
+        if key in _COLLECTIONS:
+            continue
         if key not in _SCHEMA and not isinstance(data[key], dict) and key not in _SCHEMA[""]:
             problems.append(f"unknown key {key!r}")
         elif isinstance(data[key], dict) and key not in _SCHEMA:
             problems.append(f"unknown table [{key}]")
+    grasped_name = data.get("grasped")
+    if "bottle" not in data and grasped_name is None:
+        problems.append("missing table [bottle] (or a top-level grasped = \"NAME\" naming one "
+                        "of the [objects])")
     for section, fields in _SCHEMA.items():
         table = data if section == "" else data.get(section)
         if table is None:
@@ -142,20 +325,66 @@ def scene_from_dict(data: dict[str, Any], source: str = "<scene>") -> Scene:
             msg = _check(kind, lo, hi, table[key])
             if msg:
                 problems.append(f"{where} {msg}")
+    object_tables = data.get("objects", {})
+    if not isinstance(object_tables, dict):
+        problems.append("objects must be tables [objects.NAME]")
+        object_tables = {}
+    buildable = [name for name, t in object_tables.items()
+                 if _object_problems(name, t, problems)]
+    for name in ("bottle", "cup"):
+        if name in data and name in object_tables:
+            problems.append(f"[objects.{name}] and [{name}] both name an object {name!r}")
+    paths = _paths(data, problems)
     if problems:
         raise SceneError(f"{source}: " + "; ".join(problems))
-    b = data["bottle"]
-    c = data["cup"]
     t = data["table"]
-    g = data.get("grasp", {})
-    radius, height, neck = float(b["radius_m"]), float(b["height_m"]), float(b["neck_radius_m"])
-    fill = float(b["fill_ml"])
-    shape = Cylinder(radius, height, -0.5 * height, neck)
-    if neck > radius:
-        problems.append("[bottle] neck_radius_m is larger than radius_m")
-    if fill > shape.capacity_ml:
-        problems.append(f"[bottle] fill_ml {fill:g} is more than the bottle holds "
-                        f"({shape.capacity_ml:.0f} ml)")
+    table = Table(tuple(map(float, t["center_m"])), tuple(map(float, t["size_m"])),  # type: ignore[arg-type]
+                  float(t["top_z_m"]))
+    objects: list[SceneObject] = []
+    if "bottle" in data:
+        b = data["bottle"]
+        radius, height = float(b["radius_m"]), float(b["height_m"])
+        neck = float(b["neck_radius_m"])
+        fill = float(b["fill_ml"])
+        shape = Cylinder(radius, height, -0.5 * height, neck)
+        if neck > radius:
+            problems.append("[bottle] neck_radius_m is larger than radius_m")
+        if fill > shape.capacity_ml:
+            problems.append(f"[bottle] fill_ml {fill:g} is more than the bottle holds "
+                            f"({shape.capacity_ml:.0f} ml)")
+        half = 0.5 * height
+        objects.append(SceneObject(
+            "bottle", Pose(tuple(map(float, b["position_m"])), IDENTITY_QUAT),  # type: ignore[arg-type]
+            shape,
+            keypoints={"base": (0.0, 0.0, -half), "neck": (0.0, 0.0, half),
+                       "centre": (0.0, 0.0, 0.0)},
+            fill_ml=fill,
+        ))
+    if "cup" in data:
+        c = data["cup"]
+        cup_r, cup_h = float(c["radius_m"]), float(c["height_m"])
+        cx, cy = (float(v) for v in c["position_m"])
+        objects.append(SceneObject(
+            "cup", Pose((cx, cy, table.top_z_m + cup_h), IDENTITY_QUAT),
+            Cylinder(cup_r, cup_h, -cup_h, cup_r),
+            keypoints={"rim": (0.0, 0.0, 0.0), "bottom": (0.0, 0.0, -cup_h)},
+            obstacle=True,
+        ))
+    objects.extend(_build_object(name, object_tables[name], table.top_z_m) for name in buildable)
+    names = [o.name for o in objects]
+    grasped = str(grasped_name) if grasped_name is not None else "bottle"
+    if grasped not in names:
+        problems.append(f"grasped names {grasped!r}, which is no object of the scene "
+                        f"(objects: {', '.join(names)})")
+    goals = tuple(str(g) for g in data.get("goals", []))
+    for goal in goals:
+        if goal not in names:
+            problems.append(f"goals names {goal!r}, which is no object of the scene "
+                            f"(objects: {', '.join(names)})")
+        elif goal == grasped:
+            problems.append(f"goals names {goal!r}, the grasped object")
+    if len(set(goals)) != len(goals):
+        problems.append("goals names an object twice")
     if problems:
         raise SceneError(f"{source}: " + "; ".join(problems))
     robot = _section(RobotLimits, data.get("robot", {}))
@@ -164,12 +393,11 @@ def scene_from_dict(data: dict[str, Any], source: str = "<scene>") -> Scene:
     lo, hi = safety.workspace_min_m, safety.workspace_max_m
     if any(a >= b for a, b in zip(lo, hi, strict=True)):
         problems.append("[safety] workspace_min_m must be below workspace_max_m on every axis")
-    rpy = [math.radians(float(v)) for v in g.get("rpy_deg", [0.0, 0.0, 0.0])]
-    q = quat_mul(_qaa((0.0, 0.0, 1.0), rpy[2]),
-                 quat_mul(_qaa((0.0, 1.0, 0.0), rpy[1]), _qaa((1.0, 0.0, 0.0), rpy[0])))
-    offset = Pose(tuple(map(float, g.get("offset_m", [0.0, 0.0, 0.0]))), q)  # type: ignore[arg-type]
-    bottle_pose = Pose(tuple(map(float, b["position_m"])), IDENTITY_QUAT)  # type: ignore[arg-type]
-    ee = pose_compose(bottle_pose, pose_inverse(offset)).position
+    g = data.get("grasp", {})
+    offset = Pose(tuple(map(float, g.get("offset_m", [0.0, 0.0, 0.0]))),  # type: ignore[arg-type]
+                  _rpy_quat(g.get("rpy_deg", [0.0, 0.0, 0.0])))
+    held = objects[names.index(grasped)]
+    ee = pose_compose(held.pose, pose_inverse(offset)).position
     if not problems and not all(a <= v <= b for a, v, b in zip(lo, ee, hi, strict=True)):
         problems.append(
             f"the end effector starts at ({ee[0]:.3f}, {ee[1]:.3f}, {ee[2]:.3f}) m, outside the "
@@ -177,39 +405,27 @@ def scene_from_dict(data: dict[str, Any], source: str = "<scene>") -> Scene:
         )
     if problems:
         raise SceneError(f"{source}: " + "; ".join(problems))
-    table = Table(tuple(map(float, t["center_m"])), tuple(map(float, t["size_m"])),  # type: ignore[arg-type]
-                  float(t["top_z_m"]))
-    half = 0.5 * height
-    bottle = SceneObject(
-        "bottle", bottle_pose, shape,
-        keypoints={"base": (0.0, 0.0, -half), "neck": (0.0, 0.0, half), "centre": (0.0, 0.0, 0.0)},
-        fill_ml=fill,
-    )
-    cup_r, cup_h = float(c["radius_m"]), float(c["height_m"])
-    cx, cy = (float(v) for v in c["position_m"])
-    cup = SceneObject(
-        "cup", Pose((cx, cy, table.top_z_m + cup_h), IDENTITY_QUAT),
-        Cylinder(cup_r, cup_h, -cup_h, cup_r),
-        keypoints={"rim": (0.0, 0.0, 0.0), "bottom": (0.0, 0.0, -cup_h)},
-    )
     liquid = data.get("liquid", {})
+    settings = {"target_ml": float(data["target_ml"])} if "target_ml" in data else {}
+    settings["max_spill_fraction"] = float(data.get("max_spill_fraction", 0.05))
+    settings["discharge_coefficient"] = float(liquid.get("discharge_coefficient", 0.6))
+    if "place_tolerance_m" in data:
+        settings["place_tolerance_m"] = float(data["place_tolerance_m"])
     return Scene(
         name=str(data.get("name", Path(source).stem)),
         time_limit_s=float(data["time_limit_s"]),
         table=table,
-        objects=(bottle, cup),
-        grasped="bottle",
+        objects=tuple(objects),
+        grasped=grasped,
         grasp_offset=offset,
         task=str(data.get("task", "pour")),
-        task_settings={
-            "target_ml": float(data["target_ml"]),
-            "max_spill_fraction": float(data.get("max_spill_fraction", 0.05)),
-            "discharge_coefficient": float(liquid.get("discharge_coefficient", 0.6)),
-        },
+        task_settings=settings,
         source=source,
         robot=robot,
         safety=safety,
         input=inputs,
+        paths=paths,
+        goals=goals,
     )
 
 

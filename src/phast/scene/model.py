@@ -1,8 +1,11 @@
 """The scene model: objects with shapes and keypoints, the grasped one, the arm's limits.
 
 A :class:`Scene` is everything a trial starts from (docs/design.md §7): the support surface
-(:class:`Table`), the objects (:class:`SceneObject`: a start pose, a :class:`Cylinder` or
-:class:`Cuboid` shape, named keypoints, the liquid it holds), which object the gripper holds and
+(:class:`Table`), the objects (:class:`SceneObject`: a start pose, a collision shape — a
+:class:`Cylinder`, :class:`Cuboid` or :class:`Sphere` of :mod:`phast.shapes` — named
+keypoints, the liquid it holds, whether it is an obstacle), the named paths
+(:class:`~phast.paths.PathCurve`), the candidate goals (objects a user may mean, in order),
+which object the gripper holds and
 how (``grasped``, ``grasp_offset``: the object's pose in the end-effector frame), the time
 limit, and the limits every trial obeys: the kinematic arm's (:class:`RobotLimits`), the
 safety stage's (:class:`SafetyLimits`) and the input stage's (:class:`InputSettings`). It names
@@ -16,49 +19,16 @@ body z axis is its "up" axis. Shapes are given in the object's body frame.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from phast.geometry import Pose, Vec3, pose_compose, pose_inverse
+from phast.paths import PathCurve
+from phast.shapes import Cuboid, Cylinder, Shape, Sphere
 from phast.world import World, WorldObject
 
-
-@dataclass(frozen=True, slots=True)
-class Cylinder:
-    """An upright cylinder along the body z axis, from ``bottom_z_m`` up by ``height_m``.
-
-    ``opening_radius_m`` is the radius of a hole centred in its top face: 0 for a closed
-    cylinder, the full ``radius_m`` for a vessel open at the top (a cup), in between for a
-    bottle's neck.
-    """
-
-    radius_m: float
-    height_m: float
-    bottom_z_m: float = 0.0
-    opening_radius_m: float = 0.0
-
-    @property
-    def top_z_m(self) -> float:
-        return self.bottom_z_m + self.height_m
-
-    @property
-    def open_top(self) -> bool:
-        return self.opening_radius_m >= self.radius_m
-
-    @property
-    def capacity_ml(self) -> float:
-        return math.pi * self.radius_m**2 * self.height_m * 1e6
-
-
-@dataclass(frozen=True, slots=True)
-class Cuboid:
-    """A box of ``size_m`` (x, y, z extent) centred on the body origin."""
-
-    size_m: Vec3
-
-
-Shape = Cylinder | Cuboid
+__all__ = ["Cuboid", "Cylinder", "InputSettings", "RobotLimits", "SafetyLimits", "Scene",
+           "SceneObject", "Shape", "Sphere", "Table"]
 
 
 @dataclass(frozen=True)
@@ -66,7 +36,9 @@ class SceneObject:
     """One object at the start of a trial: where it is, its shape, its named points.
 
     ``keypoints`` are body-frame points (metres), e.g. a bottle's ``base`` and ``neck``;
-    ``fill_ml`` is the liquid it holds at the start.
+    ``fill_ml`` is the liquid it holds at the start. ``obstacle``: whether the controlled
+    object must keep out of its shape (a vase, the cup a bottle pours into); obstacles count
+    for the tasks' collisions.
     """
 
     name: str
@@ -74,6 +46,7 @@ class SceneObject:
     shape: Shape | None = None
     keypoints: Mapping[str, Vec3] = field(default_factory=dict)
     fill_ml: float = 0.0
+    obstacle: bool = False
 
     def cylinder(self) -> Cylinder:
         """The object's cylinder; a :class:`ValueError` if it has another shape."""
@@ -86,7 +59,7 @@ class SceneObject:
         if isinstance(self.shape, Cylinder):
             radius, height = self.shape.radius_m, self.shape.height_m
         return WorldObject(self.name, self.pose, keypoints=dict(self.keypoints),
-                           radius_m=radius, height_m=height)
+                           radius_m=radius, height_m=height, shape=self.shape)
 
 
 @dataclass(frozen=True)
@@ -147,6 +120,8 @@ class Scene:
     robot: RobotLimits = RobotLimits()
     safety: SafetyLimits = SafetyLimits()
     input: InputSettings = InputSettings()
+    paths: tuple[PathCurve, ...] = ()
+    goals: tuple[str, ...] = ()
 
     def object(self, name: str) -> SceneObject:
         for obj in self.objects:
@@ -154,6 +129,21 @@ class Scene:
                 return obj
         raise KeyError(f"the scene has no object {name!r} "
                        f"(objects: {', '.join(o.name for o in self.objects)})")
+
+    def has(self, name: str) -> bool:
+        return any(o.name == name for o in self.objects)
+
+    def path(self, name: str) -> PathCurve:
+        for path in self.paths:
+            if path.name == name:
+                return path
+        raise KeyError(f"the scene has no path {name!r} "
+                       f"(paths: {', '.join(p.name for p in self.paths) or 'none'})")
+
+    def obstacles(self) -> tuple[SceneObject, ...]:
+        """The objects with a collision shape that the controlled object must keep out of."""
+        return tuple(o for o in self.objects if o.obstacle and o.shape is not None
+                     and o.name != self.grasped)
 
     def ee_start(self) -> Pose:
         """End-effector pose at the start: holding the grasped object at its start pose."""
@@ -164,4 +154,4 @@ class Scene:
     def build_world(self) -> World:
         """A fresh :class:`World` at the scene's start state, the grasped object held."""
         return World([o.world_object() for o in self.objects], ee_pose=self.ee_start(),
-                     grasped=self.grasped, grasp_offset=self.grasp_offset)
+                     grasped=self.grasped, grasp_offset=self.grasp_offset, paths=self.paths)

@@ -15,6 +15,11 @@ Tick semantics (docs/design.md §3, contract):
 :class:`PhastTree` is the structure (what a file describes); :meth:`PhastTree.compile` binds it
 to a :class:`~phast.world.World` and returns a :class:`CompiledTree` whose :meth:`tick` runs
 flat closures: no strings, no logging, one list and one result tuple allocated per tick.
+
+A compiled tree owns a :class:`~phast.palette.blackboard.Blackboard` (:attr:`CompiledTree.board`):
+``InferGoal`` writes its entries, object ports ``{key}`` read them. Before the phases are
+evaluated, every watcher the nodes registered on it sees the tick's input (goal inference
+integrates the whole input history, whichever phase is active).
 """
 
 from __future__ import annotations
@@ -27,7 +32,8 @@ from phast.bt.nodes import ActionLeaf, ConditionLeaf, Fallback
 from phast.bt.nodes import Sequence as BTSequence
 from phast.bt.status import Status
 from phast.geometry import Pose, pose_inverse
-from phast.palette.base import Condition, ConditionFn, Node, Scan, ScanFn
+from phast.palette.base import Condition, ConditionFn, Node, Scan, ScanFn, compile_node
+from phast.palette.blackboard import Blackboard
 from phast.world import World
 
 _new = tuple.__new__
@@ -115,16 +121,18 @@ class PhastTree:
         return out
 
     def compile(self, world: World) -> CompiledTree:
-        """Bind to ``world``: resolve names and turn every node into a closure."""
+        """Bind to ``world``: resolve names and turn every node into a closure (with a fresh
+        blackboard, which the compiled tree owns)."""
+        board = Blackboard()
         phases = [
             (
                 phase.name,
-                [c.compile(world) for c in phase.conditions],
-                [s.compile(world) for s in phase.scans],
+                [compile_node(c, world, board) for c in phase.conditions],
+                [compile_node(s, world, board) for s in phase.scans],
             )
             for phase in self.phases
         ]
-        return CompiledTree(phases, world, root_name=self.root_name, tree=self)
+        return CompiledTree(phases, world, root_name=self.root_name, tree=self, board=board)
 
 
 class Tick(NamedTuple):
@@ -165,6 +173,8 @@ class CompiledTree:
         "_obj",
         "_phases",
         "_template",
+        "_watchers",
+        "board",
         "nodes",
         "phase_names",
         "tree",
@@ -178,9 +188,12 @@ class CompiledTree:
         *,
         root_name: str = "root",
         tree: PhastTree | None = None,
+        board: Blackboard | None = None,
     ) -> None:
         self.world = world
         self.tree = tree
+        self.board = board if board is not None else Blackboard()
+        self._watchers = tuple(self.board.watchers)
         nodes = [NodeInfo(0, root_name, "root", -1)]
         compiled = []
         for k, (name, conds, scans) in enumerate(phases):
@@ -206,6 +219,9 @@ class CompiledTree:
     def tick(self, u: Sequence[float], dt: float) -> Tick:
         """One tick with input ``u`` (3 or 6 components) and period ``dt`` seconds."""
         st = self._template.copy()
+        if self._watchers:
+            for watch in self._watchers:
+                watch(u, dt)
         pose = self._obj.pose
         for k, base, conds, scans in self._phases:
             i = base

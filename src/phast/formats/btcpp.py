@@ -467,9 +467,10 @@ class _Loader:
                            hint or "remove the attribute")
                 ok = False
                 continue
-            if raw.strip().startswith("{") and raw.strip().endswith("}"):
-                self.error("rule-6", f"port {attr!r} is a blackboard reference {raw!r}; PHAST ports "
-                           "take literal values", file, elem.line, name,
+            if raw.strip().startswith("{") and raw.strip().endswith("}") \
+                    and not declared[attr].accepts_reference:
+                self.error("rule-6", f"port {attr!r} is a blackboard reference {raw!r}; only object "
+                           "ports read blackboard entries", file, elem.line, name,
                            f'write the value itself, e.g. {attr}="{declared[attr].default_text() or "..."}"')
                 ok = False
                 continue
@@ -628,6 +629,8 @@ def _num(value: object) -> str:
     if isinstance(value, float):
         text = repr(value)
         return text[:-2] if text.endswith(".0") else text
+    if isinstance(value, tuple):
+        return ",".join(map(str, value))
     return str(value)
 
 
@@ -649,7 +652,7 @@ def tree_nodes_model(registry: Registry = PALETTE) -> ET.Element:
             attrs = {"name": port.name, "type": port.btcpp_type}
             if not port.required:
                 attrs["default"] = _num(port.default)
-            el = ET.SubElement(decl, "input_port", attrs)
+            el = ET.SubElement(decl, "output_port" if port.output else "input_port", attrs)
             extra = [port.unit] if port.unit else []
             rng = port.range_text()
             if rng and port.kind != "enum":

@@ -2,9 +2,12 @@
 
 Every node type declares ``ID``, a docstring, and ``PORTS`` (a tuple of :class:`Port`) once.
 Instances hold the parsed port values. Before ticking, a node is **compiled** against a
-:class:`~phast.world.World`: names are resolved to objects and keypoints, and the node becomes
-a plain closure. Compiled closures are what the tick runs; they format no strings and
-allocate only the poses they return.
+:class:`~phast.world.World` and the tree's :class:`~phast.palette.blackboard.Blackboard`:
+names are resolved to objects, keypoints, paths and blackboard entries, and the node becomes a
+plain closure. Compiled closures are what the tick runs; they format no strings and allocate
+only the poses they return. ``compile(world, board=None)``: without a board a node gets one
+of its own; a user's node may take the world alone (``compile(self, world)``) and is then
+compiled so, as long as none of its ports names a blackboard entry.
 
 Conditions
     ``compile(world) -> () -> bool``. A Condition returns SUCCESS when its test holds.
@@ -18,12 +21,15 @@ SCANs (paper Eq. 1, ``s_{t+1} = f(u, s_t)``)
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Callable, Sequence
+from functools import lru_cache
 from typing import Any, ClassVar
 
 from phast.geometry import Pose
-from phast.palette.ports import Port, PortValueError
+from phast.palette.blackboard import Blackboard
+from phast.palette.ports import Port, PortValueError, blackboard_key, value_text
 from phast.world import World, WorldError
 
 ConditionFn = Callable[[], bool]
@@ -63,6 +69,10 @@ class Node:
                 raise NodeError(f"{self.ID} needs port {port.name!r}: {port.description}")
             else:
                 self.params[port.name] = port.default
+        self._check_ports()
+
+    def _check_ports(self) -> None:
+        """A node type's own checks of its port values together (raise :class:`NodeError`)."""
 
     @staticmethod
     def _coerce(port: Port, value: Any) -> Any:
@@ -80,18 +90,43 @@ class Node:
         raise KeyError(name)
 
     def objects(self) -> list[str]:
-        """World object names this node reads."""
+        """Object names this node reads (``{key}`` for a blackboard entry), in port order."""
         return [self.params[p.name] for p in self.PORTS if p.kind == "object"]
+
+    def paths(self) -> list[str]:
+        """The scene paths this node follows or measures."""
+        return [str(self.params[p.name]) for p in self.PORTS if p.kind == "path"]
+
+    def reads(self) -> list[str]:
+        """The blackboard keys this node's object ports read."""
+        keys = (blackboard_key(self.params[p.name]) for p in self.PORTS if p.kind == "object")
+        return [k for k in keys if k is not None]
+
+    def writes(self) -> list[str]:
+        """The blackboard keys this node writes (its output ports)."""
+        keys = (blackboard_key(self.params[p.name]) for p in self.PORTS if p.output)
+        return [k for k in keys if k is not None]
 
     def check_world(self, world: World) -> list[str]:
         """Problems compiling this node against ``world`` would hit (empty when fine)."""
         problems = []
         for p in self.PORTS:
             value = self.params[p.name]
-            if p.kind == "object" and not world.has(value):
+            if p.kind == "object" and blackboard_key(value) is None and not world.has(value):
                 problems.append(
                     f"port {p.name!r} names object {value!r}, which the scene does not have "
                     f"(objects: {', '.join(world.names())})"
+                )
+            if p.kind == "objects":
+                missing = [v for v in value if not world.has(v)]
+                if missing:
+                    problems.append(
+                        f"port {p.name!r} names {', '.join(map(repr, missing))}, which the scene "
+                        f"does not have (objects: {', '.join(world.names())})")
+            if p.kind == "path" and value not in world.paths:
+                problems.append(
+                    f"port {p.name!r} names path {value!r}, which the scene does not have "
+                    f"(paths: {', '.join(world.paths) or 'none'})"
                 )
             if p.kind == "keypoint":
                 owner = self.params[p.keypoint_of]
@@ -110,18 +145,13 @@ class Node:
 
     def ports_text(self) -> dict[str, str]:
         """Port values as they would be written to a file."""
-        out = {}
-        for p in self.PORTS:
-            v = self.params[p.name]
-            out[p.name] = f"{v:g}" if isinstance(v, float) else str(v)
-        return out
+        return {p.name: value_text(self.params[p.name]) for p in self.PORTS}
 
     def describe(self) -> str:
         """One line for people: ``ProjectToLine(object=bottle, target=cup, speed=0.1 m/s)``."""
         parts = []
         for p in self.PORTS:
-            v = self.params[p.name]
-            text = f"{v:g}" if isinstance(v, float) else str(v)
+            text = value_text(self.params[p.name])
             parts.append(f"{p.name}={text}" + (f" {p.unit}" if p.unit else ""))
         return f"{self.ID}({', '.join(parts)})"
 
@@ -135,8 +165,32 @@ class Condition(Node):
 
     KIND = "Condition"
 
-    def compile(self, world: World) -> ConditionFn:
+    def compile(self, world: World, board: Blackboard | None = None) -> ConditionFn:
         raise NotImplementedError
+
+
+@lru_cache(maxsize=256)
+def _takes_board(fn: Callable[..., Any]) -> bool:
+    try:
+        return len(inspect.signature(fn).parameters) >= 3
+    except (TypeError, ValueError):
+        return True
+
+
+def takes_board(node: Node, method: str = "compile") -> bool:
+    """Whether ``node``'s ``method`` (``compile`` or ``measure``) takes the blackboard."""
+    return _takes_board(getattr(type(node), method))
+
+
+def compile_node(node: Node, world: World, board: Blackboard) -> Any:
+    """``node`` compiled against ``world`` and ``board`` (the world alone for a node whose
+    ``compile`` takes no board; a :class:`NodeError` if such a node reads a board entry)."""
+    if takes_board(node):
+        return node.compile(world, board)  # type: ignore[attr-defined]
+    if node.reads() or node.writes():
+        raise NodeError(f"{node.ID} {node.name!r} reads or writes a blackboard entry, but its "
+                        "compile(world) takes no blackboard: name an object instead")
+    return node.compile(world)  # type: ignore[attr-defined]
 
 
 OPS: dict[str, str] = {"lt": "<", "le": "≤", "gt": ">", "ge": "≥"}
@@ -172,9 +226,23 @@ class ThresholdCondition(Condition):
         """Identifies the feature instance, e.g. ``distance(bottle,cup)``."""
         return f"{self.FEATURE}({','.join(self.objects())})"
 
-    def measure(self, world: World) -> Callable[[], float]:
+    POSE_FEATURE: ClassVar[bool] = True
+    """Whether the feature is a function of where the objects are (distance, tilt); ``False``
+    for features of the tree's own state (goal inference's confidence), which the analysis
+    samples over their whole domain."""
+
+    def measure(self, world: World, board: Blackboard | None = None) -> Callable[[], float]:
         """A closure returning the feature's current value, in ``UNIT``."""
         raise NotImplementedError
+
+    def measure_with(self, world: World, board: Blackboard | None) -> Callable[[], float]:
+        """:meth:`measure` with the board when it takes one (a user's may not)."""
+        if board is not None and takes_board(self, "measure"):
+            return self.measure(world, board)
+        if self.reads():
+            raise NodeError(f"{self.ID} {self.name!r} reads a blackboard entry, but its "
+                            "measure(world) takes no blackboard")
+        return self.measure(world)
 
     @property
     def op(self) -> str:
@@ -184,9 +252,10 @@ class ThresholdCondition(Condition):
     def value(self) -> float:
         return float(self.params["value"])
 
-    def compile(self, world: World) -> ConditionFn:
+    def compile(self, world: World, board: Blackboard | None = None) -> ConditionFn:
         self._require_world(world)
-        return compare_fn(self.measure(world), self.op, self.value)
+        return compare_fn(self.measure_with(world, board if board is not None else Blackboard()),
+                          self.op, self.value)
 
     def describe(self) -> str:
         unit = f" {self.UNIT}" if self.UNIT else ""
@@ -196,9 +265,9 @@ class ThresholdCondition(Condition):
         """Whether a feature value ``x`` satisfies the comparison."""
         return bool(compare_fn(lambda: x, self.op, self.value)())
 
-    def explain(self, world: World) -> str:
+    def explain(self, world: World, board: Blackboard | None = None) -> str:
         """``distance 0.34 m ≤ 0.50 ✓`` — the value against the threshold, for monitors."""
-        x = self.measure(world)()
+        x = self.measure_with(world, board)()
         mark = "✓" if self.holds(x) else "✗"
         unit = f" {self.UNIT}" if self.UNIT else ""
         return f"{self.FEATURE} {x:.2f}{unit} {OPS[self.op]} {self.value:.2f} {mark}"
@@ -213,12 +282,20 @@ class Scan(Node):
 
     KIND = "Action"
 
-    def compile(self, world: World) -> ScanFn:
+    def _check_ports(self) -> None:
+        if blackboard_key(self.params.get("object")) is not None:
+            raise NodeError(f"{self.ID}: port 'object' is the controlled object and cannot be a "
+                            "blackboard entry (only targets and other objects can)")
+
+    def compile(self, world: World, board: Blackboard | None = None) -> ScanFn:
         raise NotImplementedError
 
     def _object(self, world: World) -> str:
-        self._require_world(world)
         obj = str(self.params["object"])
+        if blackboard_key(obj) is not None:
+            raise NodeError(f"{self.ID} {self.name!r}: port 'object' is the controlled object "
+                            "and cannot be a blackboard entry")
+        self._require_world(world)
         if obj != world.controlled:
             raise NodeError(
                 f"{self.ID} {self.name!r} acts on {obj!r}, but the controlled object is "

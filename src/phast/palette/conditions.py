@@ -1,4 +1,8 @@
-"""Built-in Conditions: ``Distance`` and ``Tilt`` (docs/design.md §5)."""
+"""Built-in Conditions: ``Distance`` and ``Tilt`` (docs/design.md §5).
+
+Object ports may name a blackboard entry (``b="{goal}"``); an entry not yet written measures
+as NaN, and every comparison with NaN fails: the Condition fails until the entry is written.
+"""
 
 from __future__ import annotations
 
@@ -6,9 +10,12 @@ import math
 from collections.abc import Callable
 
 from phast.palette.base import OP_PORT, ThresholdCondition
-from phast.palette.ports import Port
+from phast.palette.blackboard import Blackboard, object_entry
+from phast.palette.ports import Port, blackboard_key
 from phast.palette.registry import register
 from phast.world import World
+
+_NAN = math.nan
 
 
 @register
@@ -29,10 +36,29 @@ class Distance(ThresholdCondition):
         Port("value", "float", "threshold distance", unit="m", low=0.0, high=100.0),
     )
 
-    def measure(self, world: World) -> Callable[[], float]:
-        oa = world.get(self.params["a"])
-        ob = world.get(self.params["b"])
+    def measure(self, world: World, board: Blackboard | None = None) -> Callable[[], float]:
+        a, b = str(self.params["a"]), str(self.params["b"])
         sqrt = math.sqrt
+        if blackboard_key(a) is not None or blackboard_key(b) is not None:
+            board = board if board is not None else Blackboard()
+            ea = object_entry(world, board, a)
+            eb = object_entry(world, board, b)
+
+            def distance_to_entry_m() -> float:
+                ra = ea.value
+                rb = eb.value
+                if ra is None or rb is None:
+                    return _NAN
+                p = ra.pose.position
+                q = rb.pose.position
+                dx = p[0] - q[0]
+                dy = p[1] - q[1]
+                dz = p[2] - q[2]
+                return sqrt(dx * dx + dy * dy + dz * dz)
+
+            return distance_to_entry_m
+        oa = world.get(a)
+        ob = world.get(b)
 
         def distance_m() -> float:
             p = oa.pose.position
@@ -63,7 +89,20 @@ class Tilt(ThresholdCondition):
         Port("value", "float", "threshold angle", unit="deg", low=0.0, high=180.0),
     )
 
-    def measure(self, world: World) -> Callable[[], float]:
+    def measure(self, world: World, board: Blackboard | None = None) -> Callable[[], float]:
+        if blackboard_key(self.params["object"]) is not None:
+            entry = object_entry(world, board if board is not None else Blackboard(),
+                                 str(self.params["object"]))
+
+            def tilt_of_entry_deg() -> float:
+                o = entry.value
+                if o is None:
+                    return _NAN
+                _, x, y, _ = o.pose.quat
+                c = 1.0 - 2.0 * (x * x + y * y)
+                return math.acos(1.0 if c > 1.0 else (-1.0 if c < -1.0 else c)) * (180 / math.pi)
+
+            return tilt_of_entry_deg
         obj = world.get(self.params["object"])
         acos = math.acos
         deg = 180.0 / math.pi

@@ -10,7 +10,8 @@ import math
 from dataclasses import dataclass
 from typing import Any, Literal
 
-PortKind = Literal["object", "keypoint", "enum", "float", "int", "string"]
+PortKind = Literal["object", "objects", "keypoint", "path", "blackboard", "enum", "float", "int",
+                   "string"]
 
 
 class _Required:
@@ -26,14 +27,32 @@ class PortValueError(ValueError):
     """A port value that does not parse or is out of range. The message says what is allowed."""
 
 
+def blackboard_key(value: object) -> str | None:
+    """``"goal"`` for a blackboard reference ``"{goal}"`` (BT.CPP's syntax), else ``None``."""
+    if isinstance(value, str) and len(value) > 2 and value[0] == "{" and value[-1] == "}":
+        return value[1:-1]
+    return None
+
+
+def _check_key(name: str, text: str) -> str:
+    key = blackboard_key(text)
+    if key is None or not key.isidentifier():
+        raise PortValueError(f"port {name!r} is {text!r}; a blackboard entry is written "
+                             "{key}, with a key that is an identifier, e.g. {goal}")
+    return text
+
+
 @dataclass(frozen=True, slots=True)
 class Port:
     """One input port of a node type.
 
-    ``kind`` says how a text value is read: ``object`` (the name of a world object),
-    ``keypoint`` (a keypoint of the object named by the port ``keypoint_of``), ``enum`` (one of
-    ``choices``), ``float``/``int`` (a number within ``[low, high]``, with ``unit``), or
-    ``string``. ``low_open``/``high_open`` make a bound exclusive.
+    ``kind`` says how a text value is read: ``object`` (the name of a world object, or a
+    blackboard entry ``{key}`` holding one, read at tick time), ``objects`` (comma-separated
+    object names, read as a tuple), ``keypoint`` (a keypoint of the object named by the port
+    ``keypoint_of``), ``path`` (a path of the scene), ``blackboard`` (an entry ``{key}`` the
+    node writes: BT.CPP's output port), ``enum`` (one of ``choices``), ``float``/``int`` (a
+    number within ``[low, high]``, with ``unit``), or ``string``. ``low_open``/``high_open``
+    make a bound exclusive.
     """
 
     name: str
@@ -51,6 +70,16 @@ class Port:
     @property
     def required(self) -> bool:
         return self.default is REQUIRED
+
+    @property
+    def output(self) -> bool:
+        """Whether the node writes this port (a BT.CPP output port)."""
+        return self.kind == "blackboard"
+
+    @property
+    def accepts_reference(self) -> bool:
+        """Whether a value may be a blackboard entry ``{key}``."""
+        return self.kind in ("object", "blackboard")
 
     @property
     def btcpp_type(self) -> str:
@@ -72,10 +101,22 @@ class Port:
     def parse(self, text: str) -> Any:
         """Parse a value given as text (XML attribute). Raises :class:`PortValueError`."""
         text = text.strip()
-        if self.kind in ("object", "keypoint", "string"):
+        if self.kind in ("object", "keypoint", "string", "path"):
             if not text:
                 raise PortValueError(f"port {self.name!r} must not be empty")
+            if self.kind == "object" and text.startswith("{"):
+                return _check_key(self.name, text)
             return text
+        if self.kind == "blackboard":
+            return _check_key(self.name, text)
+        if self.kind == "objects":
+            names = tuple(n.strip() for n in text.split(","))
+            if not text or not all(names):
+                raise PortValueError(f"port {self.name!r} is {text!r}; expected object names "
+                                     "separated by commas, e.g. cup_a,cup_b")
+            if len(set(names)) != len(names):
+                raise PortValueError(f"port {self.name!r} names an object twice: {text!r}")
+            return names
         if self.kind == "enum":
             if text not in self.choices:
                 raise PortValueError(
@@ -109,6 +150,13 @@ class Port:
     def default_text(self) -> str:
         if self.required:
             return ""
-        if isinstance(self.default, float):
-            return f"{self.default:g}"
-        return str(self.default)
+        return value_text(self.default)
+
+
+def value_text(value: Any) -> str:
+    """A port value as it is written in a file: numbers short, name lists comma-separated."""
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, tuple):
+        return ",".join(map(str, value))
+    return str(value)

@@ -3,7 +3,8 @@
 All three turn the normalized input ``u`` (components in [-1, 1], world frame) into motion
 with their ``speed`` (m/s at full input) or ``rate`` (deg/s at full input) times ``dt``. The
 defaults, :data:`NOMINAL_SPEED_M_S` and :data:`NOMINAL_RATE_DEG_S`, are what an operator
-expects at full deflection of its input device.
+expects at full deflection of its input device. A ``target`` may be a blackboard entry
+(``target="{goal}"``), read every tick; while it is empty the SCAN leaves the pose as it is.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from phast.geometry import (
     rotate_pose_about,
 )
 from phast.palette.base import Scan, ScanFn
+from phast.palette.blackboard import Blackboard, object_entry
 from phast.palette.ports import Port
 from phast.palette.registry import register
 from phast.world import World
@@ -51,7 +53,7 @@ class Direct(Scan):
     ID = "Direct"
     PORTS = (_OBJECT, _SPEED, _RATE)
 
-    def compile(self, world: World) -> ScanFn:
+    def compile(self, world: World, board: Blackboard | None = None) -> ScanFn:
         self._object(world)
         speed = float(self.params["speed"])
         rate = math.radians(float(self.params["rate"]))
@@ -85,15 +87,19 @@ class ProjectToLine(Scan):
         _SPEED,
     )
 
-    def compile(self, world: World) -> ScanFn:
+    def compile(self, world: World, board: Blackboard | None = None) -> ScanFn:
         self._object(world)
-        target = world.get(self.params["target"])
+        target = object_entry(world, board if board is not None else Blackboard(),
+                              str(self.params["target"]))
         speed = float(self.params["speed"])
         sqrt = math.sqrt
 
         def project_to_line(pose: Pose, u: Sequence[float], dt: float) -> Pose:
+            goal = target.value
+            if goal is None:
+                return pose
             p = pose.position
-            t = target.pose.position
+            t = goal.pose.position
             lx = t[0] - p[0]
             ly = t[1] - p[1]
             lz = t[2] - p[2]
@@ -136,13 +142,12 @@ class RotateAbout(Scan):
              default=150.0, low=0.0, high=180.0, low_open=True),
     )
 
-    def compile(self, world: World) -> ScanFn:
+    def compile(self, world: World, board: Blackboard | None = None) -> ScanFn:
         name = self._object(world)
         obj = world.get(name)
         point_local = obj.keypoints[self.params["point"]]
-        target_name = str(self.params["target"])
-        target = world.get(target_name)
-        rim_radius = target.radius_m
+        target = object_entry(world, board if board is not None else Blackboard(),
+                              str(self.params["target"]))
         rate = math.radians(float(self.params["rate"]))
         max_tilt = math.radians(float(self.params["max_tilt"]))
         sqrt = math.sqrt
@@ -150,8 +155,12 @@ class RotateAbout(Scan):
         px, py, pz = point_local
 
         def rotate_about(pose: Pose, u: Sequence[float], dt: float) -> Pose:
+            goal = target.value
+            if goal is None:
+                return pose
             lo = pose.position
-            lt = target.pose.position
+            lt = goal.pose.position
+            rim_radius = goal.radius_m
             hx = lt[0] - lo[0]
             hy = lt[1] - lo[1]
             hn = sqrt(hx * hx + hy * hy)

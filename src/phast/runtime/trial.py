@@ -110,7 +110,7 @@ def run_trial(config: TrialConfig, observers: Sequence[Observer] = ()) -> TrialR
             robot.connect(world)
         except RobotFault as exc:
             failed = f"robot fault: {exc}"
-        task.start()
+        task.start(config.seed)
         try:
             source.start(TrialView(world, task, dt, n_ticks, config.controller.interface),
                          config.seed)

@@ -299,12 +299,18 @@ def ballistic_landing(start: Vec3, velocity: Vec3, plane_z: float,
 
 
 class LiquidModel:
-    """The liquid in one bottle and one cup, stepped with the bottle's pose.
+    """The liquid in one bottle and the cups it may land in, stepped with the bottle's pose.
+
+    ``cup`` is the cup poured into; ``others`` are further cups (the ones not meant), whose
+    volumes are counted apart; ``cup=None`` models a vessel carried with nothing to pour into
+    (a full cup: its opening is its whole top, ``neck_radius_m = radius_m``), where whatever
+    leaves it is spilled.
 
     State after each :meth:`step` (read the attributes): ``in_bottle_ml``, ``poured_ml`` (in
-    the cup), ``spilled_ml`` (missed the cup or overflowed), ``flow_ml_s`` (leaving the bottle
-    this step), ``head_m`` (surface above the lip; negative while nothing pours), ``tilt_deg``,
-    ``landing`` (where the stream crosses the rim plane, or ``None``) and ``into_cup``.
+    the cup), ``other_ml`` (in each of the other cups), ``spilled_ml`` (missed every cup or
+    overflowed), ``flow_ml_s`` (leaving the bottle this step), ``head_m`` (surface above the
+    lip; negative while nothing pours), ``tilt_deg``, ``landing`` (where the stream crosses
+    the rim plane, or ``None``) and ``into_cup``.
     """
 
     __slots__ = (
@@ -322,6 +328,8 @@ class LiquidModel:
         "into_cup",
         "landing",
         "left_ml",
+        "other_ml",
+        "others",
         "poured_ml",
         "shape",
         "spilled_ml",
@@ -329,13 +337,14 @@ class LiquidModel:
         "volume_m3",
     )
 
-    def __init__(self, shape: BottleShape, fill_ml: float, cup: CupOpening, *,
+    def __init__(self, shape: BottleShape, fill_ml: float, cup: CupOpening | None, *,
                  discharge_coefficient: float = 0.6, gravity: float = GRAVITY_M_S2,
-                 base_offset: Vec3 | None = None) -> None:
+                 base_offset: Vec3 | None = None, others: tuple[CupOpening, ...] = ()) -> None:
         if not 0.0 <= fill_ml <= shape.capacity_ml * (1 + 1e-9):
             raise LiquidError(f"fill {fill_ml:g} ml is outside [0, {shape.capacity_ml:.0f}] ml")
-        if cup.radius_m <= 0 or cup.height_m <= 0:
-            raise LiquidError("cup radius and height must be positive")
+        for c in (cup, *others):
+            if c is not None and (c.radius_m <= 0 or c.height_m <= 0):
+                raise LiquidError("cup radius and height must be positive")
         if not 0.0 < discharge_coefficient <= 1.0:
             raise LiquidError("discharge coefficient must be in (0, 1]")
         self.shape = shape
@@ -347,7 +356,9 @@ class LiquidModel:
         self._table = _surface_table(shape)
         self._cap = shape.capacity_m3
         self._k = discharge_coefficient * math.pi * shape.neck_radius_m**2
-        self._cup_cap_ml = cup.capacity_ml
+        self._cup_cap_ml = cup.capacity_ml if cup is not None else 0.0
+        self.others = others
+        self.other_ml = [0.0] * len(others)
         self.volume_m3 = min(fill_ml / ML_PER_M3, self._cap)
         self.in_bottle_ml = self.volume_m3 * ML_PER_M3
         self.poured_ml = 0.0
@@ -420,17 +431,22 @@ class LiquidModel:
                p[1] + bw[1] + hgt * ay + rn * by,
                p[2] + bw[2] + hgt * az + rn * bz)
         cup = self.cup
-        c = cup.rim_centre
-        r2 = cup.radius_m * cup.radius_m
-        land = ballistic_landing(lip, (speed * ax, speed * ay, speed * az), c[2], self.gravity)
+        if cup is None:
+            self.landing = None
+            self.into_cup = False
+            self.spilled_ml += ml
+            return
+        vel = (speed * ax, speed * ay, speed * az)
+        inside, land = _lands_in(cup, lip, vel, self.gravity)
         self.landing = land
-        if land is not None:
-            dx, dy = land[0] - c[0], land[1] - c[1]
-            inside = dx * dx + dy * dy < r2
-        else:
-            dx, dy = lip[0] - c[0], lip[1] - c[1]
-            inside = dx * dx + dy * dy < r2 and lip[2] > c[2] - cup.height_m
         self.into_cup = inside
+        if not inside and self.others:
+            for i, other in enumerate(self.others):
+                if _lands_in(other, lip, vel, self.gravity)[0]:
+                    room = other.capacity_ml - self.other_ml[i]
+                    self.other_ml[i] += min(ml, max(room, 0.0))
+                    self.spilled_ml += ml - min(ml, max(room, 0.0))
+                    return
         if inside:
             room = self._cup_cap_ml - self.poured_ml
             if ml <= room:
@@ -447,12 +463,27 @@ class LiquidModel:
             "in_bottle_ml": self.in_bottle_ml,
             "poured_ml": self.poured_ml,
             "spilled_ml": self.spilled_ml,
+            **({"other_ml": list(self.other_ml)} if self.others else {}),
             "flow_ml_s": self.flow_ml_s,
             "head_m": self.head_m,
             "tilt_deg": self.tilt_deg,
             "into_cup": self.into_cup,
             "landing": None if self.landing is None else list(self.landing),
         }
+
+
+def _lands_in(cup: CupOpening, lip: Vec3, velocity: Vec3,
+              gravity: float) -> tuple[bool, tuple[float, float] | None]:
+    """Whether a stream leaving ``lip`` with ``velocity`` goes into ``cup``, and where it
+    crosses the cup's rim plane (``None`` when the lip is below it)."""
+    c = cup.rim_centre
+    r2 = cup.radius_m * cup.radius_m
+    land = ballistic_landing(lip, velocity, c[2], gravity)
+    if land is not None:
+        dx, dy = land[0] - c[0], land[1] - c[1]
+        return dx * dx + dy * dy < r2, land
+    dx, dy = lip[0] - c[0], lip[1] - c[1]
+    return dx * dx + dy * dy < r2 and lip[2] > c[2] - cup.height_m, None
 
 
 def stream_points(liquid: LiquidModel, bottle_pose: Pose, floor_z: float,
@@ -478,7 +509,8 @@ def stream_points(liquid: LiquidModel, bottle_pose: Pose, floor_z: float,
     lip = (neck[0] + rn * down[0], neck[1] + rn * down[1], neck[2] + rn * down[2])
     speed = math.sqrt(2.0 * liquid.gravity * liquid.head_m)
     v = (speed * a[0], speed * a[1], speed * a[2])
-    end_z = liquid.cup.rim_centre[2] - 0.01 if liquid.into_cup else floor_z
+    cup = liquid.cup
+    end_z = cup.rim_centre[2] - 0.01 if liquid.into_cup and cup is not None else floor_z
     drop = lip[2] - end_z
     if drop <= 0.0:
         return [lip]

@@ -122,8 +122,10 @@ class Task:
         self.world = world
 
     # --- the trial ---------------------------------------------------------------------
-    def start(self) -> None:
-        """Called once the robot is connected, before the first tick."""
+    def start(self, seed: int = 0) -> None:
+        """Called once the robot is connected, before the first tick. ``seed`` is the trial's:
+        what a task draws per trial (the goal an operator means) it draws from it, so that
+        every controller meets the same draw."""
 
     def step(self, dt: float) -> bool:
         """Advance what the task owns by ``dt`` seconds (the robot has moved); ``True`` ends

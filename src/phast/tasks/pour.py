@@ -155,6 +155,7 @@ class PourTask(Task):
         "liquid",
         "max_spill_fraction",
         "shape",
+        "target",
         "target_ml",
     )
 
@@ -167,23 +168,34 @@ class PourTask(Task):
         bottle = scene.object(world.controlled)
         b = bottle.cylinder()
         self.shape = BottleShape(b.radius_m, b.height_m, b.opening_radius_m)
-        c = scene.object(self.TARGET).cylinder()
-        cup = world.get(self.TARGET)
-        self.liquid = LiquidModel(
-            self.shape, bottle.fill_ml, CupOpening(cup.pose.position, c.radius_m, c.height_m),
-            discharge_coefficient=float(settings["discharge_coefficient"]),
-        )
         self._bottle = world.get(world.controlled)
-        self._cup_pos = cup.pose.position
-        self._far2 = (c.radius_m + b.height_m) ** 2
         self._half_h = 0.5 * b.height_m
         self._radius = b.radius_m
-        self._cup_r = c.radius_m
-        self._near_h2 = (self._half_h + b.radius_m + c.radius_m + 0.02) ** 2
         self._min_clear = math.inf
         self._max_tilt = 0.0
         self._max_tilt_far = 0.0
         self._dist_at_max = 0.0
+        self.aim(self.TARGET)
+
+    def aim(self, target: str, others: Sequence[str] = ()) -> None:
+        """Pour into the cup ``target`` (the liquid is made anew; ``others``: the cups whose
+        volumes are counted apart)."""
+        scene, world = self.scene, self.world
+        bottle = scene.object(world.controlled)
+        b = bottle.cylinder()
+        c = scene.object(target).cylinder()
+        cup = world.get(target)
+        self.liquid = LiquidModel(
+            self.shape, bottle.fill_ml, CupOpening(cup.pose.position, c.radius_m, c.height_m),
+            discharge_coefficient=float(scene.task_settings["discharge_coefficient"]),
+            others=tuple(CupOpening(world.get(o).pose.position, scene.object(o).cylinder().radius_m,
+                                    scene.object(o).cylinder().height_m) for o in others),
+        )
+        self.target = target
+        self._cup_pos = cup.pose.position
+        self._far2 = (c.radius_m + b.height_m) ** 2
+        self._cup_r = c.radius_m
+        self._near_h2 = (self._half_h + b.radius_m + c.radius_m + 0.02) ** 2
 
     @classmethod
     def check_scene(cls, scene: Scene) -> None:
@@ -211,7 +223,7 @@ class PourTask(Task):
             raise TaskError(f"{where}: " + "; ".join(problems))
 
     # --- the trial ---------------------------------------------------------------------
-    def start(self) -> None:
+    def start(self, seed: int = 0) -> None:
         pose = self._bottle.pose
         self.liquid.look(pose)
         self._dist_at_max = math.dist(pose.position, self._cup_pos)

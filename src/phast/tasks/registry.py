@@ -1,7 +1,8 @@
 """The tasks by name (the ``task`` key of a scene file).
 
 Each entry is a :class:`~phast.tasks.base.Task` subclass. Built in, named lazily: ``pour``
-(:mod:`phast.tasks.pour`). Add your own with ``TASKS.add("serve", ServeTask)`` or
+(:mod:`phast.tasks.pour`), ``serve`` (:mod:`phast.tasks.serve`) and ``pour_choice``
+(:mod:`phast.tasks.pour_choice`). Add your own with ``TASKS.add("serve", ServeTask)`` or
 ``TASKS.add("serve", "mypackage.serve:ServeTask")``.
 """
 
@@ -18,6 +19,8 @@ if TYPE_CHECKING:
 
 TASKS: Catalog[type[Task]] = Catalog("task", {
     "pour": "phast.tasks.pour:PourTask",
+    "serve": "phast.tasks.serve:ServeTask",
+    "pour_choice": "phast.tasks.pour_choice:PourChoiceTask",
 })
 """Task name → task class."""
 

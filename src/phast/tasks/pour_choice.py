@@ -1,0 +1,163 @@
+"""Pouring into the cup the user means, one of several (docs/design.md §7).
+
+The scene is pouring's (a grasped bottle holding ``fill_ml``, ``target_ml``,
+``max_spill_fraction``, the liquid's ``discharge_coefficient``) with two or three cups, the
+``goals``: open cylinders on the table. Each trial the operator means one of them, drawn from
+the trial's seed (:meth:`PourChoiceTask.start`), so that every controller meets the same goal
+in the same trial; the controller is not told.
+
+The liquid is pouring's model: what lands in the meant cup is poured, what lands in another
+cup is counted apart (``wrong_cup_ml``), the rest spilled. The trial ends when the meant cup
+holds ``target_ml`` (success, if what missed it — spilled or in another cup — is at most
+``max_spill_fraction`` of what left the bottle), when another cup does (failure: the wrong
+cup), or when the bottle is empty.
+
+The simulated operator is pouring's (:class:`~phast.tasks.pour.PouringPlan`) aimed at the cup
+it means; it knows which cup that is and sees the world, never the tree.
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from phast.scene.model import Cylinder, Scene
+from phast.tasks.base import Metric, TaskError
+from phast.tasks.pour import PouringPlan, PourTask
+from phast.tasks.views import TaskViews
+from phast.world import World
+
+_GOAL_STREAM = 7
+"""The random stream of the goal's draw (apart from the operator's noise streams)."""
+
+
+def draw_goal(seed: int, candidates: int) -> int:
+    """The index of the goal meant in the trial with ``seed``, among ``candidates``."""
+    return random.Random(f"goal:{_GOAL_STREAM}:{int(seed)}").randrange(candidates)
+
+
+class PourChoiceTask(PourTask):
+    """Pour into the cup the operator means, among the scene's goals."""
+
+    NAME = "pour_choice"
+    TITLE = "Pouring into the cup meant"
+    METRICS = (
+        *PourTask.METRICS[:4],
+        Metric("wrong_cup_ml", "volume that landed in a cup not meant", "ml", place="outcome"),
+        Metric("goal_index", "which of the goals was meant (0-based)", kind="int",
+               place="outcome"),
+        Metric("right_cup", "1 if the cup that received most was the one meant", kind="int",
+               place="outcome"),
+        *PourTask.METRICS[4:],
+        Metric("goal", "the cup meant", column=False),
+    )
+    CHANNEL = "/liquid"
+
+    def __init__(self, scene: Scene, world: World) -> None:
+        self.goals = tuple(scene.goals)
+        self.goal_index = 0
+        super().__init__(scene, world)
+
+    @classmethod
+    def check_scene(cls, scene: Scene) -> None:
+        where = scene.source or scene.name
+        problems = []
+        if scene.grasped is None:
+            problems.append("pouring needs a bottle in the gripper (no object is grasped)")
+        else:
+            b = scene.object(scene.grasped).shape
+            if not (isinstance(b, Cylinder) and 0.0 < b.opening_radius_m < b.radius_m):
+                problems.append(f"the grasped object {scene.grasped!r} is not a bottle "
+                                "(a cylinder with a neck)")
+        if len(scene.goals) < 2:
+            problems.append("choosing a cup needs at least two cups in goals")
+        for g in scene.goals:
+            shape = scene.object(g).shape
+            if not (isinstance(shape, Cylinder) and shape.open_top):
+                problems.append(f"the goal {g!r} is not a cup (an open cylinder)")
+        missing = [k for k in ("target_ml", "max_spill_fraction", "discharge_coefficient")
+                   if k not in scene.task_settings]
+        if missing:
+            problems.append(f"the pouring settings lack {', '.join(missing)}")
+        if problems:
+            raise TaskError(f"{where}: " + "; ".join(problems))
+
+    def aim(self, target: str, others: Sequence[str] = ()) -> None:
+        if target == self.TARGET:  # the first aim, before the goal is drawn
+            target, others = self.goals[0], self.goals[1:]
+        super().aim(target, others)
+
+    def start(self, seed: int = 0) -> None:
+        self.goal_index = draw_goal(seed, len(self.goals))
+        goal = self.goals[self.goal_index]
+        self.aim(goal, [g for g in self.goals if g != goal])
+        super().start(seed)
+
+    def step(self, dt: float) -> bool:
+        over = super().step(dt)
+        others = self.liquid.other_ml
+        return over or (bool(others) and max(others) >= self.target_ml)
+
+    def outcome(self, time_s: float) -> tuple[bool, str]:
+        liquid = self.liquid
+        if liquid.other_ml and max(liquid.other_ml) >= self.target_ml:
+            return False, "poured into the wrong cup"
+        if liquid.poured_ml < self.target_ml:
+            return False, "bottle empty"
+        within = time_s <= self.scene.time_limit_s + 1e-9
+        missed = liquid.spilled_ml + sum(liquid.other_ml)
+        spill_ok = missed <= self.max_spill_fraction * liquid.left_ml + 1e-9
+        success = within and spill_ok
+        return success, ("target reached in the cup meant" if success else
+                         "target reached, but too much missed the cup" if within else
+                         "target reached after the time limit")
+
+    def metrics(self) -> dict[str, Any]:
+        base = super().metrics()
+        wrong = round(sum(self.liquid.other_ml), 3)
+        got = max(self.liquid.other_ml, default=0.0)
+        out: dict[str, Any] = {}
+        for m in self.METRICS:
+            if m.name in base:
+                out[m.name] = base[m.name]
+        out["wrong_cup_ml"] = wrong
+        out["goal_index"] = self.goal_index
+        out["right_cup"] = int(self.liquid.poured_ml > 0.0 and self.liquid.poured_ml >= got)
+        out["goal"] = self.target
+        return {m.name: out[m.name] for m in self.METRICS}
+
+    def operator_plan(self, settings: Mapping[str, float] | None = None) -> PouringPlan:
+        return super().operator_plan(settings)
+
+    @classmethod
+    def describe(cls, values: Mapping[str, Any]) -> str:
+        text = PourTask.describe(values)
+        if values.get("goal"):
+            text = f"{text}, meant {values['goal']}" if text else f"meant {values['goal']}"
+        if values.get("wrong_cup_ml"):
+            text += f", {float(values['wrong_cup_ml']):.1f} ml in another cup"
+        return text
+
+    @classmethod
+    def report_rows(cls, metrics: Mapping[str, Any]) -> list[tuple[str, str]]:
+        return [("the cup meant", str(metrics.get("goal", ""))),
+                *PourTask.report_rows(metrics),
+                ("in another cup", f"{float(metrics.get('wrong_cup_ml', 0)):.1f} ml")]
+
+    @classmethod
+    def views(cls, scene: Scene) -> TaskViews:
+        base = PourTask.views(scene)
+        goal = scene.goals[0] if scene.goals else base.path_goal
+        return TaskViews(base.figures, goal, base.typical, base.distributions, base.summary)
+
+    @classmethod
+    def aggregate(cls, rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+        out = PourTask.aggregate(rows)
+        right = [int(r["right_cup"]) for r in rows if r.get("right_cup") not in (None, "")]
+        out["right_cup_rate"] = round(sum(right) / len(right), 4) if right else None
+        return out
+
+    @classmethod
+    def targets(cls, summary: Sequence[Mapping[str, Any]]) -> list[tuple[str, bool | None]]:
+        return []

@@ -9,7 +9,8 @@
     tip          sure of the goal, upright and close: pushing towards it tips the bottle
     unsure       near a cup but not sure which is meant: move freely
   InferGoal comes first in the first phase, so {goal} is written on every tick before any
-  node reads it; its belief integrates the input of every tick.
+  node reads it; its belief integrates the input of every tick. In every phase the bottle
+  keeps 5 mm clear of every cup (KeepOut after the phase's motion).
 -->
 <root BTCPP_format="4" main_tree_to_execute="PourChoice">
   <BehaviorTree ID="PourChoice">
@@ -20,21 +21,36 @@
         <Distance name="not_close" a="bottle" b="{goal}" op="ge" value="0.15"/>
         <Tilt name="upright" object="bottle" op="le" value="5"/>
         <ProjectToLine name="project_to_goal" object="bottle" target="{goal}"/>
+        <KeepOut name="clear_of_cup_a_1" object="bottle" obstacle="cup_a" margin="0.005"/>
+        <KeepOut name="clear_of_cup_b_1" object="bottle" obstacle="cup_b" margin="0.005"/>
+        <KeepOut name="clear_of_cup_c_1" object="bottle" obstacle="cup_c" margin="0.005"/>
       </Sequence>
       <Sequence name="free_motion">
         <Distance name="far_from_the_goal" a="bottle" b="{goal}" op="gt" value="0.30"/>
         <Direct name="move_freely" object="bottle"/>
+        <KeepOut name="clear_of_cup_a_2" object="bottle" obstacle="cup_a" margin="0.005"/>
+        <KeepOut name="clear_of_cup_b_2" object="bottle" obstacle="cup_b" margin="0.005"/>
+        <KeepOut name="clear_of_cup_c_2" object="bottle" obstacle="cup_c" margin="0.005"/>
       </Sequence>
       <Sequence name="pour">
         <Tilt name="tilted" object="bottle" op="gt" value="5"/>
         <RotateAbout name="pour_about_centre" object="bottle" point="centre" target="{goal}"/>
+        <KeepOut name="clear_of_cup_a_3" object="bottle" obstacle="cup_a" margin="0.005"/>
+        <KeepOut name="clear_of_cup_b_3" object="bottle" obstacle="cup_b" margin="0.005"/>
+        <KeepOut name="clear_of_cup_c_3" object="bottle" obstacle="cup_c" margin="0.005"/>
       </Sequence>
       <Sequence name="tip">
         <InferGoal name="still_sure" object="bottle" candidates="cup_a,cup_b,cup_c" output="{goal}" confidence="0.8"/>
         <RotateAbout name="tip_about_centre" object="bottle" point="centre" target="{goal}"/>
+        <KeepOut name="clear_of_cup_a_4" object="bottle" obstacle="cup_a" margin="0.005"/>
+        <KeepOut name="clear_of_cup_b_4" object="bottle" obstacle="cup_b" margin="0.005"/>
+        <KeepOut name="clear_of_cup_c_4" object="bottle" obstacle="cup_c" margin="0.005"/>
       </Sequence>
       <Sequence name="unsure">
         <Direct name="move_while_unsure" object="bottle"/>
+        <KeepOut name="clear_of_cup_a_5" object="bottle" obstacle="cup_a" margin="0.005"/>
+        <KeepOut name="clear_of_cup_b_5" object="bottle" obstacle="cup_b" margin="0.005"/>
+        <KeepOut name="clear_of_cup_c_5" object="bottle" obstacle="cup_c" margin="0.005"/>
       </Sequence>
     </Fallback>
   </BehaviorTree>

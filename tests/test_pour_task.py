@@ -33,8 +33,8 @@ def _tip_over_the_cup(world, tilt_deg: float) -> None:
 def test_the_scene_names_the_task():
     scene = load_scene()
     assert scene.task == "pour" and task_class(scene) is PourTask and TASKS.get("pour") is PourTask
-    with pytest.raises(TaskError, match="unknown task 'serve'"):
-        task_class(dataclasses.replace(scene, task="serve"))
+    with pytest.raises(TaskError, match="unknown task 'juggle'"):
+        task_class(dataclasses.replace(scene, task="juggle"))
 
 
 def test_a_scene_without_a_cup_or_a_bottle_is_refused():

@@ -3,6 +3,7 @@
 The main job of the project in one call: run one closed-loop trial of ``activities/pour.xml``
 on the default scene in the MuJoCo simulation of the Kinova JACO arm, show the tree live while
 it runs, and write a report (metrics, figures, rendered frames, the phase map) at the end.
+Another tree (``--tree activities/serve.xml``) runs in its own scene, the TOML file beside it.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from phast.report.page import write_trial_report
 from phast.runtime.observer import Observer
 from phast.runtime.result import TrialResult
 from phast.runtime.trial import TrialConfig, run_trial
-from phast.scene import load_scene
+from phast.scene import load_scene, scene_beside
 
 REPO_ACTIVITIES = Path(__file__).resolve().parents[2] / "activities"
 
@@ -56,6 +57,9 @@ def run_demo(out_dir: str | Path = "reports/demo", *, tree: str | Path | None = 
     controller = load_controller(tree_path)
     if not isinstance(controller, TreeController):
         raise DemoError(f"{tree_path} is not a tree file")
+    if scene_path is None:
+        beside = scene_beside(tree_path)
+        scene_path = None if beside is None else str(beside)
     scene = load_scene(scene_path)
     trace = TraceObserver()
     frames = FrameObserver(width=640, height=480)

@@ -13,7 +13,15 @@ priority order the analysis computes, exactly:
   fallback expresses priority; reported as information, not as a warning);
 - **redundant** conditions: implied by the other conditions of the same phase;
 - **out of reach**: a SCAN that acts toward a ``target`` while its phase is active at
-  arbitrarily large distance between the SCAN's ``object`` and ``target``.
+  arbitrarily large distance between the SCAN's ``object`` and ``target``;
+- **unwritten reads** and **filters first** (:mod:`phast.analysis.dataflow`): a node reading a
+  blackboard entry on a path where no ``InferGoal`` has written it, and a filter SCAN
+  (``KeepOut``) placed first in its phase, where it filters nothing.
+
+Features are what the conditions compare — distance, tilt, progress along a path, clearance
+to an obstacle, the confidence of a goal inference — and a distance to a blackboard goal
+(``distance(bottle,{goal})``) is a feature like any other: the analysis assumes the entry
+written (the unwritten reads are reported apart).
 
 Every finding carries a witness state (round values inside the region, as a person would
 picture it) and the names of the nodes involved. Conditions that are not threshold conditions
@@ -48,6 +56,7 @@ from phast.analysis.intervals import (
     region_intersect_box,
     region_subtract,
 )
+from phast.analysis.dataflow import filters_first, unwritten_reads
 from phast.analysis.sampling import SampledState, SamplingError, opaque_conditions, sample_world
 from phast.diagnostics import Diagnostic, Severity
 from phast.palette.base import Condition, Scan, ThresholdCondition
@@ -55,12 +64,15 @@ from phast.palette.conditions import Distance
 from phast.tree import Phase, PhastTree
 from phast.world import World
 
-KINDS = ("gap", "never-active", "redundant", "reach", "shadowed", "sampling")
-WARNING_KINDS = ("gap", "never-active", "redundant", "reach", "sampling")
+KINDS = ("gap", "never-active", "redundant", "reach", "unwritten", "filter-first", "shadowed",
+         "sampling")
+WARNING_KINDS = ("gap", "never-active", "redundant", "reach", "unwritten", "filter-first",
+                 "sampling")
 """Finding kinds that ``phast check`` reports as warnings (``shadowed`` is information)."""
 
 RULES = {"gap": "coverage-gap", "never-active": "never-active", "redundant": "redundant",
-         "reach": "out-of-reach", "shadowed": "shadowed", "sampling": "coverage"}
+         "reach": "out-of-reach", "shadowed": "shadowed", "sampling": "coverage",
+         "unwritten": "unwritten-read", "filter-first": "filter-first"}
 
 
 @dataclass
@@ -207,6 +219,8 @@ class CoverageReport:
             "redundant": [finding(f) for f in self.redundant],
             "shadowed": [finding(f) for f in self.shadowed],
             "reach": [finding(f) for f in self.reach],
+            "unwritten": [finding(f) for f in self.of("unwritten")],
+            "filter_first": [finding(f) for f in self.of("filter-first")],
             "notes": [finding(f) for f in self.of("sampling")],
         }
 
@@ -392,6 +406,7 @@ class _Analysis:
         for pc in phases:
             if pc.never_active is not True:
                 self.out_of_reach(pc)
+        self.dataflow(phases)
         self.findings.sort(key=lambda f: (KINDS.index(f.kind), f.line))
         report = CoverageReport(tree, self.space, phases, gaps, self.findings, not opaque,
                                 len(self.samples))
@@ -571,6 +586,76 @@ class _Analysis:
                      "Direct)",
                 extra={"scan": scan.name, "object": obj, "target": target},
             ))
+
+    def dataflow(self, phases: list[PhaseCoverage]) -> None:
+        """Unwritten blackboard reads and filters placed first (:mod:`phast.analysis.dataflow`)."""
+        for read in unwritten_reads(self.tree):
+            phase, node = read.phase, read.node
+            k = self.tree.phases.index(phase)
+            point, state = self.unwritten_witness(k)
+            route = "; ".join(f"{p} fails at {c}" for p, c in read.path)
+            route = f"{route}; " if route else ""
+            what = ("leaves the pose as it is" if isinstance(node, Scan)
+                    else "fails")
+            reached = "active" if isinstance(node, Scan) else "reached"
+            elsewhere = (f" ({', '.join(read.writers)} writes it, but not on every path here)"
+                         if read.writers else " (no InferGoal writes it)")
+            where = f" (e.g. {state})" if state else ""
+            self.findings.append(Finding(
+                "unwritten",
+                f"{node.name} reads {{{read.key}}}, which no InferGoal has written on every "
+                f"path to it{elsewhere}: {route}phase {phase.name} is {reached}{where} and "
+                f"{node.name} {what} while the entry is empty",
+                [phase.name, node.name, *read.writers], self.witness(point) if point else {},
+                state, [], phase=phase.name, node=node.name, line=node.line,
+                file=phase.source or self.file,
+                hint=f"put an InferGoal writing {{{read.key}}} first in the first phase, or "
+                     f"before {node.name} in {phase.name}",
+                extra={"key": read.key, "path": [{"phase": p, "fails_at": c}
+                                                 for p, c in read.path]},
+            ))
+        for ff in filters_first(self.tree):
+            phase, scan = ff.phase, ff.scan
+            self.findings.append(Finding(
+                "filter-first",
+                f"{scan.name} ({scan.ID}) is the first SCAN of phase {phase.name}: it receives "
+                f"the {scan.params.get('object', 'object')}'s current pose, where it is now, and "
+                "has no motion to filter",
+                [phase.name, scan.name], {}, f"phase {phase.name}, SCAN 1 of {len(phase.scans)}",
+                [], phase=phase.name, node=scan.name, line=scan.line,
+                file=phase.source or self.file,
+                hint=f"put {scan.name} after the SCAN whose motion it should filter"
+                     + ("" if len(phase.scans) > 1 else ", e.g. after a Direct or FollowPath"),
+            ))
+
+    def unwritten_witness(self, k: int) -> tuple[list[float] | None, str]:
+        """A state where phase ``k`` is active and every earlier phase fails at its first
+        condition (exact threshold conditions only), in words."""
+        earlier = self.tree.phases[:k]
+        if not all(is_threshold(p.conditions[0]) for p in earlier):
+            return None, ""
+        for box in self.phase_coverage_boxes(k):
+            cut: list[Box] = [box]
+            for p in earlier:
+                first = p.conditions[0]
+                assert isinstance(first, ThresholdCondition)
+                i, iv = self.space.interval_of(first)
+                keep = []
+                for b in cut:
+                    for rest in self.domain[i].subtract(iv):
+                        part = list(b)
+                        part[i] = part[i].intersect(rest)
+                        if not part[i].empty:
+                            keep.append(tuple(part))
+                cut = keep
+            if cut:
+                point = self.nice(cut[0])
+                return point, self.state(point, cut[0])
+        return None, ""
+
+    def phase_coverage_boxes(self, k: int) -> Region:
+        box, _ = self.phase_box(self.tree.phases[k])
+        return [] if box is None else [box]
 
     # --- sampling ----------------------------------------------------------------------
     def sample(self, phases: list[PhaseCoverage], boxes: list[Box | None],

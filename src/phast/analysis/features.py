@@ -29,7 +29,9 @@ def feature_id(name: str, objects: Sequence[str]) -> str:
 
 
 def condition_feature_id(cond: ThresholdCondition) -> str:
-    return feature_id(cond.FEATURE, cond.objects())
+    if cond.FEATURE in SYMMETRIC_FEATURES:
+        return feature_id(cond.FEATURE, cond.objects())
+    return cond.feature_key()
 
 
 def is_threshold(cond: object) -> bool:
@@ -109,13 +111,26 @@ class Feature:
             return a, f"{self.value_text(x)} from the {b}"
         if self.name == "tilt" and len(self.objects) == 1:
             return self.objects[0], f"tilted {self.value_text(x)}"
+        if self.name == "progress" and self.objects:
+            return self.objects[0], f"{100.0 * x:.0f} % along the {self._inner(1)}"
+        if self.name == "clearance" and len(self.objects) == 2:
+            return self.objects[0], f"{self.value_text(x)} clear of the {self.objects[1]}"
+        if self.name == "confidence":
+            return None, f"{self._inner(0)} inferred with probability {x:g}"
         return None, f"{self.key} {self.value_text(x)}"
+
+    def _inner(self, k: int) -> str:
+        """The ``k``-th name inside the key's parentheses (a path, a blackboard entry)."""
+        inside = self.key[self.key.find("(") + 1:-1].split(",")
+        return inside[k] if k < len(inside) else self.key
 
     def any_phrase(self) -> tuple[str | None, str]:
         if self.name == "distance" and len(self.objects) == 2:
             return self.objects[0], f"at any distance from the {self.objects[1]}"
         if self.name == "tilt" and len(self.objects) == 1:
             return self.objects[0], "at any tilt"
+        if self.name == "confidence":
+            return None, f"{self._inner(0)} inferred with any probability"
         return None, f"any {self.key}"
 
     def interval_text(self, iv: Interval) -> str:

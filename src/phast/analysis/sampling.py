@@ -17,7 +17,10 @@ from dataclasses import dataclass
 
 from phast.analysis.features import FeatureSpace, condition_feature_id, is_threshold
 from phast.geometry import Pose, Vec3, quat_from_axis_angle, quat_mul
-from phast.palette.base import Condition, NodeError, ThresholdCondition
+from phast.palette.base import Condition, NodeError, ThresholdCondition, compile_node
+from phast.palette.blackboard import Blackboard
+from phast.palette.goals import InferGoal
+from phast.palette.ports import blackboard_key
 from phast.tree import PhastTree
 from phast.world import EE, World, WorldError
 
@@ -36,23 +39,45 @@ class SampledState:
     tilt_deg: float
 
 
-def _measures(tree: PhastTree, space: FeatureSpace, world: World) -> list[Callable[[], float]]:
+def _board(tree: PhastTree, world: World) -> Blackboard:
+    """A blackboard whose entries hold the first candidate of the goal inference writing them
+    (a sampled state takes the entry as written, docs/design.md §5)."""
+    board = Blackboard()
+    for phase in tree.phases:
+        for node in [*phase.conditions, *phase.scans]:
+            if isinstance(node, InferGoal) and world.has(node.candidates()[0]):
+                board.entry(node.key).value = world.get(node.candidates()[0])
+    return board
+
+
+def _uniform(rng: random.Random, lo: float, hi: float) -> Callable[[], float]:
+    return lambda: lo + (hi - lo) * rng.random()
+
+
+def _measures(tree: PhastTree, space: FeatureSpace, world: World,
+              rng: random.Random) -> list[Callable[[], float]]:
     by_id: dict[str, ThresholdCondition] = {}
     for phase in tree.phases:
         for cond in phase.conditions:
             if is_threshold(cond):
                 assert isinstance(cond, ThresholdCondition)
                 by_id.setdefault(condition_feature_id(cond), cond)
+    board = _board(tree, world)
     out: list[Callable[[], float]] = []
     for f in space:
         tc = by_id.get(f.id)
-        if tc is not None:
+        if tc is not None and not tc.POSE_FEATURE:
+            out.append(_uniform(rng, f.domain.lo, f.domain.hi))
+        elif tc is not None:
             problems = tc.check_world(world)
             if problems:
                 raise SamplingError(f"{tc.ID} {tc.name!r}: " + "; ".join(problems))
-            out.append(tc.measure(world))
+            try:
+                out.append(tc.measure_with(world, board))
+            except (NodeError, WorldError) as exc:
+                raise SamplingError(f"{tc.ID} {tc.name!r}: {exc}") from None
         elif f.name == "distance" and len(f.objects) == 2:
-            a, b = f.objects
+            a, b = (board.get(k) or o if (k := blackboard_key(o)) else o for o in f.objects)
             for name in (a, b):
                 if not world.has(name):
                     raise SamplingError(f"the world has no object {name!r}")
@@ -74,15 +99,18 @@ def sample_world(tree: PhastTree, space: FeatureSpace, world: World, n: int = 40
                  seed: int = 0) -> list[SampledState]:
     """``n`` states of ``world`` with the controlled object moved around; the world is
     restored afterwards."""
-    measures = _measures(tree, space, world)
+    rng = random.Random(seed)
+    measures = _measures(tree, space, world, random.Random(seed + 1))
+    board = _board(tree, world)
     opaque: list[tuple[int, Callable[[], bool]]] = []
     for cond in opaque_conditions(tree):
         try:
-            opaque.append((id(cond), cond.compile(world)))
+            opaque.append((id(cond), compile_node(cond, world, board)))
         except (NodeError, WorldError) as exc:
             raise SamplingError(f"{cond.ID} {cond.name!r}: {exc}") from None
     controlled = world.controlled
-    named = {o for p in tree.phases for node in [*p.conditions, *p.scans] for o in node.objects()}
+    named = {o for p in tree.phases for node in [*p.conditions, *p.scans] for o in node.objects()
+             if blackboard_key(o) is None}
     others = [world.get(o).pose.position for o in sorted(named)
               if o not in (controlled, EE) and world.has(o)]
     if others:
@@ -91,7 +119,6 @@ def sample_world(tree: PhastTree, space: FeatureSpace, world: World, n: int = 40
         centre = world.get(controlled).pose.position
     dmax = max([t for f in space if f.name == "distance" for t in f.thresholds] or [0.5])
     radius = max(1.0, 2.0 * dmax)
-    rng = random.Random(seed)
     saved = world.snapshot()
     out = []
     try:

@@ -13,7 +13,7 @@ from phast.diagnostics import Diagnostic
 from phast.formats.btcpp import LoadResult, load_tree
 from phast.formats.text import tree_renderable
 from phast.palette.registry import PALETTE
-from phast.scene import SceneError, load_scene
+from phast.scene import SceneError, load_scene, scene_beside
 
 
 def check_file(path: str, scene_path: str | None = None) -> LoadResult:
@@ -50,8 +50,9 @@ def _result_json(result: LoadResult) -> dict[str, Any]:
 
 def check(
     trees: Annotated[list[str], typer.Argument(help="tree files (BT.CPP v4 XML)")],
-    scene: Annotated[str | None, typer.Option(help="check object and keypoint names against "
-                                              "this scene (TOML)")] = None,
+    scene: Annotated[str | None, typer.Option(help="check object, keypoint and path names "
+                                              "against this scene (TOML; default: each "
+                                              "tree's own, the .toml beside it)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print machine-readable results")] = False,
     strict: Annotated[bool, typer.Option(
         "--strict", help="coverage warnings (gaps, phases never active, redundant conditions, "
@@ -77,8 +78,14 @@ def check(
             load_scene(scene)
         except SceneError as exc:
             raise usage(str(exc)) from None
-    results = [check_file(path, scene) for path in trees]
-    coverage = _coverage(results, scene, strict, map_file, features)
+    scenes = [scene if scene is not None else _beside(path) for path in trees]
+    for own in {s for s in scenes if s is not None and s != scene}:
+        try:
+            load_scene(own)
+        except SceneError as exc:
+            fail(str(exc))
+    results = [check_file(path, s) for path, s in zip(trees, scenes, strict=True)]
+    coverage = _coverage(results, scenes, strict, map_file, features)
     if as_json:
         payload: Any = [_result_json(r) for r in results]
         for k, (report, written) in coverage.items():
@@ -108,8 +115,13 @@ def check(
     raise typer.Exit(EXIT_OK if all(r.valid for r in results) else EXIT_INVALID)
 
 
-def _coverage(results: list[LoadResult], scene: str | None, strict: bool, map_file: str | None,
-              features: str | None) -> dict[int, tuple[Any, str]]:
+def _beside(tree: str) -> str | None:
+    beside = scene_beside(tree)
+    return None if beside is None else str(beside)
+
+
+def _coverage(results: list[LoadResult], scenes: list[str | None], strict: bool,
+              map_file: str | None, features: str | None) -> dict[int, tuple[Any, str]]:
     """Coverage analysis of every valid tree (by index): its findings join the diagnostics;
     with ``map_file`` a phase map is written per tree."""
     from phast.analysis import analyze
@@ -118,11 +130,12 @@ def _coverage(results: list[LoadResult], scene: str | None, strict: bool, map_fi
     if map_file is not None and Path(map_file).suffix.lower() not in (".png", ".svg", ".pdf"):
         raise usage(f"--map {map_file}: give a .png, .svg or .pdf file")
     valid = [k for k, r in enumerate(results) if r.valid and r.tree is not None]
-    world = load_scene(scene).build_world() if scene is not None and valid else None
     out: dict[int, tuple[Any, str]] = {}
     for k in valid:
         r = results[k]
         assert r.tree is not None
+        scene = scenes[k]
+        world = load_scene(scene).build_world() if scene is not None else None
         report = analyze(r.tree, world)
         r.diagnostics.extend(report.diagnostics(strict=strict))
         written = ""

@@ -21,7 +21,7 @@ from phast.inputs.registry import PRESETS, SOURCES, make_source
 from phast.robots.registry import ROBOTS, RobotUnavailable
 from phast.runtime.observer import Observer
 from phast.runtime.trial import TrialConfig, TrialError, check_duration_s, check_rate_hz, run_trial
-from phast.scene import SceneError, load_scene
+from phast.scene import SceneError, load_scene, scene_beside
 from phast.tasks.base import TaskError
 from phast.tasks.registry import TASKS
 
@@ -52,7 +52,8 @@ def _usage_checks(tree: str, scene: str | None, sim: str, operator: str, rate: f
 def run(
     tree: Annotated[str, typer.Argument(
         help=f"tree file (BT.CPP v4 XML), or a baseline: {BASELINES.listing()}")],
-    scene: Annotated[str | None, typer.Option(help="scene file (TOML); default: the packaged "
+    scene: Annotated[str | None, typer.Option(help="scene file (TOML); default: the tree's own "
+                                              "(the .toml beside it), else the packaged "
                                               "scene")] = None,
     sim: Annotated[str, typer.Option(help=f"simulation: {ROBOTS.listing()}")] = "kinematic",
     operator: Annotated[str, typer.Option(
@@ -76,6 +77,9 @@ def run(
     from phast.observers.recorder import Recorder, RecordingError
 
     _usage_checks(tree, scene, sim, operator, rate, duration, input_spec)
+    if scene is None and Path(tree).is_file():
+        beside = scene_beside(tree)
+        scene = str(beside) if beside is not None else None
     try:
         controller = load_controller(tree)
     except ControllerError as exc:

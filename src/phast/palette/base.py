@@ -281,6 +281,9 @@ class Scan(Node):
     """
 
     KIND = "Action"
+    FILTER: ClassVar[bool] = False
+    """A filter changes the pose composed before it in the phase (``KeepOut``); placed first
+    it has nothing to change."""
 
     def _check_ports(self) -> None:
         if blackboard_key(self.params.get("object")) is not None:

@@ -63,6 +63,7 @@ class KeepOut(Scan):
     """
 
     ID = "KeepOut"
+    FILTER = True
     PORTS = (
         Port("object", "object", "the controlled object (the grasped object, else ee)"),
         Port("obstacle", "object", "an object of the scene with a collision shape"),

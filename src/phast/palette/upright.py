@@ -28,6 +28,7 @@ class HoldUpright(Scan):
     """
 
     ID = "HoldUpright"
+    FILTER = True
     PORTS = (
         Port("object", "object", "the controlled object (the grasped object, else ee)"),
         Port("max_tilt", "float", "largest tilt allowed", unit="deg", default=5.0, low=0.0,

@@ -4,7 +4,7 @@
 :mod:`phast.scene.file` reads and validates scene files (:func:`load_scene`).
 """
 
-from phast.scene.file import SceneError, load_scene, scene_from_dict
+from phast.scene.file import SceneError, load_scene, scene_beside, scene_from_dict
 from phast.scene.model import (
     Cuboid,
     Cylinder,
@@ -31,5 +31,6 @@ __all__ = [
     "Sphere",
     "Table",
     "load_scene",
+    "scene_beside",
     "scene_from_dict",
 ]

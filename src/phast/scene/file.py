@@ -131,6 +131,13 @@ def _check(kind: str, lo: float | None, hi: float | None, value: Any) -> str | N
     return None
 
 
+def scene_beside(tree: str | Path) -> Path | None:
+    """The scene of a tree file when none is named: the TOML file of the same name beside it
+    (``activities/serve.xml`` → ``activities/serve.toml``), if there is one."""
+    candidate = Path(tree).with_suffix(".toml")
+    return candidate if Path(tree).suffix.lower() == ".xml" and candidate.is_file() else None
+
+
 def load_scene(path: str | Path | None = None) -> Scene:
     """Load and validate a scene file (default: the packaged default scene)."""
     if path is None:

@@ -10,7 +10,8 @@ The liquid is pouring's model: what lands in the meant cup is poured, what lands
 cup is counted apart (``wrong_cup_ml``), the rest spilled. The trial ends when the meant cup
 holds ``target_ml`` (success, if what missed it — spilled or in another cup — is at most
 ``max_spill_fraction`` of what left the bottle), when another cup does (failure: the wrong
-cup), or when the bottle is empty.
+cup), when the bottle is empty, or when the bottle's body touches a cup or another obstacle
+(failure: a collision, :mod:`phast.tasks.collisions`; the cups are solid cylinders to it).
 
 The simulated operator is pouring's (:class:`~phast.tasks.pour.PouringPlan`) aimed at the cup
 it means; it knows which cup that is and sees the world, never the tree.
@@ -24,7 +25,9 @@ from typing import Any
 
 from phast.scene.model import Cylinder, Scene
 from phast.tasks.base import Metric, TaskError
+from phast.tasks.collisions import ObstacleWatch
 from phast.tasks.pour import PouringPlan, PourTask
+from phast.tasks.serve import collision_summary
 from phast.tasks.views import TaskViews
 from phast.world import World
 
@@ -49,6 +52,10 @@ class PourChoiceTask(PourTask):
                place="outcome"),
         Metric("right_cup", "1 if the cup that received most was the one meant", kind="int",
                place="outcome"),
+        Metric("collision", "1 if the bottle touched a cup or another obstacle", kind="int",
+               place="outcome"),
+        Metric("min_clearance_m", "smallest clearance between the bottle and an obstacle", "m",
+               place="outcome"),
         *PourTask.METRICS[4:],
         Metric("goal", "the cup meant", column=False),
     )
@@ -58,6 +65,7 @@ class PourChoiceTask(PourTask):
         self.goals = tuple(scene.goals)
         self.goal_index = 0
         super().__init__(scene, world)
+        self.obstacles = ObstacleWatch(scene, world)
 
     @classmethod
     def check_scene(cls, scene: Scene) -> None:
@@ -93,14 +101,18 @@ class PourChoiceTask(PourTask):
         goal = self.goals[self.goal_index]
         self.aim(goal, [g for g in self.goals if g != goal])
         super().start(seed)
+        self.obstacles.step()
 
     def step(self, dt: float) -> bool:
         over = super().step(dt)
+        hit = self.obstacles.step()
         others = self.liquid.other_ml
-        return over or (bool(others) and max(others) >= self.target_ml)
+        return over or hit or (bool(others) and max(others) >= self.target_ml)
 
     def outcome(self, time_s: float) -> tuple[bool, str]:
         liquid = self.liquid
+        if self.obstacles.collided:
+            return False, f"the bottle hit the {self.obstacles.hit}"
         if liquid.other_ml and max(liquid.other_ml) >= self.target_ml:
             return False, "poured into the wrong cup"
         if liquid.poured_ml < self.target_ml:
@@ -125,6 +137,8 @@ class PourChoiceTask(PourTask):
         out["goal_index"] = self.goal_index
         out["right_cup"] = int(self.liquid.poured_ml > 0.0 and self.liquid.poured_ml >= got)
         out["goal"] = self.target
+        out["collision"] = int(self.obstacles.collided)
+        out["min_clearance_m"] = self.obstacles.min_clearance()
         return {m.name: out[m.name] for m in self.METRICS}
 
     def operator_plan(self, settings: Mapping[str, float] | None = None) -> PouringPlan:
@@ -156,7 +170,7 @@ class PourChoiceTask(PourTask):
         out = PourTask.aggregate(rows)
         right = [int(r["right_cup"]) for r in rows if r.get("right_cup") not in (None, "")]
         out["right_cup_rate"] = round(sum(right) / len(right), 4) if right else None
-        return out
+        return out | collision_summary(rows)
 
     @classmethod
     def targets(cls, summary: Sequence[Mapping[str, Any]]) -> list[tuple[str, bool | None]]:

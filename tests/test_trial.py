@@ -220,7 +220,7 @@ def test_observers_are_closed_when_a_trial_cannot_start():
         def close(self) -> None:
             closed.append(True)
 
-    scene = dataclasses.replace(load_scene(), task="serve")
+    scene = dataclasses.replace(load_scene(), task="juggle")
     with pytest.raises(TaskError, match="unknown task"):
         run_trial(TrialConfig(load_controller(POUR), scene), observers=[Closing()])
     assert closed == [True]

@@ -20,7 +20,7 @@ from matplotlib.patches import Circle, Patch, Rectangle
 
 from phast.colours import phase_colours
 from phast.observers.trace import Trace
-from phast.scene.model import Cylinder, Scene
+from phast.scene.model import Cuboid, Cylinder, Scene, Sphere
 from phast.tasks.views import Figure, Panel
 
 
@@ -111,7 +111,8 @@ def plot_figure(figure: Figure, trace: Trace, path: Path) -> Path:
 
 def plot_path(trace: Trace, scene: Scene, goal: str, path: Path) -> Path:
     """The controlled object's path from above (x–y) and from the side (the horizontal
-    distance from ``goal``'s vertical axis against height), with the scene's cylinders."""
+    distance from ``goal``'s vertical axis against height), with the scene's objects (their
+    cylinders, boxes and balls) and its named paths (dashed)."""
     a = trace.arrays()
     pos, phase = a["position"], a["phase"]
     colours = trace_colours(trace)
@@ -133,13 +134,29 @@ def plot_path(trace: Trace, scene: Scene, goal: str, path: Path) -> Path:
 
     if len(pos):
         segments(ax_top, pos[:, 0], pos[:, 1])
+    for route in scene.paths:
+        xy = np.asarray(route.points)
+        ax_top.plot(xy[:, 0], xy[:, 1], ls="--", lw=1.2, color="#2ca02c",
+                    label=f"path {route.name}")
     for other in scene.objects:
-        if other.name != trace.controlled and isinstance(other.shape, Cylinder):
-            ox, oy, _ = other.pose.position
-            ax_top.add_patch(Circle((ox, oy), other.shape.radius_m, fill=False, lw=2,
-                                    color="#444"))
-            ax_top.annotate(other.name, (ox, oy - other.shape.radius_m),
-                            textcoords="offset points", xytext=(0, -14), ha="center")
+        if other.name == trace.controlled or other.shape is None:
+            continue
+        ox, oy, _ = other.pose.position
+        s = other.shape
+        if isinstance(s, Cuboid):
+            w, q = other.pose.quat[0], other.pose.quat[3]
+            yaw = np.degrees(2.0 * np.arctan2(q, w))
+            hx, hy = 0.5 * s.size_m[0], 0.5 * s.size_m[1]
+            c, sn = np.cos(np.radians(yaw)), np.sin(np.radians(yaw))
+            corner = (ox - c * hx + sn * hy, oy - sn * hx - c * hy)
+            ax_top.add_patch(Rectangle(corner, 2 * hx, 2 * hy, angle=yaw, fill=False, lw=2,
+                                       color="#444"))
+            below = hy
+        else:
+            below = s.radius_m
+            ax_top.add_patch(Circle((ox, oy), s.radius_m, fill=False, lw=2, color="#444"))
+        ax_top.annotate(other.name, (ox, oy - below), textcoords="offset points",
+                        xytext=(0, -14), ha="center")
     ax_top.set_aspect("equal", adjustable="datalim")
     ax_top.set_xlabel("x (forward) [m]")
     ax_top.set_ylabel("y (left) [m]")
@@ -155,6 +172,13 @@ def plot_path(trace: Trace, scene: Scene, goal: str, path: Path) -> Path:
     if isinstance(shape, Cylinder):
         ax_side.add_patch(Rectangle((-r, cz + shape.bottom_z_m), 2 * r, shape.height_m,
                                     fill=False, lw=2, color="#444"))
+    elif isinstance(shape, Cuboid):
+        r = 0.5 * max(shape.size_m[0], shape.size_m[1])
+        ax_side.add_patch(Rectangle((-r, cz - 0.5 * shape.size_m[2]), 2 * r, shape.size_m[2],
+                                    fill=False, lw=2, color="#444"))
+    elif isinstance(shape, Sphere):
+        r = shape.radius_m
+        ax_side.add_patch(Circle((0.0, cz), r, fill=False, lw=2, color="#444"))
     ax_side.axhline(table_z, color="#8c6d31", lw=2)
     ax_side.annotate(goal, (0, cz), textcoords="offset points", xytext=(0, 4), ha="center")
     ax_side.set_aspect("equal", adjustable="box")

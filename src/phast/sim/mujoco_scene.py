@@ -49,7 +49,7 @@ if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
 import mujoco
 import numpy as np
 
-from phast.scene import Cylinder, Scene, SceneObject
+from phast.scene import Cuboid, Cylinder, Scene, SceneObject, Sphere
 
 # --- the arm -------------------------------------------------------------------------------
 
@@ -188,6 +188,8 @@ def _materials(spec: mujoco.MjSpec) -> None:
                       shininess=0.9)
     spec.add_material(name="phast_cap", rgba=[0.15, 0.35, 0.8, 1.0])
     spec.add_material(name="phast_metal", rgba=[0.35, 0.36, 0.38, 1.0], specular=0.4)
+    spec.add_material(name="phast_obstacle", rgba=[0.72, 0.32, 0.22, 1.0], specular=0.3)
+    spec.add_material(name="phast_water", rgba=[0.25, 0.5, 1.0, 0.6])
 
 
 def _static_geom(body: mujoco.MjsBody, **kw: object) -> mujoco.MjsGeom:
@@ -225,26 +227,62 @@ def _add_table(spec: mujoco.MjSpec, scene: Scene) -> None:
 
 def _add_cup(spec: mujoco.MjSpec, cup: SceneObject) -> None:
     """A static cup with its body origin at the centre of the opening (as in the world)."""
-    c = cup.cylinder()
     body = spec.worldbody.add_body(name=cup.name, pos=list(cup.pose.position))
+    _vessel_geoms(body, cup, cup.name)
+
+
+def _vessel_geoms(body: mujoco.MjsBody, cup: SceneObject, prefix: str,
+                  **kw: object) -> None:
+    """A bottom and a ring of wall segments: a cup open at the top, origin at its opening."""
+    c = cup.cylinder()
     r, h, w = c.radius_m, c.height_m, _CUP_WALL_M
-    _static_geom(body, name="cup_bottom", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                 pos=[0.0, 0.0, -h + 0.5 * w], size=[r + w, 0.5 * w], material="phast_cup")
+    _static_geom(body, name=f"{prefix}_bottom", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                 pos=[0.0, 0.0, -h + 0.5 * w], size=[r + w, 0.5 * w], material="phast_cup",
+                 **kw)
     half_chord = (r + w) * math.tan(math.pi / _CUP_SEGMENTS) + 0.0005
     for i in range(_CUP_SEGMENTS):
         a = 2.0 * math.pi * i / _CUP_SEGMENTS
-        _static_geom(body, name=f"cup_wall_{i}", type=mujoco.mjtGeom.mjGEOM_BOX,
+        _static_geom(body, name=f"{prefix}_wall_{i}", type=mujoco.mjtGeom.mjGEOM_BOX,
                      pos=[(r + 0.5 * w) * math.cos(a), (r + 0.5 * w) * math.sin(a), -0.5 * h],
                      quat=[math.cos(0.5 * a), 0.0, 0.0, math.sin(0.5 * a)],
-                     size=[0.5 * w, half_chord, 0.5 * h], material="phast_cup")
+                     size=[0.5 * w, half_chord, 0.5 * h], material="phast_cup", **kw)
+
+
+def _add_obstacle(spec: mujoco.MjSpec, obj: SceneObject, material: str) -> None:
+    """A static object of the scene with its collision shape: a vase, a box, a ball, a tray."""
+    shape = obj.shape
+    body = spec.worldbody.add_body(name=obj.name, pos=list(obj.pose.position),
+                                   quat=list(obj.pose.quat))
+    if isinstance(shape, Cuboid):
+        _static_geom(body, name=f"{obj.name}_box", type=mujoco.mjtGeom.mjGEOM_BOX,
+                     size=[0.5 * v for v in shape.size_m], material=material)
+    elif isinstance(shape, Sphere):
+        _static_geom(body, name=f"{obj.name}_ball", type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                     size=[shape.radius_m, 0.0, 0.0], material=material)
+    elif isinstance(shape, Cylinder):
+        _static_geom(body, name=f"{obj.name}_cylinder", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                     pos=[0.0, 0.0, shape.centre_z_m],
+                     size=[shape.radius_m, 0.5 * shape.height_m], material=material)
 
 
 def _add_bottle(spec: mujoco.MjSpec, bottle: SceneObject) -> None:
-    """A free bottle, origin at its centre, body z up; a body, a shoulder, a neck and a cap."""
+    """A free bottle, origin at its centre, body z up; a body, a shoulder, a neck and a cap.
+    A grasped cup (an open cylinder) is a free cup with its water showing."""
     b = bottle.cylinder()
     body = spec.worldbody.add_body(name=BOTTLE_BODY, pos=list(bottle.pose.position),
                                    quat=[1.0, 0.0, 0.0, 0.0])
     body.add_freejoint(name="bottle_free")
+    if b.open_top:
+        mass = _EMPTY_BOTTLE_KG + 1e-3 * bottle.fill_ml
+        _vessel_geoms(body, bottle, "held", mass=mass / (_CUP_SEGMENTS + 1))
+        level = min(1.0, bottle.fill_ml / b.capacity_ml) * (b.height_m - _CUP_WALL_M)
+        if level > 0.0:
+            body.add_geom(name="held_water", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                          pos=[0.0, 0.0, b.bottom_z_m + _CUP_WALL_M + 0.5 * level],
+                          size=[b.radius_m - 0.001, 0.5 * level], material="phast_water",
+                          contype=0, conaffinity=0, mass=1e-4)
+        body.gravcomp = 1.0
+        return
     r, h, rn = b.radius_m, b.height_m, b.opening_radius_m
     neck_len = min(0.03, 0.15 * h)
     shoulder_len = min(0.025, 0.12 * h)
@@ -318,12 +356,16 @@ def build_spec(scene: Scene) -> mujoco.MjSpec:
     vessels = _vessels(scene)
     for cup in vessels:
         _add_cup(spec, cup)
+    others = [o for o in scene.objects if o.name != scene.grasped and o not in vessels
+              and o.shape is not None]
+    for obj in others:
+        _add_obstacle(spec, obj, "phast_metal" if obj.name in scene.goals else "phast_obstacle")
     _add_bottle(spec, _grasped(scene))
     spec.worldbody.add_light(name="sun", pos=[0.6, 0.4, 2.5], dir=[-0.2, -0.1, -1.0],
                              diffuse=[0.55, 0.55, 0.55], castshadow=True)
     spec.worldbody.add_camera(name="overview", pos=[1.75, 1.0, 0.95],
                               xyaxes=_look_at_xyaxes((1.75, 1.0, 0.95), (0.38, 0.04, 0.12)))
-    static = {"world", "b_base", *(cup.name for cup in vessels)}
+    static = {"world", "b_base", *(cup.name for cup in vessels), *(o.name for o in others)}
     for body in spec.bodies:
         if body.name not in static:
             body.gravcomp = 1.0
@@ -367,7 +409,7 @@ class SceneModel:
     bottle_body: int
     bottle_qpos: int              # first qpos address of the bottle's free joint (7 values)
     bottle_dof: int
-    cup_body: int
+    cup_body: int                 # -1 when the scene has no object named cup
     grasp_weld: int
     finger_angle: float           # finger joint angle that closes the hand on the bottle
     joint_lower: np.ndarray       # arm joint limits (-inf/inf for the continuous joints)
@@ -394,7 +436,7 @@ def build_scene_model(scene: Scene) -> SceneModel:
         bottle_body=model.body(BOTTLE_BODY).id,
         bottle_qpos=int(model.jnt_qposadr[bottle_j]),
         bottle_dof=int(model.jnt_dofadr[bottle_j]),
-        cup_body=model.body(CUP_BODY).id,
+        cup_body=_body_id(model, CUP_BODY),
         grasp_weld=model.equality(GRASP_WELD).id,
         finger_angle=0.0,
         joint_lower=lower,
@@ -402,6 +444,14 @@ def build_scene_model(scene: Scene) -> SceneModel:
     )
     angle = finger_closure_for_radius(sm, _grasped(scene).cylinder().radius_m)
     return SceneModel(**{**sm.__dict__, "finger_angle": angle})
+
+
+def _body_id(model: mujoco.MjModel, name: str) -> int:
+    """The id of body ``name``, or -1 when the scene has none (a scene without a cup)."""
+    try:
+        return int(model.body(name).id)
+    except KeyError:
+        return -1
 
 
 def finger_closure_for_radius(sm: SceneModel, radius_m: float) -> float:

@@ -121,10 +121,11 @@ class TreeMonitor:
 
     def condition_texts(self) -> dict[int, str]:
         world = self.compiled.world
+        board = getattr(self.compiled, "board", None)
         out = {}
         for slot, kind, _, node in self._nodes:
             if kind == "condition" and isinstance(node, ThresholdCondition):
-                out[slot] = node.explain(world)
+                out[slot] = node.explain(world, board)
         return out
 
     def render(self) -> Group:

@@ -93,6 +93,16 @@ class InferGoal(ThresholdCondition):
         return (f"InferGoal({self.params['object']} → {self.params['output']} among "
                 f"{', '.join(self.candidates())}) ≥ {self.value:g}")
 
+    def explain(self, world: World, board: Blackboard | None = None) -> str:
+        """``cup_a p 0.91 ≥ 0.80 ✓``: what the tree's goal inference believes now."""
+        if board is None or self.key not in board.beliefs:
+            return f"{self.params['output']}: no belief yet"
+        belief = board.belief(self.key)
+        name = max(belief, key=lambda k: belief[k])
+        p = belief[name]
+        mark = "✓" if p >= self.value else "✗"
+        return f"{name} p {p:.2f} ≥ {self.value:.2f} {mark}"
+
     def measure(self, world: World, board: Blackboard | None = None) -> Callable[[], float]:
         """The most likely candidate's probability now; reading it writes ``output``."""
         board = board if board is not None else Blackboard()

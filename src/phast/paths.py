@@ -25,6 +25,7 @@ import math
 from bisect import bisect_right
 from collections.abc import Sequence
 from dataclasses import dataclass
+from itertools import pairwise
 from typing import NamedTuple
 
 from phast.geometry import Vec3
@@ -114,12 +115,12 @@ class PathCurve:
                 n = max(2, math.ceil(math.dist(ext[i], ext[i + 1]) / step_m))
                 dense.extend(_catmull_rom(ext[i - 1], ext[i], ext[i + 1], ext[i + 2], n))
         else:
-            for a, b in zip(pts, pts[1:], strict=False):
+            for a, b in pairwise(pts):
                 n = max(1, math.ceil(math.dist(a, b) / step_m))
                 dense.extend(_lerp_points(a, b, n))
         dense.append(pts[-1])
         cum = [0.0]
-        for a, b in zip(dense, dense[1:], strict=False):
+        for a, b in pairwise(dense):
             cum.append(cum[-1] + math.dist(a, b))
         return cls(name, tuple(pts), tuple(dense), tuple(cum), smooth)
 

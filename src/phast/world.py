@@ -1,8 +1,9 @@
 """World state read by conditions and SCANs.
 
 A :class:`World` holds named rigid objects (each with a pose, named keypoints in its body
-frame and its collision shape), the scene's named paths, the end-effector pose, and — when an object is grasped — its name and the grasp offset
-(the object's pose in the end-effector frame). The **controlled object** is the grasped object
+frame and its collision shape), the scene's named paths, the end-effector pose, and — when an
+object is grasped — its name and the grasp offset (the object's pose in the end-effector
+frame). The **controlled object** is the grasped object
 if one is held, else the end effector (named ``ee``). A pose command for the controlled object
 becomes an end-effector command through the grasp offset (docs/design.md §3.5).
 

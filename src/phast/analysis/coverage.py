@@ -35,6 +35,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from phast.analysis.dataflow import filters_first, unwritten_reads
 from phast.analysis.features import (
     Feature,
     FeatureSpace,
@@ -56,7 +57,6 @@ from phast.analysis.intervals import (
     region_intersect_box,
     region_subtract,
 )
-from phast.analysis.dataflow import filters_first, unwritten_reads
 from phast.analysis.sampling import SampledState, SamplingError, opaque_conditions, sample_world
 from phast.diagnostics import Diagnostic, Severity
 from phast.palette.base import Condition, Scan, ThresholdCondition

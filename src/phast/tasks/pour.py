@@ -109,7 +109,7 @@ class PourTask(Task):
     TITLE = "Pouring"
     TARGET = "cup"
     """The object poured into."""
-    METRICS = (
+    METRICS: ClassVar[tuple[Metric, ...]] = (
         Metric("poured_ml", "volume that landed in the cup", "ml", place="outcome"),
         Metric("spilled_ml", "volume that missed the cup or overflowed", "ml", place="outcome"),
         Metric("left_bottle_ml", "volume that left the bottle", "ml", place="outcome"),

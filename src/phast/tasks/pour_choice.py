@@ -28,7 +28,7 @@ from phast.tasks.base import Metric, TaskError
 from phast.tasks.collisions import ObstacleWatch
 from phast.tasks.pour import PouringPlan, PourTask
 from phast.tasks.serve import collision_summary
-from phast.tasks.views import TaskViews
+from phast.tasks.views import SummaryColumn, TaskViews
 from phast.world import World
 
 _GOAL_STREAM = 7
@@ -163,7 +163,10 @@ class PourChoiceTask(PourTask):
     def views(cls, scene: Scene) -> TaskViews:
         base = PourTask.views(scene)
         goal = scene.goals[0] if scene.goals else base.path_goal
-        return TaskViews(base.figures, goal, base.typical, base.distributions, base.summary)
+        summary = (*base.summary,
+                   SummaryColumn("right_cup_rate", "poured into the cup meant (share)", "right"),
+                   SummaryColumn("collision_rate", "collisions (share of trials)", "coll."))
+        return TaskViews(base.figures, goal, base.typical, base.distributions, summary)
 
     @classmethod
     def aggregate(cls, rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:

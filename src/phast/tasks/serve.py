@@ -29,8 +29,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar, NamedTuple
 
-from phast.paths import PathCurve
 from phast.palette.scans import NOMINAL_SPEED_M_S
+from phast.paths import PathCurve
 from phast.robots.base import Marker
 from phast.scene.model import Cylinder, Scene
 from phast.sim.liquid import BottleShape, LiquidModel

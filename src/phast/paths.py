@@ -30,7 +30,7 @@ from typing import NamedTuple
 
 from phast.geometry import Vec3
 
-_WINDOW = 8
+_WINDOW = 3
 """Segments searched on either side of a hint before the whole curve is."""
 
 

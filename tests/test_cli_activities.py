@@ -76,3 +76,17 @@ def test_a_bad_scene_beside_a_tree_is_invalid_input(tmp_path):
     assert "t.toml" in proc.stderr
     proc = phast("run", str(tree))
     assert proc.returncode == 1 and "Traceback" not in proc.stderr
+
+
+def test_eval_compares_a_tree_with_direct_on_an_activity(tmp_path):
+    proc = phast("eval", "--trees", "activities/serve.xml", "--baselines", "direct",
+                 "--operators", "ideal", "--trials", "2", "--scene", "activities/serve.toml",
+                 "--out", str(tmp_path / "ev"), "--no-figures", "--json")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    summary = {s["controller"]: s for s in json.loads(proc.stdout)}
+    assert set(summary) == {"serve", "direct"}
+    for s in summary.values():
+        assert s["trials"] == 2 and s["collision_rate"] == 0.0
+        assert s["median_min_clearance_m"] > 0.0
+    header = (tmp_path / "ev" / "trials.csv").read_text().splitlines()[0].split(",")
+    assert {"collision", "min_clearance_m", "place_error_m"} <= set(header)

@@ -87,3 +87,16 @@ def test_the_shipped_trees_have_no_such_findings():
         assert result.tree is not None
         report = analyze(result.tree)
         assert report.of("unwritten") == [] and report.of("filter-first") == [], name
+
+
+def test_the_new_features_are_read_as_a_person_pictures_them(tmp_path):
+    t = tree(tmp_path,
+             '<Sequence name="late"><PathProgress name="far_along" object="cup" path="route" '
+             'op="ge" value="0.5"/><FollowPath name="follow" object="cup" path="route"/>'
+             '</Sequence>'
+             '<Sequence name="clear"><Clearance name="roomy" object="cup" obstacle="vase" '
+             'op="gt" value="0.05"/><Direct name="move" object="cup"/></Sequence>')
+    gap = analyze(t).gaps[0]
+    assert "cup" in gap.witness_text and "% along the route" in gap.witness_text
+    assert "clear of the vase" in gap.witness_text
+    assert set(gap.witness) == {"progress(cup,route)", "clearance(cup,vase)"}

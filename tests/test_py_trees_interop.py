@@ -322,3 +322,26 @@ def test_benchmark_selects_engines_and_trees():
     assert set(json.loads(out.stdout)) == {"phast:pour", "behaviortreepy:pour"}
     bad = run_benchmark("--impl", "nope")
     assert bad.returncode == 2 and "nope" in bad.stderr
+
+
+def test_the_py_trees_tree_infers_the_goal_like_the_compiled_tree():
+    """Goal inference sees every tick's input in py_trees too (the binding runs the
+    blackboard's watchers), and both engines command the same poses."""
+    from pathlib import Path
+
+    from phast.formats.btcpp import load_tree as _load
+    from phast.formats.py_trees import to_py_trees as _to
+    from phast.scene import load_scene as _scene
+
+    root = Path(__file__).resolve().parents[1] / "activities"
+    scene = _scene(root / "pour_choice.toml")
+    tree = _load(root / "pour_choice.xml").tree
+    assert tree is not None
+    ours = tree.compile(scene.build_world())
+    theirs = _to(tree.compile(scene.build_world()))
+    u = (0.4, -0.9, -0.1)
+    for _ in range(300):
+        a = ours.tick(u, 0.01).pose
+        b = theirs.tick(u, 0.01)
+        assert a == b
+    assert ours.board.snapshot() == theirs.binding.board.snapshot() == {"goal": "cup_a"}

@@ -40,7 +40,16 @@ from py_trees.ports import NoDataAvailable, PortInformation, PortsMixin
 
 from phast.bt.status import Status
 from phast.geometry import Pose, pose_compose, pose_inverse
-from phast.palette.base import Condition, ConditionFn, Node, NodeError, Scan, ScanFn
+from phast.palette.base import (
+    Condition,
+    ConditionFn,
+    Node,
+    NodeError,
+    Scan,
+    ScanFn,
+    compile_node,
+)
+from phast.palette.blackboard import Blackboard
 from phast.palette.ports import Port
 from phast.palette.registry import PALETTE, Registry
 from phast.tree import CompiledTree
@@ -83,26 +92,31 @@ class PyTreesBinding:
     """What the py_trees leaves of one tree share during a tick.
 
     ``world`` is the world the leaves were compiled against; ``u`` and ``dt`` the input and
-    period of the current tick; ``pose`` the controlled object's pose as composed so far. Call
-    :meth:`begin` before each tick: it resets ``pose`` to the controlled object's current pose,
-    the starting point of the first SCAN of the active phase (docs/design.md §3.1).
+    period of the current tick; ``pose`` the controlled object's pose as composed so far;
+    ``board`` the PHAST blackboard the leaves share. Call :meth:`begin` before each tick: it
+    lets the blackboard's watchers see the input (goal inference) and resets ``pose`` to the
+    controlled object's current pose, the starting point of the first SCAN of the active phase
+    (docs/design.md §3.1).
     """
 
-    __slots__ = ("_obj", "dt", "pose", "u", "world")
+    __slots__ = ("_obj", "board", "dt", "pose", "u", "world")
 
-    def __init__(self, world: World, u: Sequence[float] = (0.0, 0.0, 0.0), dt: float = 0.01
-                 ) -> None:
+    def __init__(self, world: World, u: Sequence[float] = (0.0, 0.0, 0.0), dt: float = 0.01,
+                 board: Blackboard | None = None) -> None:
         self.world = world
         self._obj = world.get(world.controlled)
         self.u = u
         self.dt = dt
         self.pose: Pose = self._obj.pose
+        self.board = board if board is not None else Blackboard()
 
     def begin(self, u: Sequence[float] | None = None, dt: float | None = None) -> None:
         if u is not None:
             self.u = u
         if dt is not None:
             self.dt = dt
+        for watch in self.board.watchers:
+            watch(self.u, self.dt)
         self.pose = self._obj.pose
 
 
@@ -237,7 +251,7 @@ def to_py_trees(
     ``u`` and ``dt`` are the input and period used when :meth:`PyTreesTree.tick` is called
     without them (or when ``root`` is ticked directly after ``binding.begin()``).
     """
-    binding = PyTreesBinding(compiled.world, u, dt)
+    binding = PyTreesBinding(compiled.world, u, dt, compiled.board)
     src = compiled.tree
     phases = []
     for k, base, conds, scans in compiled._phases:
@@ -303,7 +317,7 @@ class PhastPortsBehaviour(PortsMixin, py_trees.behaviour.Behaviour):
         """Build the palette node from the port values and compile it against the world."""
         values = {port: self.get_input(port) for port in self.input_ports()}
         self.node = self.NODE(base_name(self), **values)
-        self._fn = self.node.compile(self.binding.world)
+        self._fn = compile_node(self.node, self.binding.world, self.binding.board)
 
     def update(self) -> PtStatus:
         if self._fn is None:

@@ -60,6 +60,18 @@ def test_the_path_is_drawn_in_a_rendered_frame():
 
 
 @pytest.mark.slow
+def test_the_arm_pours_into_the_cup_meant():
+    from phast.baselines.registry import load_controller
+    from phast.runtime.trial import TrialConfig, run_trial
+
+    scene = load_scene(ROOT / "activities" / "pour_choice.toml")
+    r = run_trial(TrialConfig(load_controller(ROOT / "activities" / "pour_choice.xml"), scene,
+                              "joystick", seed=7, sim="mujoco"))
+    assert r.success, r.reason
+    assert r.metrics["goal"] == "cup_b" and r.metrics["collision"] == 0
+
+
+@pytest.mark.slow
 def test_the_demo_serves_and_its_report_shows_the_path_and_the_obstacle(tmp_path):
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     out = tmp_path / "demo"

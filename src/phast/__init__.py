@@ -11,6 +11,7 @@ from phast.formats.btcpp import dump_tree, load_tree, read_tree, write_tree
 from phast.geometry import Pose
 from phast.palette import (
     PALETTE,
+    Blackboard,
     Condition,
     Node,
     NodeError,
@@ -27,6 +28,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "PALETTE",
+    "Blackboard",
     "CompiledTree",
     "Condition",
     "Diagnostic",

@@ -2,7 +2,10 @@
 operator wants and sees (docs/design.md §7).
 
 :mod:`phast.tasks.base` says what a task is, :mod:`phast.tasks.views` what it shows,
-:mod:`phast.tasks.pour` is pouring, and :data:`TASKS` (:mod:`phast.tasks.registry`) names them.
+:mod:`phast.tasks.collisions` watches the obstacles; :mod:`phast.tasks.pour` is pouring,
+:mod:`phast.tasks.serve` serving a full cup along a path, :mod:`phast.tasks.pour_choice`
+pouring into the cup the operator means; :data:`TASKS` (:mod:`phast.tasks.registry`) names
+them.
 """
 
 from phast.tasks.base import STILL, Intent, Metric, OperatorPlan, Series, Task, TaskError

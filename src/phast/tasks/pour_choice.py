@@ -26,7 +26,7 @@ from typing import Any
 from phast.scene.model import Cylinder, Scene
 from phast.tasks.base import Metric, TaskError
 from phast.tasks.collisions import ObstacleWatch
-from phast.tasks.pour import PouringPlan, PourTask
+from phast.tasks.pour import PourTask
 from phast.tasks.serve import collision_summary
 from phast.tasks.views import SummaryColumn, TaskViews
 from phast.world import World
@@ -140,9 +140,6 @@ class PourChoiceTask(PourTask):
         out["collision"] = int(self.obstacles.collided)
         out["min_clearance_m"] = self.obstacles.min_clearance()
         return {m.name: out[m.name] for m in self.METRICS}
-
-    def operator_plan(self, settings: Mapping[str, float] | None = None) -> PouringPlan:
-        return super().operator_plan(settings)
 
     @classmethod
     def describe(cls, values: Mapping[str, Any]) -> str:

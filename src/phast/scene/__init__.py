@@ -4,7 +4,7 @@
 :mod:`phast.scene.file` reads and validates scene files (:func:`load_scene`).
 """
 
-from phast.scene.file import SceneError, load_scene, scene_from_dict
+from phast.scene.file import SceneError, load_scene, scene_beside, scene_from_dict
 from phast.scene.model import (
     Cuboid,
     Cylinder,
@@ -14,6 +14,7 @@ from phast.scene.model import (
     Scene,
     SceneObject,
     Shape,
+    Sphere,
     Table,
 )
 
@@ -27,7 +28,9 @@ __all__ = [
     "SceneError",
     "SceneObject",
     "Shape",
+    "Sphere",
     "Table",
     "load_scene",
+    "scene_beside",
     "scene_from_dict",
 ]

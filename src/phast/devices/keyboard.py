@@ -1,0 +1,259 @@
+"""The keyboard as a device (``keyboard``): hold keys to move.
+
+The keys, in one place (:data:`KEYS`; ``phast teleop --help`` and the on-screen overlay print
+:func:`keyboard_help`):
+
+=================  ===============================================================
+W / S              +x / −x  (forward / back)
+A / D              +y / −y  (left / right)
+R / F              +z / −z  (up / down)
+Shift + the above  rotation about x, y, z instead (wx, wy, wz, right-handed)
+Space              clutch: hold it while moving (when the keys report releases)
+M                  mode: translation ↔ rotation (direct teleoperation)
+Q or Esc           stop: end the session (Ctrl-C in the terminal does too)
+=================  ===============================================================
+
+Each axis reads +1, −1 or 0 (both keys of a pair cancel). The keyboard's own axes are named
+``x y z rx ry rz`` and its buttons are the keys (``a``–``z``, ``0``–``9``, ``space``, ``tab``,
+``enter``, ``escape``, ``backspace``, ``shift``), so a ``[device.keyboard]`` mapping can
+reassign them (``stop = "x"``). Default deadzone 0 (keys have no rest noise) and no stuck check
+(a held key is constant by nature).
+
+Where key events come from
+--------------------------
+* **A window** (MuJoCo's viewer, the browser studio) calls :meth:`KeyboardDevice.key_down` and
+  :meth:`KeyboardDevice.key_up` when it knows presses and releases, or
+  :meth:`KeyboardDevice.key_pulse` when it only sees presses and auto-repeats.
+* **The terminal** (:mod:`phast.devices.terminal`, when stdin is a terminal): a terminal that
+  speaks the kitty keyboard protocol (kitty, foot, WezTerm, Ghostty, ...) reports releases and
+  keys behave exactly. Any other terminal only sends a key's character, then its auto-repeats,
+  and nothing on release; there a key counts as held for ``repeat_delay_s`` (0.7 s: longer than
+  usual auto-repeat delays of 0.25–0.66 s) after its first press and then for ``repeat_gap_s``
+  (0.15 s: auto-repeat comes at 10–40 Hz) after each repeat. So the robot stops at most
+  0.15 s after a held key is let go, and a single tap moves it for 0.7 s. Terminals repeat only
+  the last key pressed: hold one key at a time there. Shift is seen through capital letters.
+
+A clutch needs releases: a terminal without them cannot tell that Space is still held while
+another key repeats. Without a source that reports releases, the default Space clutch is
+therefore left out (a note says so) and a held key alone moves the robot (it is hold-to-move
+anyway); a clutch set in a ``--device-config`` file is kept as given.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import threading
+import time
+from enum import Enum
+from typing import Any
+
+from phast.devices.base import Clock, Device, DeviceInfo, RawReading
+from phast.devices.errors import DeviceError
+from phast.devices.mapping import Mapping
+from phast.devices.registry import DeviceKind, KindOption, register_device_kind
+
+KEYS: tuple[tuple[str, str], ...] = (
+    ("W / S", "+x / -x (forward / back)"),
+    ("A / D", "+y / -y (left / right)"),
+    ("R / F", "+z / -z (up / down)"),
+    ("Shift + W S A D R F", "rotate about x, y, z instead"),
+    ("Space", "clutch: hold while moving (where keys report releases)"),
+    ("M", "mode: translation <-> rotation (direct teleoperation)"),
+    ("Q or Esc", "stop: end the session (also Ctrl-C)"),
+)
+"""The keyboard's keys and what they do (the single place they are written down)."""
+
+KEY_AXES: tuple[str, ...] = ("x", "y", "z", "rx", "ry", "rz")
+KEY_NAMES: tuple[str, ...] = (
+    *"abcdefghijklmnopqrstuvwxyz", *"0123456789",
+    "space", "tab", "enter", "escape", "backspace", "shift")
+_AXIS_KEYS = (("w", "s"), ("a", "d"), ("r", "f"))
+
+REPEAT_DELAY_S = 0.7
+REPEAT_GAP_S = 0.15
+DEFAULTS_WHERE = "the defaults of keyboard"
+DEFAULTS = Mapping(
+    axes=KEY_AXES, deadzone=0.0, stuck_s=0.0,
+    buttons=(("mode", "m"), ("clutch", "space"), ("stop", "q"), ("stop", "escape")),
+    where=DEFAULTS_WHERE,
+)
+
+_ALIASES = {" ": "space", "spacebar": "space", "esc": "escape", "return": "enter", "\t": "tab",
+            "\r": "enter", "\n": "enter", "shiftleft": "shift", "shiftright": "shift",
+            "left_shift": "shift", "right_shift": "shift", "lshift": "shift", "rshift": "shift"}
+
+
+def keyboard_help() -> str:
+    """The key table as text (for ``--help`` and the on-screen overlay)."""
+    width = max(len(k) for k, _ in KEYS)
+    return "\n".join(f"{k:<{width}}  {what}" for k, what in KEYS)
+
+
+def normalize_key(name: str) -> str | None:
+    """A key's name as the keyboard device knows it (``"W"`` → ``"w"``, ``" "`` → ``"space"``,
+    ``"KeyW"``/``"Digit1"`` as browsers name codes), or None for a key it does not use."""
+    if not name:
+        return None
+    if len(name) == 1 and name not in _ALIASES:
+        low = name.lower()
+        return low if low in KEY_NAMES else None
+    low = name.lower()
+    if low in _ALIASES:
+        return _ALIASES[low]
+    if low.startswith("key") and len(low) == 4:
+        return low[3] if low[3] in KEY_NAMES else None
+    if low.startswith("digit") and len(low) == 6:
+        return low[5]
+    return low if low in KEY_NAMES else None
+
+
+class KeyAction(Enum):
+    DOWN = "down"
+    UP = "up"
+    PULSE = "pulse"
+    """A press or an auto-repeat from a source that reports no releases."""
+
+
+class KeyboardDevice(Device):
+    """Key-hold input (see the module docstring). Key events may come from any thread."""
+
+    kind = "keyboard"
+
+    def __init__(self, mapping: Mapping, *, clock: Clock = time.monotonic, terminal: bool | None = None,
+                 window: bool = False, window_releases: bool = True, terminal_fd: int | None = None,
+                 repeat_delay_s: float = REPEAT_DELAY_S, repeat_gap_s: float = REPEAT_GAP_S) -> None:
+        if not (0.0 < repeat_gap_s <= repeat_delay_s and math.isfinite(repeat_delay_s)):
+            raise DeviceError("keyboard: need 0 < repeat_gap_s <= repeat_delay_s")
+        self.repeat_delay_s = float(repeat_delay_s)
+        self.repeat_gap_s = float(repeat_gap_s)
+        self._lock = threading.Lock()
+        self._until: dict[str, float] = {}
+        self._window_releases = bool(window and window_releases)
+        self._default_clutch = (mapping.button("clutch") if mapping.where == DEFAULTS_WHERE else "")
+        info = DeviceInfo("keyboard", "keyboard", "keyboard", KEY_AXES, KEY_NAMES)
+        super().__init__(info, mapping, clock=clock)
+        self._full_mapping = mapping
+        self._terminal: Any = None
+        use_terminal = terminal
+        if use_terminal is None:
+            use_terminal = terminal_fd is not None or os.isatty(0)
+        if use_terminal:
+            from phast.devices.terminal import TerminalKeys
+
+            self._terminal = TerminalKeys(self.key_event, fd=terminal_fd)
+        elif not window:
+            raise DeviceError("the keyboard needs a terminal to read keys from (run phast in one) "
+                              "or a window that sends key events (phast teleop --view window)")
+        self._update_clutch()
+
+    # -- event API for windows and the terminal ----------------------------------------------
+
+    @property
+    def releases(self) -> bool:
+        """Whether some key source reports releases (a clutch can be held)."""
+        return self._window_releases or bool(self._terminal is not None and self._terminal.kitty)
+
+    def attach_window(self, *, releases: bool) -> None:
+        """A window now sends key events (``releases``: it reports key-ups too)."""
+        self._window_releases = self._window_releases or releases
+        self._update_clutch()
+
+    def key_down(self, key: str, t: float | None = None) -> None:
+        """``key`` is held until :meth:`key_up`."""
+        self.key_event(key, KeyAction.DOWN, t)
+
+    def key_up(self, key: str, t: float | None = None) -> None:
+        self.key_event(key, KeyAction.UP, t)
+
+    def key_pulse(self, key: str, t: float | None = None) -> None:
+        """A press or auto-repeat from a source without releases (see the module docstring)."""
+        self.key_event(key, KeyAction.PULSE, t)
+
+    def release_all(self) -> None:
+        """Every key up (a window lost the focus and will not see the releases)."""
+        with self._lock:
+            self._until.clear()
+
+    def key_event(self, key: str, action: KeyAction, t: float | None = None) -> None:
+        name = normalize_key(key)
+        if name is None:
+            return
+        now = self.clock() if t is None else t
+        with self._lock:
+            if action is KeyAction.DOWN:
+                self._until[name] = math.inf
+            elif action is KeyAction.UP:
+                self._until.pop(name, None)
+            else:
+                held = self._until.get(name, -math.inf) > now
+                self._until[name] = now + (self.repeat_gap_s if held else self.repeat_delay_s)
+
+    def held(self, now: float | None = None) -> frozenset[str]:
+        """The keys held now."""
+        now = self.clock() if now is None else now
+        with self._lock:
+            return frozenset(k for k, until in self._until.items() if until > now)
+
+    # -- the device ---------------------------------------------------------------------------
+
+    def _poll(self) -> RawReading:
+        if self._terminal is not None:
+            self._terminal.poll()
+        now = self.clock()
+        until = self._until
+        inf = -math.inf
+        v = [0.0, 0.0, 0.0]
+        for k, (plus, minus) in enumerate(_AXIS_KEYS):
+            v[k] = float(until.get(plus, inf) > now) - float(until.get(minus, inf) > now)
+        if until.get("shift", inf) > now:
+            axes: tuple[float, ...] = (0.0, 0.0, 0.0, v[0], v[1], v[2])
+        else:
+            axes = (v[0], v[1], v[2], 0.0, 0.0, 0.0)
+        mask = 0
+        for bit in self.used_buttons:
+            if until.get(KEY_NAMES[bit], inf) > now:
+                mask |= 1 << bit
+        return RawReading(axes, mask, True, now)
+
+    def _update_clutch(self) -> None:
+        if not self._default_clutch:
+            return
+        note = (f"the keys here report no releases, so the {self._default_clutch!r} clutch is off: "
+                "a held key alone moves the robot")
+        if self.releases:
+            if self.mapping is not self._full_mapping:
+                self._rebind(self.info, self._full_mapping)
+            if note in self.notes:
+                self.notes.remove(note)
+        elif self.mapping.button("clutch"):
+            self._rebind(self.info, self._full_mapping.with_button("clutch", ""))
+            self.notes.append(note)
+
+    def _close(self) -> None:
+        if self._terminal is not None:
+            self._terminal.close()
+            self._terminal = None
+
+
+def open_keyboard(arg: str | None, mapping: Mapping, **options: Any) -> KeyboardDevice:
+    return KeyboardDevice(mapping, **options)
+
+
+KIND = register_device_kind(DeviceKind(
+    name="keyboard",
+    open=open_keyboard,
+    defaults=DEFAULTS,
+    description="key-hold input from the terminal or the 3D window",
+    options=(
+        KindOption("terminal", None, bool, "read keys from the terminal (default: when stdin is one)"),
+        KindOption("window", False, bool, "a window will send key events", in_file=False),
+        KindOption("window_releases", True, bool, "the window reports key releases", in_file=False),
+        KindOption("terminal_fd", None, int, "the terminal's file descriptor (default: stdin's)",
+                   in_file=False),
+        KindOption("repeat_delay_s", REPEAT_DELAY_S, float,
+                   "without releases: how long a first press counts as held (s)"),
+        KindOption("repeat_gap_s", REPEAT_GAP_S, float,
+                   "without releases: how long each auto-repeat keeps a key held (s)"),
+    ),
+))

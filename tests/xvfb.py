@@ -1,0 +1,47 @@
+"""A virtual X display for tests that open windows (Xvfb, installed by .ci/run)."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import subprocess
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+
+@contextlib.contextmanager
+def xvfb_display(width: int = 1280, height: int = 800) -> Iterator[str]:
+    """Start Xvfb on a free display number; yield its name (``":93"``); stop it afterwards."""
+    exe = shutil.which("Xvfb")
+    if exe is None:
+        raise RuntimeError("Xvfb is not installed (apt-get install xvfb; .ci/run does it)")
+    for number in range(93, 140):
+        if Path(f"/tmp/.X11-unix/X{number}").exists() or Path(f"/tmp/.X{number}-lock").exists():
+            continue
+        command = [exe, f":{number}", "-screen", "0", f"{width}x{height}x24", "-nolisten", "tcp"]
+        proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and proc.poll() is None:
+            if Path(f"/tmp/.X11-unix/X{number}").exists():
+                break
+            time.sleep(0.05)
+        if proc.poll() is not None:
+            continue  # lost a race for that number: try the next
+        try:
+            yield f":{number}"
+        finally:
+            proc.terminate()
+            try:
+                proc.wait(5)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+        return
+    raise RuntimeError("no free X display number for Xvfb")
+
+
+def xdotool(display: str, *args: str) -> None:
+    """Run xdotool on ``display`` (installed by .ci/run)."""
+    subprocess.run(["xdotool", *args], check=True, env={**os.environ, "DISPLAY": display},
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=20)

@@ -35,11 +35,11 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("observers", ("phast.observers", "phast.interop")),
     ("reports", ("phast.report",)),
     ("evaluation", ("phast.eval",)),
-    ("applications", ("phast.demo", "phast.studio")),
+    ("applications", ("phast.demo", "phast.teleop", "phast.studio")),
     ("command line", ("phast.cli",)),
     ("facade", ("phast", "phast.__main__")),
 )
-"""The layers, bottom first. ``phast.devices``, ``phast.interop`` and ``phast.studio`` have
+"""The layers, bottom first. ``phast.interop`` and ``phast.studio`` have
 their rooms before they exist."""
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from phast.devices import MappingError, device_kinds, get_kind, load_device_config, mapping_toml
+from phast.devices import DEVICES, MappingError, device_kinds, get_kind, load_device_config, mapping_toml
 
 
 @pytest.fixture
@@ -19,7 +19,7 @@ def write(tmp_path):
 @pytest.mark.parametrize("name", [k.name for k in device_kinds()])
 def test_the_printed_defaults_read_back_as_the_defaults(write, name):
     kind = get_kind(name)
-    mapping, options = load_device_config(write(mapping_toml(kind)), kind)
+    mapping, options = load_device_config(write(mapping_toml(kind)), kind, DEVICES.names())
     assert mapping == kind.defaults
     for key, value in options.items():
         assert kind.option(key).default == value
@@ -45,7 +45,7 @@ grip = "b"
 
 [device.keyboard]
 deadzone = 0.9
-"""), kind)
+"""), kind, DEVICES.names())
     assert mapping.deadzone == 0.15
     assert mapping.expo == 0.3
     assert mapping.scale == (1.0, 1.0, 1.0, 0.5, 0.5, 0.5)
@@ -87,7 +87,8 @@ def test_kind_options_come_from_the_kind_table(write):
 def test_bad_values_are_located(write, text, where, what):
     path = write(text)
     with pytest.raises(MappingError) as err:
-        load_device_config(path, get_kind("gamepad") if "keyboard" not in text else get_kind("keyboard"))
+        kind = get_kind("keyboard" if "keyboard" in text else "gamepad")
+        load_device_config(path, kind, DEVICES.names())
     message = str(err.value)
     assert message.startswith(str(path) + ":")
     assert where in message

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from phast.devices import KEYS, DeviceError, keyboard_help, open_device
-from phast.devices.keyboard import KEY_NAMES, normalize_key
+from phast.devices.keys import KEY_NAMES, normalize_key
 
 
 class Clock:

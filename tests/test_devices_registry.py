@@ -1,10 +1,11 @@
-"""Device kinds by name: specs, options, and kinds added from outside."""
+"""Device kinds by name: specs, options, and kinds added by users."""
 
 from __future__ import annotations
 
 import pytest
 
 from phast.devices import (
+    DEVICES,
     Device,
     DeviceError,
     DeviceInfo,
@@ -14,14 +15,13 @@ from phast.devices import (
     RawReading,
     list_devices,
     open_device,
-    register_device_kind,
     spec_forms,
 )
 from phast.devices import registry as registry_module
 
 
 class Echo(Device):
-    """A kind registered by a test: its axis reads what ``value`` says."""
+    """A kind added by a test: its axis reads what ``value`` says."""
 
     kind = "echo"
 
@@ -46,13 +46,13 @@ ECHO = DeviceKind(
 
 
 @pytest.fixture
-def echo_kind(monkeypatch):
-    monkeypatch.setattr(registry_module, "_KINDS", dict(registry_module._KINDS))
-    register_device_kind(ECHO)
-    return ECHO
+def echo_kind():
+    DEVICES.add("echo-test", ECHO)
+    yield ECHO
+    DEVICES.remove("echo-test")
 
 
-def test_a_registered_kind_opens_by_spec_with_its_options(echo_kind, tmp_path):
+def test_an_added_kind_opens_by_spec_with_its_options(echo_kind, tmp_path):
     with open_device("echo-test:3", value=0.25) as dev:
         assert dev.arg == "3"
         s = dev.read()
@@ -67,15 +67,37 @@ def test_a_registered_kind_opens_by_spec_with_its_options(echo_kind, tmp_path):
     assert any(d.kind == "echo-test" for d in list_devices())
 
 
-def test_registering_a_name_twice_is_refused(echo_kind):
+def test_a_lazily_named_kind_is_imported_when_used(monkeypatch, tmp_path):
+    module = tmp_path / "my_echo_kind.py"
+    module.write_text("from test_devices_registry import ECHO as KIND\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    DEVICES.add("echo-test", "my_echo_kind:KIND")
+    try:
+        with open_device("echo-test") as dev:
+            assert dev.read().axes[0] == 0.5
+    finally:
+        DEVICES.remove("echo-test")
+
+
+def test_a_kind_whose_module_is_missing_says_so():
+    DEVICES.add("broken-test", "phast_no_such_module:KIND")
+    try:
+        with pytest.raises(DeviceError, match="'broken-test' is not available here"):
+            open_device("broken-test")
+        assert "broken-test" in spec_forms()  # still named, for help texts
+    finally:
+        DEVICES.remove("broken-test")
+
+
+def test_adding_a_name_twice_is_refused(echo_kind):
     with pytest.raises(ValueError, match="already registered"):
-        register_device_kind(ECHO)
-    register_device_kind(ECHO, replace=True)
+        DEVICES.add("echo-test", ECHO)
 
 
 def test_unknown_kinds_and_bad_specs(echo_kind):
-    with pytest.raises(DeviceError, match=r"unknown device 'joypad'; known: .*gamepad:N.*keyboard"):
-        open_device("joypad")
+    with pytest.raises(DeviceError, match=r"unknown device 'gamepda' \(devices: .*gamepad:N.*\); "
+                       r"did you mean 'gamepad'"):
+        open_device("gamepda")
     with pytest.raises(DeviceError, match="takes no argument"):
         open_device("keyboard:2")
     with pytest.raises(DeviceError, match="missing the argument"):
@@ -88,31 +110,15 @@ def test_unknown_kinds_and_bad_specs(echo_kind):
         open_device("echo-test", mapping=ECHO.defaults, config="x.toml")
 
 
-def test_kinds_from_entry_points(monkeypatch):
-    monkeypatch.setattr(registry_module, "_KINDS", dict(registry_module._KINDS))
-    monkeypatch.setattr(registry_module, "_PLUGIN_ERRORS", {})
-    monkeypatch.setattr(registry_module, "_plugins_loaded", False)
+def test_built_in_kinds_are_there_without_importing_a_driver():
+    import subprocess
+    import sys
 
-    class EntryPoint:
-        def __init__(self, name, obj):
-            self.name = name
-            self._obj = obj
-
-        def load(self):
-            if isinstance(self._obj, Exception):
-                raise self._obj
-            return self._obj
-
-    points = [EntryPoint("echo-test", ECHO), EntryPoint("broken", ImportError("no module named zmq"))]
-    monkeypatch.setattr(registry_module, "entry_points",
-                        lambda group: points if group == "phast.devices" else [])
-    with open_device("echo-test") as dev:
-        assert dev.read().axes[0] == 0.5
-    with pytest.raises(DeviceError, match="'broken' failed to load: ImportError: no module named zmq"):
-        open_device("broken")
-
-
-def test_built_in_kinds_are_there():
     forms = spec_forms()
     for form in ("keyboard", "gamepad", "gamepad:N", "spacemouse", "spacemouse:N"):
         assert form in forms
+    assert registry_module.DEVICES.names()[:3] == ["keyboard", "gamepad", "spacemouse"]
+    code = ("import sys, phast.devices as d; d.spec_forms(); "
+            "print('sdl2' in sys.modules, 'pyspacemouse' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "False"]

@@ -44,3 +44,16 @@ def test_watchdog_holds_on_stale_input_and_recovers():
     assert stage.stale and stage.stale_ticks == 1
     assert stage.update(0.31, [(0.31, (0.2, 0.0, 0.0))])[1]
     assert not stage.stale
+
+
+def test_a_source_that_says_hold_holds_at_once_without_a_rejection():
+    from phast.inputs.base import HOLD
+
+    stage = InputStage(deadband=0.0, timeout_s=1.0)
+    assert stage.update(0.0, [(0.0, (0.5, 0.0, 0.0))]) == ((0.5, 0.0, 0.0), True)
+    assert stage.update(0.01, [(0.01, HOLD)]) == ((0.0, 0.0, 0.0), False)  # the same tick
+    assert not stage.update(0.02, [])[1]  # and until a valid sample comes
+    assert stage.source_holds == 1 and stage.rejected == 0 and not stage.stale
+    assert stage.update(0.03, [(0.03, [])])[1] is False  # a recording's empty list is one too
+    assert stage.update(0.04, [(0.04, (0.1, 0.0, 0.0))]) == ((0.1, 0.0, 0.0), True)
+    assert stage.source_holds == 2

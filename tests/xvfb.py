@@ -41,7 +41,27 @@ def xvfb_display(width: int = 1280, height: int = 800) -> Iterator[str]:
     raise RuntimeError("no free X display number for Xvfb")
 
 
-def xdotool(display: str, *args: str) -> None:
-    """Run xdotool on ``display`` (installed by .ci/run)."""
-    subprocess.run(["xdotool", *args], check=True, env={**os.environ, "DISPLAY": display},
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=20)
+def xdotool(display: str, *args: str) -> str:
+    """Run xdotool on ``display`` (installed by .ci/run); its output."""
+    done = subprocess.run(["xdotool", *args], check=True, env={**os.environ, "DISPLAY": display},
+                          capture_output=True, text=True, timeout=20)
+    return done.stdout
+
+
+def window_box(display: str, name: str) -> tuple[int, int, int, int]:
+    """The screen box (left, top, right, bottom) of the first window whose name has ``name``."""
+    out = xdotool(display, "search", "--name", name, "getwindowgeometry", "--shell")
+    values = dict(line.split("=", 1) for line in out.split() if "=" in line)
+    x, y, w, h = (int(values[k]) for k in ("X", "Y", "WIDTH", "HEIGHT"))
+    return (x, y, x + w, y + h)
+
+
+def screenshot(display: str, path: Path, box: tuple[int, int, int, int] | None = None) -> Path:
+    """Save the display (or a box of it) as a PNG."""
+    from PIL import ImageGrab
+
+    image = ImageGrab.grab(xdisplay=display)
+    if box is not None:
+        image = image.crop(box)
+    image.save(path)
+    return path

@@ -3,6 +3,7 @@ formats the result; a module per command group:
 
 * :mod:`phast.cli.trees` — ``check``, ``show``, ``palette``;
 * :mod:`phast.cli.trial` — ``run``, ``replay``;
+* :mod:`phast.cli.teleop` — ``teleop``, ``devices``;
 * :mod:`phast.cli.study` — ``eval``;
 * :mod:`phast.cli.demo` — ``demo``;
 * :mod:`phast.cli.studio` — ``studio``.
@@ -16,7 +17,7 @@ from collections.abc import Sequence
 
 import typer
 
-from phast.cli import demo, studio, study, trees, trial
+from phast.cli import demo, studio, study, teleop, trees, trial
 from phast.cli.common import PhastGroup
 
 app = typer.Typer(
@@ -33,6 +34,8 @@ app.command()(trees.show)
 app.command()(trees.palette)
 app.command()(trial.run)
 app.command()(trial.replay)
+app.command()(teleop.teleop)
+app.command()(teleop.devices)
 app.command("eval", cls=study.COMMAND)(study.eval_)
 app.command()(demo.demo)
 app.command()(studio.studio)

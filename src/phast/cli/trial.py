@@ -16,10 +16,12 @@ import typer
 from phast.baselines.registry import BASELINES, load_controller
 from phast.cli.common import fail, out_console, usage
 from phast.controller import ControllerError, TreeController
+from phast.devices.source import DeviceSource
 from phast.inputs.base import SourceError
-from phast.inputs.registry import PRESETS, SOURCES, make_source
+from phast.inputs.registry import PRESETS, SOURCES, input_kinds, make_source
 from phast.robots.registry import ROBOTS, RobotUnavailable
 from phast.runtime.observer import Observer
+from phast.runtime.result import TrialResult
 from phast.runtime.trial import TrialConfig, TrialError, check_duration_s, check_rate_hz, run_trial
 from phast.scene import SceneError, load_scene
 from phast.tasks.base import TaskError
@@ -44,9 +46,10 @@ def _usage_checks(tree: str, scene: str | None, sim: str, operator: str, rate: f
         raise usage(f"--duration {duration:g}: {problem}")
     if input_spec is not None:
         kind, sep, _ = input_spec.partition(":")
-        if not sep or kind not in SOURCES:
+        kinds = input_kinds()
+        if kind not in kinds or (not sep and kind in SOURCES):
             raise usage(f"--input {input_spec}: expected KIND:ARGUMENT, e.g. replay:FILE.csv "
-                        f"(kinds: {SOURCES.listing()})")
+                        f"or gamepad:0 (kinds: {', '.join(kinds)})")
 
 
 def run(
@@ -62,8 +65,8 @@ def run(
     duration: Annotated[float | None, typer.Option(help="trial duration, s (default: the "
                                                    "scene's time limit)")] = None,
     input_spec: Annotated[str | None, typer.Option(
-        "--input", help=f"KIND:ARGUMENT, recorded input instead of an operator "
-        f"(kinds: {SOURCES.listing()}; replay:FILE.csv)")] = None,
+        "--input", help=f"KIND:ARGUMENT, recorded input or a device instead of an operator "
+        f"(kinds: {', '.join(input_kinds())}; replay:FILE.csv, replay:FILE.mcap, gamepad:0)")] = None,
     record: Annotated[str | None, typer.Option(help="record the trial to this MCAP file")] = None,
     realtime: Annotated[bool, typer.Option(help="pace the loop in real time (default: as fast "
                                            "as possible)")] = False,
@@ -113,17 +116,12 @@ def run(
         raise usage(str(exc)) from None
     except TaskError as exc:
         fail(str(exc))
+    finally:
+        if isinstance(source, DeviceSource):
+            source.close()
     page = None
     if report is not None and trace is not None and frames is not None:
-        from phast.report.page import write_trial_report
-
-        notes = [f"No rendered frames: {frames.error}"] if frames.error else []
-        tree_obj = controller.tree if isinstance(controller, TreeController) else None
-        try:
-            page = write_trial_report(report, result, trace.trace, the_scene, frames.frames,
-                                      tree=tree_obj, tree_source=tree, notes=notes)
-        except OSError as exc:
-            raise usage(f"--report {report}: {exc.strerror or exc}") from None
+        page = write_report(report, result, trace, frames, the_scene, controller, tree)
     if as_json:
         data = result.to_json()
         if record is not None:
@@ -133,6 +131,26 @@ def run(
     out = out_console()
     if page is not None:
         out.print(f"report: {page}", markup=False)
+    print_summary(out, result, record)
+
+
+def write_report(report: str, result: TrialResult, trace: Any, frames: Any, scene: Any,
+                 controller: Any, tree: str) -> Path:
+    """The trial's report page in ``report`` (``--report DIR``); a usage error if it cannot be
+    written."""
+    from phast.report.page import write_trial_report
+
+    notes = [f"No rendered frames: {frames.error}"] if frames.error else []
+    tree_obj = controller.tree if isinstance(controller, TreeController) else None
+    try:
+        return write_trial_report(report, result, trace.trace, scene, frames.frames,
+                                  tree=tree_obj, tree_source=tree, notes=notes)
+    except OSError as exc:
+        raise usage(f"--report {report}: {exc.strerror or exc}") from None
+
+
+def print_summary(out: Any, result: TrialResult, record: str | None = None) -> None:
+    """The lines ``phast run`` prints at the end of a trial (``phast teleop`` too)."""
     task = TASKS.get(result.task)
     verdict = "success" if result.success else "failure"
     out.print(f"{result.controller} with {result.operator} (seed {result.seed}, {result.sim} at "

@@ -1,14 +1,14 @@
-"""Input devices a person holds: gamepads, SpaceMice, the keyboard, and kinds others register.
+"""Input devices a person holds: gamepads, SpaceMice, the keyboard, and kinds others add.
 
 ``open_device(spec, **options)`` opens one (``keyboard``, ``gamepad``, ``gamepad:N``,
 ``spacemouse``, ...); ``Device.read()`` returns a :class:`DeviceSample` (six axes in [-1, 1],
 world frame, and the pressed buttons by name) or None when nothing is new; ``close()`` releases
 it. A missing or failing device raises :class:`DeviceError`. How a sample is made and checked:
 :mod:`phast.devices.base`; the mapping and its maths: :mod:`phast.devices.mapping`; the
-``[device]`` file: :mod:`phast.devices.config`; adding a kind: :mod:`phast.devices.registry`.
+``[device]`` file: :mod:`phast.devices.config`; adding a kind: :mod:`phast.devices.registry`;
+a device as the input of a trial: :mod:`phast.devices.source` (docs/design.md §12).
 """
 
-from phast.devices import gamepad, keyboard, spacemouse  # noqa: F401  (they register their kinds)
 from phast.devices.base import (
     DISCONNECTED,
     Device,
@@ -21,21 +21,22 @@ from phast.devices.base import (
 from phast.devices.config import load_device_config, mapping_toml
 from phast.devices.errors import DeviceError, MappingError
 from phast.devices.keyboard import KEYS, KeyboardDevice, keyboard_help
+from phast.devices.kind import DeviceKind, KindOption
 from phast.devices.mapping import AXIS_NAMES, BUTTON_ROLES, Mapping
 from phast.devices.registry import (
-    DeviceKind,
-    KindOption,
+    DEVICES,
     device_kinds,
     get_kind,
     list_devices,
     open_device,
-    register_device_kind,
+    parse_spec,
     spec_forms,
 )
 
 __all__ = [
     "AXIS_NAMES",
     "BUTTON_ROLES",
+    "DEVICES",
     "DISCONNECTED",
     "KEYS",
     "Device",
@@ -57,6 +58,6 @@ __all__ = [
     "load_device_config",
     "mapping_toml",
     "open_device",
-    "register_device_kind",
+    "parse_spec",
     "spec_forms",
 ]

@@ -30,24 +30,23 @@ import difflib
 import json
 import math
 import tomllib
+from collections.abc import Iterable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from phast.devices.errors import MappingError
+from phast.devices.kind import DeviceKind
 from phast.devices.mapping import AXIS_NAMES, MAX_SCALE, Mapping
-
-if TYPE_CHECKING:
-    from phast.devices.registry import DeviceKind
 
 MAPPING_KEYS: tuple[str, ...] = ("axes", "invert", "deadzone", "sticks", "expo", "scale", "stuck_s",
                                  "buttons")
 
 
-def load_device_config(path: Path, kind: DeviceKind) -> tuple[Mapping, dict[str, Any]]:
+def load_device_config(path: Path, kind: DeviceKind,
+                       kind_names: Iterable[str] = ()) -> tuple[Mapping, dict[str, Any]]:
     """The mapping for ``kind`` that the file ``path`` makes of its defaults, and the kind
-    options it sets."""
-    from phast.devices.registry import device_kinds
-
+    options it sets. ``kind_names`` are the names of every kind (their ``[device.KIND]`` tables
+    are left alone)."""
     where = str(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -64,7 +63,7 @@ def load_device_config(path: Path, kind: DeviceKind) -> tuple[Mapping, dict[str,
         raise MappingError(where, "", "no [device] table (the mapping goes under [device])")
     if not isinstance(table, dict):
         raise MappingError(where, "device", "must be a table: [device]")
-    kind_names = {k.name for k in device_kinds()}
+    kind_names = {*kind_names, kind.name}
     common: dict[str, Any] = {}
     for key, value in table.items():
         if key in kind_names:
@@ -72,7 +71,7 @@ def load_device_config(path: Path, kind: DeviceKind) -> tuple[Mapping, dict[str,
                 raise MappingError(where, f"[device] {key}", f"must be a table: [device.{key}]")
             continue
         if key not in MAPPING_KEYS:
-            raise MappingError(where, f"[device] {key}", _unknown(key, [*MAPPING_KEYS, *kind_names]))
+            raise MappingError(where, f"[device] {key}", _unknown(key, [*MAPPING_KEYS, *sorted(kind_names)]))
         common[key] = value
     changes = _parse(common, where, "[device]")
     options: dict[str, Any] = {}

@@ -37,8 +37,8 @@ from typing import Any
 from phast.devices import sdl
 from phast.devices.base import DISCONNECTED, Clock, Device, DeviceInfo, RawReading
 from phast.devices.errors import DeviceError
+from phast.devices.kind import DeviceKind, KindOption
 from phast.devices.mapping import Mapping
-from phast.devices.registry import DeviceKind, KindOption, register_device_kind
 
 AXIS_MAX = 32767.0
 CONTROLLER_AXES: tuple[str, ...] = ("leftx", "lefty", "rightx", "righty", "lefttrigger", "righttrigger")
@@ -318,7 +318,7 @@ def list_gamepads() -> list[DeviceInfo]:
         sdl.release()
 
 
-KIND = register_device_kind(DeviceKind(
+KIND = DeviceKind(
     name="gamepad",
     open=open_gamepad,
     defaults=DEFAULTS,
@@ -326,4 +326,4 @@ KIND = register_device_kind(DeviceKind(
     list=list_gamepads,
     options=(KindOption("wait", False, bool, "open even when no gamepad is connected yet"),),
     arg="N: the N-th connected gamepad, from 0",
-))
+)

@@ -45,13 +45,13 @@ import math
 import os
 import threading
 import time
-from enum import Enum
 from typing import Any
 
 from phast.devices.base import Clock, Device, DeviceInfo, RawReading
 from phast.devices.errors import DeviceError
+from phast.devices.keys import KEY_NAMES, KeyAction, normalize_key
+from phast.devices.kind import DeviceKind, KindOption
 from phast.devices.mapping import Mapping
-from phast.devices.registry import DeviceKind, KindOption, register_device_kind
 
 KEYS: tuple[tuple[str, str], ...] = (
     ("W / S", "+x / -x (forward / back)"),
@@ -65,9 +65,6 @@ KEYS: tuple[tuple[str, str], ...] = (
 """The keyboard's keys and what they do (the single place they are written down)."""
 
 KEY_AXES: tuple[str, ...] = ("x", "y", "z", "rx", "ry", "rz")
-KEY_NAMES: tuple[str, ...] = (
-    *"abcdefghijklmnopqrstuvwxyz", *"0123456789",
-    "space", "tab", "enter", "escape", "backspace", "shift")
 _AXIS_KEYS = (("w", "s"), ("a", "d"), ("r", "f"))
 
 REPEAT_DELAY_S = 0.7
@@ -79,40 +76,11 @@ DEFAULTS = Mapping(
     where=DEFAULTS_WHERE,
 )
 
-_ALIASES = {" ": "space", "spacebar": "space", "esc": "escape", "return": "enter", "\t": "tab",
-            "\r": "enter", "\n": "enter", "shiftleft": "shift", "shiftright": "shift",
-            "left_shift": "shift", "right_shift": "shift", "lshift": "shift", "rshift": "shift"}
-
 
 def keyboard_help() -> str:
     """The key table as text (for ``--help`` and the on-screen overlay)."""
     width = max(len(k) for k, _ in KEYS)
     return "\n".join(f"{k:<{width}}  {what}" for k, what in KEYS)
-
-
-def normalize_key(name: str) -> str | None:
-    """A key's name as the keyboard device knows it (``"W"`` → ``"w"``, ``" "`` → ``"space"``,
-    ``"KeyW"``/``"Digit1"`` as browsers name codes), or None for a key it does not use."""
-    if not name:
-        return None
-    if len(name) == 1 and name not in _ALIASES:
-        low = name.lower()
-        return low if low in KEY_NAMES else None
-    low = name.lower()
-    if low in _ALIASES:
-        return _ALIASES[low]
-    if low.startswith("key") and len(low) == 4:
-        return low[3] if low[3] in KEY_NAMES else None
-    if low.startswith("digit") and len(low) == 6:
-        return low[5]
-    return low if low in KEY_NAMES else None
-
-
-class KeyAction(Enum):
-    DOWN = "down"
-    UP = "up"
-    PULSE = "pulse"
-    """A press or an auto-repeat from a source that reports no releases."""
 
 
 class KeyboardDevice(Device):
@@ -240,7 +208,7 @@ def open_keyboard(arg: str | None, mapping: Mapping, **options: Any) -> Keyboard
     return KeyboardDevice(mapping, **options)
 
 
-KIND = register_device_kind(DeviceKind(
+KIND = DeviceKind(
     name="keyboard",
     open=open_keyboard,
     defaults=DEFAULTS,
@@ -256,4 +224,4 @@ KIND = register_device_kind(DeviceKind(
         KindOption("repeat_gap_s", REPEAT_GAP_S, float,
                    "without releases: how long each auto-repeat keeps a key held (s)"),
     ),
-))
+)

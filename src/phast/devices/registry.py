@@ -2,154 +2,97 @@
 
 A *spec* is ``KIND`` or ``KIND:ARG`` (``keyboard``, ``gamepad``, ``gamepad:1``, ``spacemouse``);
 what ``ARG`` means is the kind's business (for gamepads and SpaceMice: the N-th connected,
-counting from 0).
+counting from 0). :data:`DEVICES` names the kinds (a :class:`~phast.catalog.Catalog`, built-ins
+named lazily, so that listing them imports no driver).
 
 Adding a kind
 -------------
 Write a :class:`~phast.devices.base.Device` subclass that implements ``_poll()`` (return the
 driver's reading as a :class:`~phast.devices.base.RawReading`, :data:`DISCONNECTED`, or None when
-nothing is new) and register it with its defaults::
+nothing is new), describe it with a :class:`~phast.devices.kind.DeviceKind` and name it in
+:data:`DEVICES`::
 
-    from phast.devices import DeviceKind, Mapping, register_device_kind
+    # mypackage/joy.py
+    from phast.devices import DeviceKind, KindOption, Mapping
 
-    def open_joy(arg, mapping, *, clock=time.monotonic, topic="/joy"):
+    def open_joy(arg, mapping, *, clock, topic="/joy"):
         return JoyDevice(arg, mapping, clock=clock, topic=topic)
 
-    register_device_kind(DeviceKind(
+    KIND = DeviceKind(
         name="ros2-joy", open=open_joy, description="sensor_msgs/Joy from a ROS 2 topic",
-        defaults=Mapping(axes=("axis1", "axis0", "axis4", "", "", ""),
+        defaults=Mapping(axes=("axis1", "axis0", "axis4", "", "", ""), invert={"uy"},
                          sticks=(("axis0", "axis1"), ("axis3", "axis4")),
-                         buttons=(("mode", "button0"),)),
-        options=(KindOption("topic", "/joy", str, "the Joy topic"),),
-    ))
+                         buttons=(("mode", "button0"),), where="the defaults of ros2-joy"),
+        options=(KindOption("topic", "/joy", str, "the Joy topic"),))
 
-Inside PHAST, the module that does this is imported by ``phast/devices/__init__.py``. Outside
-it, a package declares an entry point in the group ``phast.devices`` naming either the
-:class:`DeviceKind` or a function that registers kinds::
+    # once, before devices are opened:
+    from phast.devices import DEVICES
+    DEVICES.add("ros2-joy", "mypackage.joy:KIND")
 
-    [project.entry-points."phast.devices"]
-    mydevice = "mypackage.mydevice:KIND"
-
-The opener receives ``arg`` (the text after ``:``, or None), the :class:`Mapping` to use (the
-kind's defaults, or what a ``[device]`` file made of them) and keyword options: ``clock`` (every
-kind takes it) and the kind's declared :class:`KindOption` s, which a ``[device.KIND]`` table may
-also set.
+A kind that ships with PHAST is a module in ``phast/devices/`` and one line in the built-ins
+below. The opener receives ``arg`` (the text after ``:``, or None), the
+:class:`~phast.devices.mapping.Mapping` to use (the kind's defaults, or what a ``[device]``
+file made of them) and keyword options: ``clock`` (every kind takes it) and the kind's declared
+:class:`~phast.devices.kind.KindOption` s, which a ``[device.KIND]`` table may also set. The
+kind's module should import its driver only when a device is opened or listed.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
-from dataclasses import dataclass
-from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
+from phast.catalog import Catalog, EntryUnavailable, UnknownName
 from phast.devices.base import Device, DeviceInfo
+from phast.devices.config import load_device_config
 from phast.devices.errors import DeviceError
+from phast.devices.kind import DeviceKind
 from phast.devices.mapping import Mapping
 
-Opener = Callable[..., Device]
-"""``open(arg: str | None, mapping: Mapping, *, clock, **options) -> Device``."""
-Lister = Callable[[], list[DeviceInfo]]
-"""What of this kind is connected now (an empty list when nothing is; never raises)."""
-
-ENTRY_POINT_GROUP = "phast.devices"
-
-
-@dataclass(frozen=True)
-class KindOption:
-    """An option a device kind takes: as a keyword of ``open_device`` or a key in
-    ``[device.KIND]``."""
-
-    name: str
-    default: Any
-    type: type
-    help: str
-    in_file: bool = True
-    """Whether a ``[device.KIND]`` table may set it (False: a keyword for programs only)."""
-
-
-@dataclass(frozen=True)
-class DeviceKind:
-    """A kind of device: how to open and list it, and its default mapping.
-
-    ``arg`` documents what ``KIND:ARG`` means (empty: the kind takes no argument); ``extra`` the
-    pip extra it needs, if any.
-    """
-
-    name: str
-    open: Opener
-    defaults: Mapping
-    description: str
-    list: Lister | None = None
-    options: tuple[KindOption, ...] = ()
-    arg: str = ""
-    extra: str = ""
-
-    def option(self, name: str) -> KindOption | None:
-        for o in self.options:
-            if o.name == name:
-                return o
-        return None
-
-
-_KINDS: dict[str, DeviceKind] = {}
-_PLUGIN_ERRORS: dict[str, str] = {}
-_plugins_loaded = False
-
-
-def register_device_kind(kind: DeviceKind, *, replace: bool = False) -> DeviceKind:
-    """Make ``kind`` available to :func:`open_device` and :func:`list_devices`."""
-    if not kind.name or ":" in kind.name or kind.name != kind.name.strip():
-        raise ValueError(f"device kind name {kind.name!r} must be non-empty, without ':' or spaces")
-    if kind.name in _KINDS and not replace:
-        raise ValueError(f"device kind {kind.name!r} is already registered")
-    _KINDS[kind.name] = kind
-    return kind
-
-
-def _load_plugins() -> None:
-    global _plugins_loaded
-    if _plugins_loaded:
-        return
-    _plugins_loaded = True
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        try:
-            obj = ep.load()
-            if isinstance(obj, DeviceKind):
-                if obj.name not in _KINDS:
-                    register_device_kind(obj)
-            elif callable(obj):
-                obj()
-        except Exception as exc:  # a broken plug-in must not break the built-in kinds
-            _PLUGIN_ERRORS[ep.name] = f"{type(exc).__name__}: {exc}"
-
-
-def device_kinds() -> tuple[DeviceKind, ...]:
-    """Every registered kind, in registration order."""
-    _load_plugins()
-    return tuple(_KINDS.values())
+DEVICES: Catalog[DeviceKind] = Catalog("device", {
+    "keyboard": "phast.devices.keyboard:KIND",
+    "gamepad": "phast.devices.gamepad:KIND",
+    "spacemouse": "phast.devices.spacemouse:KIND",
+})
+"""Device kind → its :class:`~phast.devices.kind.DeviceKind`."""
 
 
 def get_kind(name: str) -> DeviceKind:
-    """The kind called ``name``; :class:`DeviceError` listing the known ones if there is none."""
-    _load_plugins()
-    kind = _KINDS.get(name)
-    if kind is None:
-        if name in _PLUGIN_ERRORS:
-            raise DeviceError(f"device kind {name!r} failed to load: {_PLUGIN_ERRORS[name]}")
-        raise DeviceError(f"unknown device {name!r}; known: {', '.join(spec_forms())}")
+    """The kind called ``name``; :class:`DeviceError` listing the specs there are if none is."""
+    try:
+        kind = DEVICES.get(name)
+    except UnknownName:
+        close = DEVICES.suggest(name)
+        hint = f"; did you mean {close!r}?" if close else ""
+        raise DeviceError(f"unknown device {name!r} (devices: {', '.join(spec_forms())}){hint}") \
+            from None
+    except EntryUnavailable as exc:
+        raise DeviceError(str(exc)) from None
+    if not isinstance(kind, DeviceKind) or kind.name != name:
+        raise DeviceError(f"the device kind registered as {name!r} is not a DeviceKind named so")
     return kind
 
 
+def device_kinds() -> tuple[DeviceKind, ...]:
+    """Every kind that can be loaded here, in the catalog's order."""
+    kinds = []
+    for name in DEVICES:
+        try:
+            kinds.append(get_kind(name))
+        except DeviceError:
+            continue
+    return tuple(kinds)
+
+
 def spec_forms() -> list[str]:
-    """The spec forms of every kind, for help texts (``gamepad``, ``gamepad:N``, ...)."""
-    forms = []
-    for k in device_kinds():
-        forms.append(k.name)
-        if k.arg:
-            forms.append(f"{k.name}:{k.arg.split(':', 1)[0].split()[0]}")
+    """How device specs are written, every kind (``keyboard``, ``gamepad``, ``gamepad:N``, ...)."""
+    forms: list[str] = []
+    for name in DEVICES:
+        try:
+            forms.extend(DEVICES.get(name).forms)
+        except Exception:  # a kind that cannot be loaded here is still a name
+            forms.append(name)
     return forms
 
 
@@ -169,11 +112,11 @@ def parse_spec(spec: str) -> tuple[DeviceKind, str | None]:
 def open_device(spec: str, **options: Any) -> Device:
     """Open the device ``spec`` (``keyboard``, ``gamepad``, ``gamepad:N``, ``spacemouse``, ...).
 
-    Options: ``mapping`` (a :class:`Mapping` to use instead of the kind's defaults), ``config``
-    (a TOML file whose ``[device]`` table overrides the defaults, see
+    Options: ``mapping`` (a :class:`~phast.devices.mapping.Mapping` to use instead of the kind's
+    defaults), ``config`` (a TOML file whose ``[device]`` table overrides the defaults, see
     :mod:`phast.devices.config`), ``clock`` (monotonic seconds), and the kind's own options.
-    Raises :class:`DeviceError` (a :class:`~phast.devices.errors.MappingError` for a bad mapping)
-    with a message a user can act on.
+    Raises :class:`DeviceError` (a :class:`~phast.devices.errors.MappingError` for a bad
+    mapping) with a message a user can act on.
     """
     kind, arg = parse_spec(spec)
     mapping = options.pop("mapping", None)
@@ -181,9 +124,7 @@ def open_device(spec: str, **options: Any) -> Device:
     file_options: dict[str, Any] = {}
     if mapping is None:
         if config is not None:
-            from phast.devices.config import load_device_config
-
-            mapping, file_options = load_device_config(Path(config), kind)
+            mapping, file_options = load_device_config(Path(config), kind, DEVICES.names())
         else:
             mapping = kind.defaults
     elif config is not None:
@@ -215,17 +156,5 @@ def list_devices() -> list[DeviceInfo]:
     return found
 
 
-__all__ = [
-    "ENTRY_POINT_GROUP",
-    "DeviceKind",
-    "KindOption",
-    "Lister",
-    "Opener",
-    "device_kinds",
-    "get_kind",
-    "list_devices",
-    "open_device",
-    "parse_spec",
-    "register_device_kind",
-    "spec_forms",
-]
+__all__ = ["DEVICES", "device_kinds", "get_kind", "list_devices", "open_device", "parse_spec",
+           "spec_forms"]

@@ -34,8 +34,8 @@ from typing import Any
 
 from phast.devices.base import DISCONNECTED, Clock, Device, DeviceInfo, RawReading
 from phast.devices.errors import DeviceError
+from phast.devices.kind import DeviceKind, KindOption
 from phast.devices.mapping import Mapping
-from phast.devices.registry import DeviceKind, KindOption, register_device_kind
 
 SPACEMOUSE_AXES: tuple[str, ...] = ("x", "y", "z", "roll", "pitch", "yaw")
 DEFAULTS_WHERE = "the defaults of spacemouse"
@@ -188,7 +188,7 @@ def list_spacemice() -> list[DeviceInfo]:
             for i, model in enumerate(models)]
 
 
-KIND = register_device_kind(DeviceKind(
+KIND = DeviceKind(
     name="spacemouse",
     open=open_spacemouse,
     defaults=DEFAULTS,
@@ -197,4 +197,4 @@ KIND = register_device_kind(DeviceKind(
     options=(KindOption("reopen_s", REOPEN_S, float, "seconds between attempts to reopen it"),),
     arg="N: the N-th connected SpaceMouse, from 0",
     extra="spacemouse",
-))
+)

@@ -30,7 +30,7 @@ import tty
 from collections.abc import Callable
 
 from phast.devices.errors import DeviceError
-from phast.devices.keyboard import KeyAction
+from phast.devices.keys import KeyAction
 
 KITTY_FLAGS = 1 | 2 | 8
 """Disambiguate escape codes, report event types, report all keys as escape codes."""

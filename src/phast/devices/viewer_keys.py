@@ -21,7 +21,7 @@ import contextlib
 from collections.abc import Callable
 from typing import Any
 
-from phast.devices.keyboard import KEY_NAMES, KeyAction
+from phast.devices.keys import KEY_NAMES, KeyAction
 
 KeySink = Callable[[str, KeyAction], None]
 
@@ -54,6 +54,8 @@ class ViewerKeys:
         self._replaying = False
         self.exact = False
         """Whether presses and releases arrive exactly (the GLFW callback is in place)."""
+        self.window: Any = None
+        """The viewer's GLFW window, once a key was pressed in it."""
 
     def _ours(self, keycode: int) -> str | None:
         name = glfw_key_name(keycode)
@@ -100,6 +102,7 @@ class ViewerKeys:
                 self._sink(name, KeyAction.PULSE)
             return
         self.exact = True
+        self.window = window
         if name is None:
             return
         # Undo the viewer's own reaction to this press: its shortcuts toggle, so press again.

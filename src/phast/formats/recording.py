@@ -23,6 +23,7 @@ TREE_STATUS = "/tree/status"
 TREE_STRUCTURE = "/tree/structure"
 EVENTS = "/events"
 FILTERED_INPUT = "/input/filtered"
+RAW_INPUT = "/input"
 
 
 class RecordingError(ValueError):
@@ -87,6 +88,27 @@ def read_recording(path: str | Path) -> Recording:
             pass
     rec.truncated = not footer_seen
     return rec
+
+
+def recorded_input(rec: Recording) -> list[tuple[float, tuple[float, ...]]]:
+    """The input samples a recording holds, as they arrived: ``(t_s, values)`` in time order.
+
+    Non-finite values come back as floats (``nan``, ``inf``) and a sample without values (a
+    source's *hold now*) as an empty tuple, so a replay meets the same bad input and holds.
+    Raises :class:`RecordingError` if the file has no input channel or a sample is malformed.
+    """
+    if RAW_INPUT not in rec.topics:
+        raise RecordingError(f"{rec.path}: no {RAW_INPUT} channel (not a phast recording?)")
+    rows: list[tuple[float, tuple[float, ...]]] = []
+    for log_t, msg in rec.messages(RAW_INPUT):
+        try:
+            for sample in msg.get("samples", []):
+                rows.append((float(sample["t"]), tuple(float(v) for v in sample["u"])))
+        except (AttributeError, KeyError, TypeError, ValueError):
+            raise RecordingError(f"{rec.path}: a malformed {RAW_INPUT} message at "
+                                 f"{log_t:.3f} s") from None
+    rows.sort(key=lambda row: row[0])
+    return rows
 
 
 def summarize_recording(rec: Recording) -> dict[str, Any]:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from phast.inputs.base import InputError, InputSource, Sample, SourceError, TrialView
+from phast.inputs.base import HOLD, InputEnded, InputError, InputSource, Sample, SourceError, TrialView
 from phast.inputs.presets import OperatorPreset
 from phast.inputs.registry import PRESETS, SOURCES, make_source
 
@@ -28,9 +28,11 @@ _LAZY = {
 }
 
 __all__ = [
+    "HOLD",
     "PRESETS",
     "SOURCES",
     "AssistedInterface",
+    "InputEnded",
     "InputError",
     "InputSource",
     "ModalInterface",

@@ -20,9 +20,19 @@ Sample = tuple[float, Sequence[float]]
 """``(t_s, values)``: when the sample was produced (s from the trial's start) and its 3 or 6
 components, normalised to [-1, 1], world frame (linear, then angular)."""
 
+HOLD: tuple[float, ...] = ()
+"""The values of a sample that says *hold now*: a source that knows its input must not move
+the robot at this moment (a device unplugged, a faulted reading, a dead-man switch let go)
+sends ``(t, HOLD)``; the input stage holds at once, without counting a rejected input."""
+
 
 class InputError(RuntimeError):
     """An input device that cannot go on (disconnected, crashed); ends a trial cleanly."""
+
+
+class InputEnded(InputError):
+    """The person at the input ended the trial on purpose (a stop button, Ctrl-C); the message
+    is the reason, in words."""
 
 
 class SourceError(ValueError):

@@ -4,9 +4,11 @@
 :mod:`phast.inputs.presets`): add one with
 ``PRESETS.add("mine", OperatorPreset("mine", "...", reaction_s=0.4))``. :data:`SOURCES` holds
 the kinds of ``--input KIND:ARGUMENT`` specs, each a factory ``(argument) -> InputSource``:
-built in, named lazily, ``replay`` (a CSV file, :mod:`phast.inputs.replay`) and ``browser``
-(a page of the studio, :mod:`phast.inputs.browser`); add a kind with
-``SOURCES.add("mydevice", "mypackage.device:open_source")``.
+built in, named lazily, ``replay`` (a CSV or MCAP file, :mod:`phast.inputs.replay`) and
+``browser`` (a page of the studio, :mod:`phast.inputs.browser`); add a kind with
+``SOURCES.add("mydevice", "mypackage.device:open_source")``. Every device kind of
+:data:`phast.devices.DEVICES` is an input kind too (``gamepad:0``, ``keyboard``,
+``spacemouse``: a person's device, :class:`phast.devices.source.DeviceSource`).
 :func:`make_source` turns a preset, a preset's name or a spec into a source.
 """
 
@@ -28,6 +30,13 @@ SOURCES: Catalog[Callable[[str], InputSource]] = Catalog("input source", {
 })
 """Input kind → factory of a source from the spec's argument (``replay:FILE.csv``,
 ``browser:NAME``)."""
+
+
+def input_kinds() -> list[str]:
+    """Every ``--input`` kind: the sources' and the devices'."""
+    from phast.devices.registry import DEVICES
+
+    return [*SOURCES.names(), *(d for d in DEVICES.names() if d not in SOURCES)]
 
 
 def make_source(spec: str | OperatorPreset | InputSource) -> InputSource:
@@ -52,8 +61,14 @@ def make_source(spec: str | OperatorPreset | InputSource) -> InputSource:
         except EntryUnavailable as exc:
             raise SourceError(str(exc)) from None
         return factory(argument)
+    from phast.devices.registry import DEVICES
+
+    if kind in DEVICES:
+        from phast.devices.source import open_source
+
+        return open_source(spec)
     if sep:
-        raise SourceError(str(UnknownName("input source", kind, SOURCES.names(),
-                                          SOURCES.suggest(kind))))
+        raise SourceError(str(UnknownName("input source", kind, input_kinds(),
+                                          SOURCES.suggest(kind) or DEVICES.suggest(kind))))
     raise SourceError(str(UnknownName("operator preset", spec, PRESETS.names(),
                                       PRESETS.suggest(spec))))

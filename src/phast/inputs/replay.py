@@ -1,4 +1,9 @@
-"""Replay recorded input from a CSV file (docs/design.md §6, contract).
+"""Replay recorded input from a CSV file (docs/design.md §6, contract) or a recording.
+
+A recording (``--input replay:FILE.mcap``, written by ``phast run --record`` or ``phast teleop
+--record``) replays the input samples as they arrived, with their times: the same person's (or
+operator's) input through another controller, a counterfactual replay. Its bad samples and
+holds come back too, so the replay holds where the recorded run held.
 
 Format: a header ``t,ux,uy,uz`` or ``t,ux,uy,uz,wx,wy,wz``, then one row per sample: ``t`` in
 seconds from the trial's start, the components normalised to [-1, 1] (world frame), rows in
@@ -48,13 +53,29 @@ class ReplaySource:
         return cls(*read_replay_csv(path), source=str(path))
 
     @classmethod
+    def from_mcap(cls, path: str | Path) -> ReplaySource:
+        """The input of a recording (raises :class:`ReplayError` for a file that is not one)."""
+        from phast.formats.recording import RecordingError, read_recording, recorded_input
+
+        try:
+            rows = recorded_input(read_recording(path))
+        except RecordingError as exc:
+            raise ReplayError(str(exc)) from None
+        if not rows:
+            raise ReplayError(f"{path}: the recording holds no input samples")
+        dim = max((len(values) for _, values in rows), default=3)
+        return cls(rows, dim=6 if dim == 6 else 3, source=str(path))
+
+    @classmethod
     def from_spec(cls, argument: str) -> ReplaySource:
-        """The source of ``--input replay:FILE.csv`` (``argument`` is the file); a missing
-        file is a :class:`~phast.inputs.base.SourceError`."""
+        """The source of ``--input replay:FILE.csv`` or ``replay:FILE.mcap`` (``argument`` is
+        the file); a missing file is a :class:`~phast.inputs.base.SourceError`."""
         if not argument:
-            raise SourceError("replay: name the file, replay:FILE.csv")
+            raise SourceError("replay: name the file, replay:FILE.csv or replay:FILE.mcap")
         if not Path(argument).is_file():
             raise SourceError(f"no such file {argument}")
+        if argument.lower().endswith(".mcap"):
+            return cls.from_mcap(argument)
         return cls.from_csv(argument)
 
     @property

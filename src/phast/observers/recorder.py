@@ -40,6 +40,7 @@ from phast.bt.status import Status
 from phast.formats.recording import (
     EVENTS,
     FILTERED_INPUT,
+    RAW_INPUT,
     TREE_STATUS,
     TREE_STRUCTURE,
     RecordingError,
@@ -70,7 +71,7 @@ _POSE_IN_FRAME = {
     },
 }
 _SCHEMAS: dict[str, tuple[str, dict[str, Any]]] = {
-    "/input": ("phast.InputSamples", {
+    RAW_INPUT: ("phast.InputSamples", {
         "type": "object",
         "properties": {"t": _NUM, "samples": {"type": "array", "items": {
             "type": "object", "properties": {
@@ -207,7 +208,7 @@ class Recorder(Observer):
         t = trial.t
         tick = trial.tick
         assert tick is not None and trial.command is not None
-        self._write("/input", t, {"t": t, "samples": [
+        self._write(RAW_INPUT, t, {"t": t, "samples": [
             {"t": _num(ts), "u": [_num(v) for v in values]} for ts, values in trial.samples]})
         self._write(FILTERED_INPUT, t, {"t": t, "u": list(trial.u), "ok": trial.ok,
                                         "stale": trial.inputs.stale})

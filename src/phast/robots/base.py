@@ -12,7 +12,8 @@ is, :meth:`Robot.close` releases it. A :class:`Simulation` advances by :meth:`Si
 the simulated closed loop calls ``command`` then ``step(dt)`` once per tick. A robot that
 cannot go on raises :class:`RobotFault` with the reason; the trial ends cleanly with it.
 
-Optional capabilities are protocols of their own: :class:`Renderable` (offscreen frames).
+Optional capabilities are protocols of their own: :class:`Renderable` (offscreen frames),
+:class:`MujocoViewable` (a MuJoCo model and data a viewer window can show).
 """
 
 from __future__ import annotations
@@ -70,6 +71,14 @@ class Simulation(Robot, Protocol):
 
         Raises :class:`RobotFault` when the simulation cannot continue.
         """
+
+
+@runtime_checkable
+class MujocoViewable(Protocol):
+    """A robot simulated in MuJoCo whose model and live data a viewer can show."""
+
+    model: Any
+    data: Any
 
 
 @runtime_checkable

@@ -14,7 +14,10 @@ Per tick, :meth:`InputStage.update` takes the samples that arrived since the las
   rescaled linearly onto (0, 1) (no jump at the edge), and magnitudes of 1 or more pass
   unchanged, so every component stays within [-1, 1];
 * the newest valid sample is used until it is older than ``timeout_s`` (the **watchdog**);
-  then the stage reports *hold* (counted in ``stale_ticks``) until a fresh sample arrives.
+  then the stage reports *hold* (counted in ``stale_ticks``) until a fresh sample arrives;
+* a sample without components (:data:`~phast.inputs.base.HOLD`) is its source saying *hold
+  now* (a device unplugged, a dead-man switch let go): the stage holds until a valid sample
+  arrives, counting it in ``source_holds``, not as rejected.
 """
 
 from __future__ import annotations
@@ -37,6 +40,7 @@ class InputStage:
         "deadband",
         "dims",
         "rejected",
+        "source_holds",
         "stale_ticks",
         "timeout_s",
     )
@@ -53,6 +57,7 @@ class InputStage:
         self.rejected = 0
         self.accepted = 0
         self.stale_ticks = 0
+        self.source_holds = 0
         self._zero = (0.0, 0.0, 0.0)
         self._u: tuple[float, ...] | None = None
         self._t = -math.inf
@@ -91,6 +96,9 @@ class InputStage:
                 self._u = self.filter(values)
                 self._t = float(ts)
                 self.accepted += 1
+            elif values is not None and len(values) == 0:
+                self.source_holds += 1
+                self._u = None
             else:
                 self.rejected += 1
                 self._u = None

@@ -17,7 +17,8 @@ Per tick ``k`` (period ``dt``, time ``t = k·dt`` at its start), :func:`run_loop
    and, only when observers are attached, tells them the tick and its events.
 
 The loop knows no object by name: the task does. It ends when the task says so, when the ticks
-are used up, or — cleanly, with the reason — when the input source fails
+are used up, when the person at the input ends it (:class:`~phast.inputs.base.InputEnded`: a
+stop button, Ctrl-C), or — cleanly, with the reason — when the input source fails
 (:class:`~phast.inputs.base.InputError`), the controller raises, or the robot faults
 (:class:`~phast.robots.RobotFault`). Nothing on this path formats strings or logs; per tick it
 allocates only what the stages return.
@@ -31,7 +32,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from phast.inputs.base import InputError
+from phast.inputs.base import InputEnded, InputError
 from phast.robots.base import RobotFault
 from phast.runtime.clock import FastClock, RealTimeClock
 from phast.runtime.observer import Observer, RunningTrial
@@ -97,6 +98,9 @@ def run_loop(trial: RunningTrial, n_ticks: int, dt: float, clock: FastClock | Re
         t = k * dt
         try:
             samples = read(t)
+        except InputEnded as exc:
+            reason = str(exc)
+            break
         except InputError as exc:
             reason = f"input device failed: {exc}"
             break

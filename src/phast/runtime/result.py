@@ -16,8 +16,9 @@ class TrialResult:
     ``METRICS``); the rest is the loop's: ``path_m`` the controlled object's path length,
     ``input_effort`` the integral of the filtered input's magnitude (full deflection × s),
     ``phase_time_s`` seconds per phase name plus ``none`` (no phase active, the robot held),
-    the input stage's ``rejected_inputs`` and ``stale_ticks``, ``held_ticks`` (ticks in which
-    the robot was held for want of valid input), the safety stage's ``limited_commands`` and
+    the input stage's ``rejected_inputs``, ``stale_ticks`` and ``source_holds`` (samples by
+    which the source itself said hold, :data:`~phast.inputs.base.HOLD`), ``held_ticks``
+    (ticks in which the robot was held for want of valid input), the safety stage's ``limited_commands`` and
     ``rejected_commands``, the input source's ``mode_switches``, the loop step's cost
     ``tick_us`` and, in real time, ``missed_deadlines`` and ``lateness_us``.
     """
@@ -49,6 +50,7 @@ class TrialResult:
     missed_deadlines: int = 0
     lateness_us: dict[str, float] = field(default_factory=dict)
     wall_s: float = 0.0
+    source_holds: int = 0
 
     def __getitem__(self, name: str) -> Any:
         """A task metric by name (``result["poured_ml"]``)."""
@@ -66,7 +68,8 @@ class TrialResult:
             **outcome,
             "ticks": self.ticks, "phase_time_s": dict(self.phase_time_s),
             "no_phase_s": self.no_phase_s, "rejected_inputs": self.rejected_inputs,
-            "stale_ticks": self.stale_ticks, "held_ticks": self.held_ticks,
+            "stale_ticks": self.stale_ticks, "source_holds": self.source_holds,
+            "held_ticks": self.held_ticks,
             "limited_commands": self.limited_commands,
             "rejected_commands": self.rejected_commands, "mode_switches": self.mode_switches,
             "path_m": self.path_m, "input_effort": self.input_effort,

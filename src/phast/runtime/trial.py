@@ -180,6 +180,7 @@ def _result(config: TrialConfig, trial: RunningTrial, end: LoopEnd, success: boo
         no_phase_s=phase_s["none"],
         rejected_inputs=inputs.rejected,
         stale_ticks=inputs.stale_ticks,
+        source_holds=inputs.source_holds,
         held_ticks=end.held_ticks,
         limited_commands=safety.limited,
         rejected_commands=safety.rejected,

@@ -67,6 +67,10 @@ TOOL_SITE = "tool"
 BOTTLE_BODY = "bottle"
 CUP_BODY = "cup"
 GRASP_WELD = "grasp"
+VIEW_EE_BODY = "ee"
+OVERVIEW_EYE = (1.75, 1.0, 0.95)
+OVERVIEW_TARGET = (0.38, 0.04, 0.12)
+"""Where the overview camera stands and what it looks at (world frame, m)."""
 
 # Peak joint torques (N m) and maximum joint speeds (rad/s) of the JACO's actuators, from
 # Kinova's datasheet as quoted by dm_control's JACO entity: KA-75+ for joints 1-3, KA-58 for 4-6.
@@ -239,12 +243,15 @@ def _add_cup(spec: mujoco.MjSpec, cup: SceneObject) -> None:
                      size=[0.5 * w, half_chord, 0.5 * h], material="phast_cup")
 
 
-def _add_bottle(spec: mujoco.MjSpec, bottle: SceneObject) -> None:
-    """A free bottle, origin at its centre, body z up; a body, a shoulder, a neck and a cap."""
+def _add_bottle(spec: mujoco.MjSpec, bottle: SceneObject, *, mocap: bool = False,
+                name: str = BOTTLE_BODY) -> None:
+    """A free bottle, origin at its centre, body z up; a body, a shoulder, a neck and a cap.
+    ``mocap``: a body placed by the program instead (a view of a world simulated elsewhere)."""
     b = bottle.cylinder()
-    body = spec.worldbody.add_body(name=BOTTLE_BODY, pos=list(bottle.pose.position),
-                                   quat=[1.0, 0.0, 0.0, 0.0])
-    body.add_freejoint(name="bottle_free")
+    body = spec.worldbody.add_body(name=name, pos=list(bottle.pose.position),
+                                   quat=[1.0, 0.0, 0.0, 0.0], mocap=mocap)
+    if not mocap:
+        body.add_freejoint(name="bottle_free")
     r, h, rn = b.radius_m, b.height_m, b.opening_radius_m
     neck_len = min(0.03, 0.15 * h)
     shoulder_len = min(0.025, 0.12 * h)
@@ -321,8 +328,8 @@ def build_spec(scene: Scene) -> mujoco.MjSpec:
     _add_bottle(spec, _grasped(scene))
     spec.worldbody.add_light(name="sun", pos=[0.6, 0.4, 2.5], dir=[-0.2, -0.1, -1.0],
                              diffuse=[0.55, 0.55, 0.55], castshadow=True)
-    spec.worldbody.add_camera(name="overview", pos=[1.75, 1.0, 0.95],
-                              xyaxes=_look_at_xyaxes((1.75, 1.0, 0.95), (0.38, 0.04, 0.12)))
+    spec.worldbody.add_camera(name="overview", pos=list(OVERVIEW_EYE),
+                              xyaxes=_look_at_xyaxes(OVERVIEW_EYE, OVERVIEW_TARGET))
     static = {"world", "b_base", *(cup.name for cup in vessels)}
     for body in spec.bodies:
         if body.name not in static:
@@ -336,6 +343,34 @@ def build_spec(scene: Scene) -> mujoco.MjSpec:
                       objtype=mujoco.mjtObj.mjOBJ_BODY, name1=HAND_BODY, name2=BOTTLE_BODY,
                       data=[0.0] * 3 + [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0] + [1.0, 0.0],
                       solref=[0.004, 1.0], solimp=[0.95, 0.99, 0.001, 0.5, 2.0])
+    return spec
+
+
+def build_view_spec(scene: Scene) -> mujoco.MjSpec:
+    """The scene's objects without the arm, for showing a world simulated elsewhere (the
+    kinematic arm): table and cups as in :func:`build_spec`, the grasped object (a body named as
+    the object) and a small sphere at the end effector (body ``ee``) as mocap bodies the viewer
+    places each frame."""
+    spec = mujoco.MjSpec()
+    spec.modelname = "phast_scene_view"
+    spec.visual.quality.shadowsize = 1024
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.diffuse = [0.45, 0.45, 0.45]
+    spec.stat.center = [0.35, 0.05, 0.15]
+    spec.stat.extent = 1.2
+    _materials(spec)
+    _add_table(spec, scene)
+    for cup in _vessels(scene):
+        _add_cup(spec, cup)
+    if scene.grasped is not None:
+        _add_bottle(spec, _grasped(scene), mocap=True, name=scene.grasped)
+    ee = spec.worldbody.add_body(name=VIEW_EE_BODY, mocap=True)
+    ee.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.012, 0.0, 0.0],
+                rgba=[0.95, 0.55, 0.1, 0.6], contype=0, conaffinity=0)
+    spec.worldbody.add_light(name="sun", pos=[0.6, 0.4, 2.5], dir=[-0.2, -0.1, -1.0],
+                             diffuse=[0.55, 0.55, 0.55], castshadow=True)
+    spec.worldbody.add_camera(name="overview", pos=list(OVERVIEW_EYE),
+                              xyaxes=_look_at_xyaxes(OVERVIEW_EYE, OVERVIEW_TARGET))
     return spec
 
 

@@ -1,0 +1,140 @@
+"""``phast teleop`` and ``phast devices`` (docs/design.md §12): a session from the command line,
+the device list, and user errors without a traceback."""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from phast.cli import app
+from phast.devices.virtual import VirtualGamepad
+
+ROOT = Path(__file__).resolve().parents[1]
+POUR = str(ROOT / "activities" / "pour.xml")
+runner = CliRunner()
+
+
+def run(*args: str):
+    return runner.invoke(app, list(args))
+
+
+@pytest.fixture(autouse=True)
+def no_display(monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+
+
+def test_devices_lists_nothing_when_nothing_is_connected_and_a_pad_when_one_is():
+    res = run("devices", "--json")
+    assert res.exit_code == 0, res.output
+    before = json.loads(res.stdout)
+    assert isinstance(before, list)
+    with VirtualGamepad():
+        res = run("devices", "--json")
+        listed = json.loads(res.stdout)
+        assert len(listed) == len(before) + 1
+        pad = listed[-1]
+        assert set(pad) == {"spec", "kind", "name", "axes", "buttons"}
+        assert pad["spec"].startswith("gamepad:") and pad["name"] == "Virtual Controller"
+        assert "lefty" in pad["axes"] and "start" in pad["buttons"]
+        res = run("devices")
+        assert "Virtual Controller" in res.stdout and "keyboard" in res.stdout
+
+
+def test_devices_prints_a_kinds_defaults_as_a_file_to_start_from(tmp_path):
+    res = run("devices", "--config", "gamepad")
+    assert res.exit_code == 0
+    assert "[device.gamepad]" in res.stdout and 'stop = "start"' in res.stdout
+    res = run("devices", "--config", "joypad")
+    assert res.exit_code == 2 and "unknown device 'joypad'" in res.stderr
+
+
+def test_a_session_from_the_command_line_with_the_json_summary(tmp_path):
+    record = tmp_path / "s.mcap"
+    done = threading.Event()
+    with VirtualGamepad() as pad:
+        def hand():
+            """Forward for a while, then tap the stop button until the session ends."""
+            time.sleep(0.5)
+            while not done.is_set():
+                pad.set_button("start", True)
+                time.sleep(0.1)
+                pad.set_button("start", False)
+                time.sleep(0.1)
+
+        pad.set_axis("lefty", -1.0)
+        thread = threading.Thread(target=hand)
+        thread.start()
+        try:
+            res = run("teleop", POUR, "--device", "gamepad", "--json", "--duration", "20",
+                      "--record", str(record))
+        finally:
+            done.set()
+            thread.join()
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.stdout)
+    assert data["reason"] == "stopped with the gamepad stop button"
+    assert data["realtime"] is True
+    assert {"success", "time_s", "poured_ml", "ticks", "phase_time_s", "rejected_inputs",
+            "tick_us"} <= set(data)
+    device = data["device"]
+    assert device["spec"] == "gamepad" and device["dropouts"] == 0
+    assert set(device["holds"]) == {"disconnected", "fault", "clutch"}
+    assert data["path_m"] > 0.0  # it moved forward before the stop
+    assert record.is_file()
+    res = run("run", "direct", "--input", f"replay:{record}", "--json")
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["operator"] == f"replay:{record}"
+
+
+def test_the_text_summary_has_the_device_counts():
+    with VirtualGamepad() as pad:
+        pad.set_axis("leftx", 0.5)
+        res = run("teleop", POUR, "--device", "gamepad", "--duration", "0.3")
+    assert res.exit_code == 0, res.output
+    assert "pour with gamepad" in res.stdout and "duration over" in res.stdout
+    assert "device gamepad (Virtual Controller):" in res.stdout
+    assert "0 dropouts" in res.stdout
+
+
+@pytest.mark.parametrize(("args", "code", "message"), [
+    (("teleop", "missing.xml", "--device", "gamepad"), 2, "no such tree file"),
+    (("teleop", POUR, "--device", "joypad"), 2, "unknown device 'joypad'"),
+    (("teleop", POUR, "--device", "gamepad"), 2, "no gamepad connected: plug one in"),
+    (("teleop", POUR, "--device", "gamepad:x"), 2, "N must be a number"),
+    (("teleop", POUR, "--device", "keyboard"), 2, "the keyboard needs a terminal"),
+    (("teleop", POUR, "--device", "spacemouse"), 2, "SpaceMouse"),
+    (("teleop", POUR, "--device-config", "missing.toml"), 2, "no such file"),
+    (("teleop", POUR, "--view", "window"), 2, "no display here"),
+    (("teleop", POUR, "--view", "vr"), 2, "choose window or none"),
+    (("teleop", POUR, "--rate", "0"), 2, "--rate"),
+    (("teleop", POUR, "--sim", "gazebo"), 2, "unknown simulation"),
+    (("teleop", POUR, "--record", "/no/such/dir/x.mcap"), 2, "does not exist"),
+])
+def test_usage_errors_exit_2_without_a_traceback(args, code, message):
+    res = run(*args)
+    assert res.exit_code == code, res.output
+    assert message in res.stderr
+    assert "Traceback" not in res.output
+
+
+def test_a_bad_mapping_file_is_invalid_input_with_its_location(tmp_path):
+    cfg = tmp_path / "pad.toml"
+    cfg.write_text("[device]\ndeadzone = 2\n")
+    with VirtualGamepad():
+        res = run("teleop", POUR, "--device", "gamepad", "--device-config", str(cfg))
+    assert res.exit_code == 1, res.output
+    assert f"{cfg}: [device] deadzone: 2 is not in [0, 1)" in res.stderr
+    assert "Traceback" not in res.output
+
+
+def test_teleop_help_shows_the_keys():
+    res = run("teleop", "--help")
+    assert res.exit_code == 0
+    for text in ("W / S", "Shift", "Space", "clutch", "Q or Esc", "gamepad:N"):
+        assert text in res.stdout

@@ -138,3 +138,13 @@ def test_teleop_help_shows_the_keys():
     assert res.exit_code == 0
     for text in ("W / S", "Shift", "Space", "clutch", "Q or Esc", "gamepad:N"):
         assert text in res.stdout
+
+
+def test_a_device_is_an_input_of_phast_run_too_and_runs_in_real_time():
+    with VirtualGamepad() as pad:
+        pad.set_axis("lefty", -1.0)
+        res = run("run", POUR, "--input", "gamepad", "--duration", "0.3", "--json")
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.stdout)
+    assert data["operator"] == "gamepad" and data["realtime"] is True
+    assert data["path_m"] > 0.0 and data["held_ticks"] == 0

@@ -163,3 +163,10 @@ def test_the_key_table_documents_every_bound_key():
         assert label in text
     for key in "WSADRF":
         assert key in text
+
+
+def test_the_readme_shows_the_same_keys():
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    assert keyboard_help() in readme

@@ -131,8 +131,9 @@ def run_teleop(controller: Controller, source: DeviceSource, *, scene: Scene, si
     """Run one teleoperation session (see the module docstring).
 
     ``report`` is a ``(trace, frames)`` pair of observers to attach (the caller writes the
-    page); ``robot`` a robot to drive instead of the one ``sim`` names. Raises what :func:`~phast.runtime.trial.run_trial` raises before the loop starts,
-    and :class:`~phast.observers.viewer.ViewerError` when the window cannot open.
+    page); ``robot`` a robot to drive instead of the one ``sim`` names. Raises what
+    :func:`~phast.runtime.trial.run_trial` raises before the loop starts, and
+    :class:`~phast.observers.viewer.ViewerError` when the window cannot open.
     """
     if view not in VIEWS:
         raise ValueError(f"view must be one of {', '.join(VIEWS)}, got {view!r}")

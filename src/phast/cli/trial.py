@@ -95,6 +95,8 @@ def run(
         fail(str(exc))
     if record is not None and not Path(record).resolve().parent.is_dir():
         raise usage(f"--record {record}: the directory does not exist")
+    if isinstance(source, DeviceSource):
+        realtime = True  # a person's device is read in real time, never faster
     config = TrialConfig(controller, the_scene, source, seed=seed, rate_hz=rate,
                          duration_s=duration, sim=sim, realtime=realtime)
     observers: list[Observer] = []

@@ -83,7 +83,7 @@ def test_a_session_from_the_command_line_with_the_json_summary(tmp_path):
     assert {"success", "time_s", "poured_ml", "ticks", "phase_time_s", "rejected_inputs",
             "tick_us"} <= set(data)
     device = data["device"]
-    assert device["spec"] == "gamepad" and device["dropouts"] == 0
+    assert device["spec"] == "gamepad" and device["dropouts"] == data["device_dropouts"] == 0
     assert set(device["holds"]) == {"disconnected", "fault", "clutch"}
     assert data["path_m"] > 0.0  # it moved forward before the stop
     assert record.is_file()
@@ -148,3 +148,13 @@ def test_a_device_is_an_input_of_phast_run_too_and_runs_in_real_time():
     data = json.loads(res.stdout)
     assert data["operator"] == "gamepad" and data["realtime"] is True
     assert data["path_m"] > 0.0 and data["held_ticks"] == 0
+
+
+def test_a_session_with_a_report(tmp_path):
+    with VirtualGamepad() as pad:
+        pad.set_axis("lefty", -1.0)
+        res = run("teleop", POUR, "--device", "gamepad", "--duration", "0.5", "--report",
+                  str(tmp_path / "report"))
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "report" / "report.html").is_file()
+    assert "report: " in res.stdout

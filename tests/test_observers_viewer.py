@@ -22,27 +22,33 @@ POUR = "activities/pour.xml"
 
 
 class Person(Observer):
-    """At the keyboard in front of the window: holds the clutch (Space) and W for a second, then
-    takes a picture."""
+    """At the keyboard in front of the window: holds the clutch (Space) and W, and once the
+    keyboard has them, half a second more; takes a picture, lets go, and ends the session."""
 
-    def __init__(self, display: str, shot_path) -> None:
+    def __init__(self, display: str, shot_path, source: DeviceSource) -> None:
         self.display = display
         self.shot_path = shot_path
+        self.source = source
         self.box = None
+        self.seen_at = None
         self.x_when_pressed = None
         self.x_when_released = None
 
     def on_tick(self, trial) -> None:
         if trial.k == 30:
             xdotool(self.display, "search", "--name", "MuJoCo", "windowfocus", "--sync")
-            self.x_when_pressed = trial.world.ee.pose.position[0]
             xdotool(self.display, "keydown", "space", "keydown", "w")
-        elif trial.k == 130:
+        elif trial.k > 30 and self.seen_at is None:
+            if {"space", "w"} <= self.source.device.held():
+                self.seen_at = trial.k
+                self.x_when_pressed = trial.world.ee.pose.position[0]
+        elif self.seen_at is not None and trial.k == self.seen_at + 50 and self.box is None:
+            self.x_when_released = trial.world.ee.pose.position[0]
             time.sleep(0.5)  # let the window draw the newest state
             self.box = window_box(self.display, "MuJoCo")
             screenshot(self.display, self.shot_path, self.box)
             xdotool(self.display, "keyup", "w", "keyup", "space")
-            self.x_when_released = trial.world.ee.pose.position[0]
+            self.source.stop.set("the test is done")
 
 
 def glfw_done() -> None:
@@ -57,10 +63,10 @@ def test_the_viewer_window_shows_the_session_and_takes_the_keys(monkeypatch, tmp
         monkeypatch.setenv("DISPLAY", display)
         assert display_available()
         source = DeviceSource(open_device("keyboard", terminal=False, window=True))
-        person = Person(display, tmp_path / f"teleop_{sim}.png")
+        person = Person(display, tmp_path / f"teleop_{sim}.png", source)
         try:
             session = run_teleop(load_controller(POUR), source, scene=load_scene(), sim=sim,
-                                 view="window", duration_s=1.6, live=False, observers=[person])
+                                 view="window", duration_s=30.0, live=False, observers=[person])
         finally:
             source.close()
             glfw_done()
@@ -69,8 +75,9 @@ def test_the_viewer_window_shows_the_session_and_takes_the_keys(monkeypatch, tmp
     assert viewer.keys is not None and viewer.keys.exact
     # Space and W held in the window moved the bottle forward (+x), through the tree and the
     # safety stage; before, without the clutch, nothing moved.
-    assert person.x_when_released > person.x_when_pressed + 0.05
-    assert session.result.reason == "duration over"
+    assert person.seen_at is not None, "the keys never reached the keyboard"
+    assert person.x_when_released > person.x_when_pressed + 0.03  # 0.5 s at up to 0.1 m/s
+    assert session.result.reason == "the test is done"
     shot = Image.open(person.shot_path).convert("RGB")
     assert shot.size == (person.box[2] - person.box[0], person.box[3] - person.box[1])
     assert len(shot.getcolors(1 << 20) or []) > 500  # a rendered scene, not a blank window

@@ -5,10 +5,20 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import signal
 import subprocess
 import time
 from collections.abc import Iterator
 from pathlib import Path
+
+
+def _die_with_parent() -> None:
+    """In the child: be sent SIGTERM when the test process dies (Linux), so no display is left
+    behind by a crashed run."""
+    with contextlib.suppress(Exception):
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
 
 
 @contextlib.contextmanager
@@ -21,7 +31,8 @@ def xvfb_display(width: int = 1280, height: int = 800) -> Iterator[str]:
         if Path(f"/tmp/.X11-unix/X{number}").exists() or Path(f"/tmp/.X{number}-lock").exists():
             continue
         command = [exe, f":{number}", "-screen", "0", f"{width}x{height}x24", "-nolisten", "tcp"]
-        proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                preexec_fn=_die_with_parent)
         deadline = time.monotonic() + 10.0
         while time.monotonic() < deadline and proc.poll() is None:
             if Path(f"/tmp/.X11-unix/X{number}").exists():

@@ -59,7 +59,9 @@ class TeleopResult:
     observers: tuple[Observer, ...] = field(default=(), compare=False)
 
     def to_json(self) -> dict[str, Any]:
-        return {**self.result.to_json(), "device": self.device,
+        """``phast run``'s object, ``device_dropouts``, the ``device`` summary, the notices."""
+        return {**self.result.to_json(), "device_dropouts": self.device["dropouts"],
+                "device": self.device,
                 "notices": [{"t": round(t, 3), "text": text} for t, text in self.notices]}
 
 

@@ -33,6 +33,12 @@ from phast.runtime.observer import Observer, RunningTrial
 Overlay = Callable[[], Sequence[tuple[str, str]]]
 """Extra overlay lines, (label, value) pairs, asked for when the window is drawn."""
 
+_GUARD = threading.Lock()
+"""Held while this module's threads call into a viewer, and by a viewer's destruction: a window
+the person closes is torn down by the viewer's own thread, which must not happen in the middle
+of a call from another thread (it crashes the process)."""
+_made: list[Any] = []
+
 
 class ViewerError(RuntimeError):
     """The viewer window cannot be opened (no display, no OpenGL)."""
@@ -75,6 +81,7 @@ class ViewerObserver(Observer):
         self._take: Callable[[], Any] | None = None
         self._apply: Callable[[Any], None] | None = None
         self._series: list[tuple[int, Any]] = []
+        self._sim: Any = None
 
     # --- the window --------------------------------------------------------------------
     def open(self, trial: RunningTrial) -> None:
@@ -87,6 +94,7 @@ class ViewerObserver(Observer):
 
         if not glfw.init():
             raise ViewerError("cannot open a window: GLFW found no usable display")
+        _guard_viewer_teardown(mujoco.viewer)
         robot = trial.robot
         if isinstance(robot, MujocoViewable):
             model, data = robot.model, mujoco.MjData(robot.model)
@@ -101,6 +109,7 @@ class ViewerObserver(Observer):
             show_left_ui=False, show_right_ui=False)
         started = [t for t in threading.enumerate() if t not in before]
         self._viewer_thread = started[0] if started else None
+        self._sim = _made.pop() if _made else None
         _overview(self.handle.cam)
         self._series = [(i, s) for i, s in enumerate(trial.task.SERIES) if s.live or s.feature]
         self.snapshot(trial)
@@ -126,26 +135,35 @@ class ViewerObserver(Observer):
             self._wake.clear()
             if self._stop.is_set():
                 break
-            if not handle.is_running():
-                if self.on_close is not None:
-                    self.on_close()
-                break
             latest = self._latest
             if latest is None or self._apply is None:
                 continue
-            state, texts, markers = latest
-            self._apply(state)
-            handle.set_texts(texts)
-            scn = handle.user_scn
-            if scn is not None:
-                with handle.lock():
-                    scn.ngeom = 0
-                    for centre, radius, rgba in markers[:scn.maxgeom]:
-                        mujoco.mjv_initGeom(scn.geoms[scn.ngeom], mujoco.mjtGeom.mjGEOM_SPHERE,
-                                            [radius, 0.0, 0.0], list(centre), _EYE9, list(rgba))
-                        scn.ngeom += 1
-            handle.sync()
-            self.frames += 1
+            with _GUARD:
+                if getattr(self._sim, "torn_down", False) or not handle.is_running():
+                    closed = True
+                else:
+                    closed = False
+                    self._hand_over(handle, latest, mujoco)
+            if closed:
+                if self.on_close is not None:
+                    self.on_close()
+                break
+
+    def _hand_over(self, handle: Any, latest: Any, mujoco: Any) -> None:
+        state, texts, markers = latest
+        assert self._apply is not None
+        self._apply(state)
+        handle.set_texts(texts)
+        scn = handle.user_scn
+        if scn is not None:
+            with handle.lock():
+                scn.ngeom = 0
+                for centre, radius, rgba in markers[:scn.maxgeom]:
+                    mujoco.mjv_initGeom(scn.geoms[scn.ngeom], mujoco.mjtGeom.mjGEOM_SPHERE,
+                                        [radius, 0.0, 0.0], list(centre), _EYE9, list(rgba))
+                    scn.ngeom += 1
+        handle.sync()
+        self.frames += 1
 
     def _texts(self, trial: RunningTrial, mujoco: Any) -> list[tuple[int, int, str, str]]:
         tick = trial.tick
@@ -196,6 +214,29 @@ class ViewerObserver(Observer):
 
 
 _EYE9 = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+
+
+def _guard_viewer_teardown(viewer: Any) -> None:
+    """Make the viewers ``mujoco.viewer`` creates wait for :data:`_GUARD` before they tear down
+    (and say that they did), by giving it a subclass of its simulate object to create."""
+    base = viewer._Simulate
+    if getattr(base, "phast_guarded", False):
+        return
+
+    class GuardedSimulate(base):  # type: ignore[misc, valid-type]
+        phast_guarded = True
+
+        def __init__(self, *args: Any) -> None:
+            super().__init__(*args)
+            self.torn_down = False
+            _made.append(self)
+
+        def destroy(self) -> None:
+            with _GUARD:
+                self.torn_down = True
+                super().destroy()
+
+    viewer._Simulate = GuardedSimulate
 
 
 def _overview(cam: Any, closer: float = 0.7) -> None:

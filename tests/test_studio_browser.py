@@ -61,7 +61,9 @@ def page(browser: Browser, studio: LiveStudio) -> Iterator[Page]:
 # --- the editor ----------------------------------------------------------------------------
 
 def drag(page: Page, node_id: str, target: str) -> None:
-    page.drag_and_drop(f'.palette-card[data-id="{node_id}"]', target)
+    card = f'.palette-card[data-id="{node_id}"]'
+    page.locator(card).scroll_into_view_if_needed()
+    page.drag_and_drop(card, target)
 
 
 def phase(name: str) -> str:

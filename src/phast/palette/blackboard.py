@@ -24,7 +24,7 @@ from collections.abc import Callable, Sequence
 
 from phast.world import World, WorldObject
 
-Watcher = Callable[[Sequence[float], float], None]
+InputWatcher = Callable[[Sequence[float], float], None]
 """``(u, dt) -> None``: sees every tick's input and period."""
 
 
@@ -48,7 +48,7 @@ class Blackboard:
 
     def __init__(self) -> None:
         self._entries: dict[str, Entry] = {}
-        self.watchers: list[Watcher] = []
+        self.watchers: list[InputWatcher] = []
         self.beliefs: dict[str, tuple[tuple[str, ...], list[float]]] = {}
         """Key → (candidate names, their probabilities, updated in place each tick)."""
 
@@ -59,7 +59,7 @@ class Blackboard:
             e = self._entries[key] = Entry(key)
         return e
 
-    def watch(self, watcher: Watcher) -> None:
+    def watch(self, watcher: InputWatcher) -> None:
         """Call ``watcher(u, dt)`` at the start of every tick of the tree."""
         self.watchers.append(watcher)
 

@@ -47,7 +47,8 @@ SAMPLES: list[tuple[MessageCodec, object]] = [
     (JOINT_STATE, JointStates(STAMP, ("j1", "j2", "j3"), (0.1, -0.2, 0.3), (0.0, 0.0, 1.0), ())),
     (JOY, JoyInput(STAMP, (0.5, -1.0, 0.0, 0.25), (0, 1, 0), "joy")),
     (TEXT, "hello"),
-    (TASK_STATE, TaskState({"phase": "pour", "poured_ml": 42.5, "success": False, "t": 3, "note": None})),
+    (TASK_STATE, TaskState({"phase": "pour", "poured_ml": 42.5, "success": False, "t": 3, "note": None,
+                            "landing": [0.5, -0.2, 0.1]})),
 ]
 
 
@@ -122,7 +123,9 @@ def test_nearly_unit_quaternions_are_normalised() -> None:
     (JOY, JoyInput(0, (1e300,), ()), "float32"),
     (JOY, JoyInput(0, (), (2**40,)), "int32"),
     (TASK_STATE, TaskState({"x": math.nan}), "not finite"),
-    (TASK_STATE, TaskState({"x": [1, 2]}), "not a number"),  # type: ignore[dict-item]
+    (TASK_STATE, TaskState({"x": ["a"]}), "something else"),  # type: ignore[list-item]
+    (TASK_STATE, TaskState({"x": [1.0, math.inf]}), "not finite"),
+    (TASK_STATE, TaskState({"x": {"y": 1}}), "not a number"),  # type: ignore[dict-item]
     (TEXT, 42, "carries text"),
 ])
 def test_invalid_values_never_go_on_the_wire(codec: MessageCodec, value: object, why: str) -> None:

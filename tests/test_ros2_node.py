@@ -256,10 +256,10 @@ def test_no_router_is_a_clear_error() -> None:
 
 
 def _start_router(endpoint: str) -> subprocess.Popen[str]:
-    proc = subprocess.Popen([sys.executable, "-m", "phast.interop.ros2.router", "--listen", endpoint],
-                            stdout=subprocess.PIPE, text=True)
-    assert proc.stdout is not None
-    assert proc.stdout.readline().startswith("zenoh router listening on")
+    proc = subprocess.Popen([sys.executable, "-m", "phast", "zenoh-router", "--listen", endpoint],
+                            stderr=subprocess.PIPE, text=True)
+    assert proc.stderr is not None
+    assert proc.stderr.readline().startswith("phast: zenoh router listening on")
     return proc
 
 

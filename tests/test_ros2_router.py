@@ -25,12 +25,13 @@ def test_in_process_router_serves_nodes() -> None:
 
 def test_router_process_announces_itself_and_stops_on_sigterm() -> None:
     endpoint = free_loopback_endpoint()
-    proc = subprocess.Popen([sys.executable, "-m", "phast.interop.ros2.router", "--listen", endpoint],
-                            stdout=subprocess.PIPE, text=True)
+    proc = subprocess.Popen([sys.executable, "-m", "phast", "zenoh-router", "--listen", endpoint],
+                            stderr=subprocess.PIPE, text=True)
     try:
-        assert proc.stdout is not None
-        line = proc.stdout.readline()
-        assert line.startswith(f"zenoh router listening on {endpoint} (id ")
+        assert proc.stderr is not None
+        line = proc.stderr.readline()
+        assert line.startswith(f"phast: zenoh router listening on {endpoint} (id ")
+        assert line.rstrip().endswith("; ready")
         with Ros2Node("n", endpoint=endpoint) as node:
             node.require_router(5.0)
         proc.send_signal(signal.SIGTERM)
@@ -41,8 +42,8 @@ def test_router_process_announces_itself_and_stops_on_sigterm() -> None:
 
 
 def test_router_process_refuses_a_bad_endpoint() -> None:
-    done = subprocess.run([sys.executable, "-m", "phast.interop.ros2.router", "--listen", "nonsense"],
+    done = subprocess.run([sys.executable, "-m", "phast", "zenoh-router", "--listen", "nonsense"],
                           capture_output=True, text=True, timeout=60)
-    assert done.returncode == 1
-    assert "not a Zenoh endpoint" in done.stderr
+    assert done.returncode == 2
+    assert done.stderr.startswith("phast zenoh-router: error: 'nonsense' is not a Zenoh endpoint")
     assert "Traceback" not in done.stderr

@@ -184,9 +184,9 @@ def test_a_raising_controller_ends_the_trial_cleanly():
 
 
 def test_unknown_simulation_is_reported():
-    with pytest.raises(RobotUnavailable, match="unknown simulation"):
+    with pytest.raises(RobotUnavailable, match="unknown robot"):
         make_robot("gazebo", load_scene())
-    assert {"kinematic", "mujoco"} <= set(ROBOTS)
+    assert {"kinematic", "mujoco", "ros2"} <= set(ROBOTS)
 
 
 @pytest.mark.parametrize(("rate", "duration"), [(0.0, None), (math.nan, None), (20000.0, None),

@@ -6,7 +6,8 @@ formats the result; a module per command group:
 * :mod:`phast.cli.teleop` — ``teleop``, ``devices``;
 * :mod:`phast.cli.study` — ``eval``;
 * :mod:`phast.cli.demo` — ``demo``;
-* :mod:`phast.cli.studio` — ``studio``.
+* :mod:`phast.cli.studio` — ``studio``;
+* :mod:`phast.cli.ros2` — ``sim-node``, ``zenoh-router``.
 
 Errors and exit codes are those of :mod:`phast.cli.common`.
 """
@@ -17,7 +18,7 @@ from collections.abc import Sequence
 
 import typer
 
-from phast.cli import demo, studio, study, teleop, trees, trial
+from phast.cli import demo, ros2, studio, study, teleop, trees, trial
 from phast.cli.common import PhastGroup
 
 app = typer.Typer(
@@ -39,6 +40,8 @@ app.command()(teleop.devices)
 app.command("eval", cls=study.COMMAND)(study.eval_)
 app.command()(demo.demo)
 app.command()(studio.studio)
+app.command("sim-node")(ros2.sim_node)
+app.command("zenoh-router")(ros2.zenoh_router)
 
 
 def main() -> None:

@@ -28,14 +28,16 @@ from phast.tasks.base import TaskError
 from phast.tasks.registry import TASKS
 
 
-def _usage_checks(tree: str, scene: str | None, sim: str, operator: str, rate: float,
-                  duration: float | None, input_spec: str | None) -> None:
+def _usage_checks(tree: str, scene: str | None, sim: str, robot: str | None, operator: str,
+                  rate: float, duration: float | None, input_spec: str | None) -> None:
     if not Path(tree).is_file() and tree not in BASELINES:
         raise usage(f"{tree}: no such tree file (or baseline: {BASELINES.listing()})")
     if scene is not None and not Path(scene).is_file():
         raise usage(f"{scene}: no such scene file")
     if sim not in ROBOTS:
         raise usage(f"--sim {sim}: unknown simulation (choose from {ROBOTS.listing()})")
+    if robot is not None and robot not in ROBOTS:
+        raise usage(f"--robot {robot}: unknown robot (choose from {ROBOTS.listing()})")
     if input_spec is None and operator not in PRESETS:
         raise usage(f"--operator {operator}: unknown preset (choose from {PRESETS.listing()})")
     problem = check_rate_hz(rate)
@@ -59,6 +61,12 @@ def run(
                                               "(the .toml beside it), else the packaged "
                                               "scene")] = None,
     sim: Annotated[str, typer.Option(help=f"simulation: {ROBOTS.listing()}")] = "kinematic",
+    robot: Annotated[str | None, typer.Option(
+        help=f"the robot to drive, simulated or real: {ROBOTS.listing()} (default: --sim's; "
+        "ros2 runs in real time, see [robot.ros2] in the scene)")] = None,
+    zenoh: Annotated[str | None, typer.Option(
+        help="Zenoh router of the ROS 2 system, e.g. tcp/localhost:7447 (for --robot ros2 and "
+        "--input ros2-joy; default: the scene's [robot.ros2] zenoh)")] = None,
     operator: Annotated[str, typer.Option(
         help=f"simulated operator preset: {PRESETS.listing()}")] = "ideal",
     seed: Annotated[int, typer.Option(help="seed of the operator's noise")] = 0,
@@ -75,11 +83,13 @@ def run(
     report: Annotated[str | None, typer.Option(help="write a report (metrics, figures, frames "
                                                "with --sim mujoco) into this directory")] = None,
 ) -> None:
-    """Run one closed-loop trial: a tree (or baseline) with a simulated operator."""
+    """Run one closed-loop trial: a tree (or baseline) with a simulated operator (or recorded
+    input, or a ROS 2 joystick) on a simulated robot (or a ROS 2 arm)."""
     from phast.inputs.replay import ReplayError
     from phast.observers.recorder import Recorder, RecordingError
 
-    _usage_checks(tree, scene, sim, operator, rate, duration, input_spec)
+    _usage_checks(tree, scene, sim, robot, operator, rate, duration, input_spec)
+    robot_name = robot or sim
     if scene is None and Path(tree).is_file():
         beside = scene_beside(tree)
         scene = str(beside) if beside is not None else None
@@ -97,12 +107,32 @@ def run(
         raise usage(f"--input {input_spec}: {exc}") from None
     except ReplayError as exc:
         fail(str(exc))
+    the_robot = None
+    if zenoh is not None or robot_name == "ros2":
+        from phast.interop.ros2 import Ros2ConfigError
+        from phast.interop.ros2.joy import JoySource
+        from phast.interop.ros2.robot import Ros2Robot
+        from phast.interop.ros2.session import endpoint_problem
+
+        if zenoh is not None:
+            problem = endpoint_problem(zenoh)
+            if problem:
+                raise usage(f"--zenoh {problem}")
+            if robot_name != "ros2" and not isinstance(source, JoySource):
+                raise usage("--zenoh is for --robot ros2 and --input ros2-joy")
+            if isinstance(source, JoySource):
+                source = source.with_endpoint(zenoh)
+        if robot_name == "ros2":
+            try:
+                the_robot = Ros2Robot.from_scene(the_scene, zenoh=zenoh)
+            except Ros2ConfigError as exc:
+                fail(str(exc))
     if record is not None and not Path(record).resolve().parent.is_dir():
         raise usage(f"--record {record}: the directory does not exist")
     if isinstance(source, DeviceSource):
         realtime = True  # a person's device is read in real time, never faster
     config = TrialConfig(controller, the_scene, source, seed=seed, rate_hz=rate,
-                         duration_s=duration, sim=sim, realtime=realtime)
+                         duration_s=duration, sim=robot_name, realtime=realtime, robot=the_robot)
     observers: list[Observer] = []
     trace = frames = None
     if report is not None:
@@ -174,6 +204,10 @@ def print_summary(out: Any, result: TrialResult, record: str | None = None) -> N
     if result.realtime:
         out.print(f"  real time: {result.missed_deadlines} missed deadlines, lateness "
                   f"{result.lateness_us['median']:.0f} µs median", markup=False)
+    for part, counted in result.counts.items():
+        shown = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in counted.items()
+                          if v not in ("", None) and not isinstance(v, dict))
+        out.print(f"  {part}: {shown}", markup=False)
     if record is not None:
         out.print(f"  recorded to {record}", markup=False)
 

@@ -5,7 +5,8 @@
 ``PRESETS.add("mine", OperatorPreset("mine", "...", reaction_s=0.4))``. :data:`SOURCES` holds
 the kinds of ``--input KIND:ARGUMENT`` specs, each a factory ``(argument) -> InputSource``:
 built in, named lazily, ``replay`` (a CSV or MCAP file, :mod:`phast.inputs.replay`) and
-``browser`` (a page of the studio, :mod:`phast.inputs.browser`); add a kind with
+``browser`` (a page of the studio, :mod:`phast.inputs.browser`) and ``ros2-joy``
+(``sensor_msgs/Joy`` from a ROS 2 topic, :mod:`phast.interop.ros2.joy`); add a kind with
 ``SOURCES.add("mydevice", "mypackage.device:open_source")``. Every device kind of
 :data:`phast.devices.DEVICES` is an input kind too (``gamepad:0``, ``keyboard``,
 ``spacemouse``: a person's device, :class:`phast.devices.source.DeviceSource`).
@@ -27,9 +28,10 @@ if TYPE_CHECKING:
 SOURCES: Catalog[Callable[[str], InputSource]] = Catalog("input source", {
     "replay": "phast.inputs.replay:ReplaySource.from_spec",
     "browser": "phast.inputs.browser:BrowserInput.from_spec",
+    "ros2-joy": "phast.interop.ros2.joy:JoySource.from_spec",
 })
 """Input kind → factory of a source from the spec's argument (``replay:FILE.csv``,
-``browser:NAME``)."""
+``browser:NAME``; ``ros2-joy`` or ``ros2-joy:/spacenav/joy``, ``sensor_msgs/Joy`` over ROS 2)."""
 
 
 def input_kinds() -> list[str]:
@@ -55,7 +57,7 @@ def make_source(spec: str | OperatorPreset | InputSource) -> InputSource:
     if spec in PRESETS:
         return SimulatedOperator(PRESETS.get(spec))
     kind, sep, argument = spec.partition(":")
-    if sep and kind in SOURCES:
+    if kind in SOURCES:
         try:
             factory = SOURCES.get(kind)
         except EntryUnavailable as exc:

@@ -1,8 +1,10 @@
 """Robots: the seam every simulation and robot bridge implements, and the registry of them."""
 
 from phast.robots.base import (
+    Articulated,
     Marker,
     MujocoViewable,
+    RealRobot,
     Renderable,
     Robot,
     RobotFault,
@@ -13,8 +15,10 @@ from phast.robots.registry import ROBOTS, RobotFactory, RobotUnavailable, make_r
 
 __all__ = [
     "ROBOTS",
+    "Articulated",
     "Marker",
     "MujocoViewable",
+    "RealRobot",
     "Renderable",
     "Robot",
     "RobotFactory",

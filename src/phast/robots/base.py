@@ -12,8 +12,14 @@ is, :meth:`Robot.close` releases it. A :class:`Simulation` advances by :meth:`Si
 the simulated closed loop calls ``command`` then ``step(dt)`` once per tick. A robot that
 cannot go on raises :class:`RobotFault` with the reason; the trial ends cleanly with it.
 
+A :class:`RealRobot` lives outside the process (a ROS 2 arm): it moves in real time whatever
+the loop does, so a trial with one is paced in real time, and its ``step(dt)`` waits for
+nothing — it sends the command, takes the newest measured state into the world, and raises
+:class:`RobotFault` when no state has come for ``state_timeout_s``.
+
 Optional capabilities are protocols of their own: :class:`Renderable` (offscreen frames),
-:class:`MujocoViewable` (a MuJoCo model and data a viewer window can show).
+:class:`MujocoViewable` (a MuJoCo model and data a viewer window can show),
+:class:`Articulated` (joint positions).
 """
 
 from __future__ import annotations
@@ -79,6 +85,27 @@ class MujocoViewable(Protocol):
 
     model: Any
     data: Any
+
+
+@runtime_checkable
+class RealRobot(Simulation, Protocol):
+    """A robot outside this process, driven in real time (see the module docstring).
+
+    ``state_timeout_s``: how old the newest measured state may be before :meth:`step` raises
+    :class:`RobotFault`; the trial then ends with the reason and the robot is told to hold.
+    """
+
+    state_timeout_s: float
+
+
+@runtime_checkable
+class Articulated(Protocol):
+    """A robot that reports its joints: names, and positions (rad, or m for prismatic joints)."""
+
+    joint_names: tuple[str, ...]
+
+    def joint_positions(self) -> Any:
+        """The measured joint positions, in the order of ``joint_names``."""
 
 
 @runtime_checkable

@@ -1,9 +1,11 @@
-"""The robots PHAST can drive, by name (``phast run --sim NAME``).
+"""The robots PHAST can drive, by name (``phast run --robot NAME``, ``--sim NAME``).
 
-Each entry is a factory ``(scene) -> Simulation``. Built in: ``kinematic`` (the kinematic arm
-of :mod:`phast.sim.kinematic`) and ``mujoco`` (the Kinova JACO in MuJoCo,
-:mod:`phast.sim.mujoco_robot`), named lazily so that this module imports neither. Add your own
-with ``ROBOTS.add("myarm", factory)`` or ``ROBOTS.add("myarm", "mypackage.arm:make")``.
+Each entry is a factory ``(scene) -> Simulation`` (a :class:`~phast.robots.base.RealRobot` is
+one too: the loop drives both alike). Built in: ``kinematic`` (the kinematic arm of
+:mod:`phast.sim.kinematic`), ``mujoco`` (the Kinova JACO in MuJoCo,
+:mod:`phast.sim.mujoco_robot`) and ``ros2`` (an arm on ROS 2, through Zenoh,
+:mod:`phast.interop.ros2.robot`), named lazily so that this module imports none of them. Add
+your own with ``ROBOTS.add("myarm", factory)`` or ``ROBOTS.add("myarm", "mypackage.arm:make")``.
 """
 
 from __future__ import annotations
@@ -19,9 +21,10 @@ if TYPE_CHECKING:
 
 RobotFactory = Callable[["Scene"], "Simulation"]
 
-ROBOTS: Catalog[RobotFactory] = Catalog("simulation", {
+ROBOTS: Catalog[RobotFactory] = Catalog("robot", {
     "kinematic": "phast.sim.kinematic:KinematicRobot.from_scene",
     "mujoco": "phast.sim.mujoco_robot:MujocoRobot",
+    "ros2": "phast.interop.ros2.robot:Ros2Robot.from_scene",
 })
 """Robot name → factory making it for a scene."""
 

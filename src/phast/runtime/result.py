@@ -5,7 +5,17 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
+
+
+@runtime_checkable
+class Counting(Protocol):
+    """A part of a trial (its robot, its input source) that counts what went wrong on its link:
+    samples rejected by reason, connections lost and regained. The counts go into the result
+    (``counts`` in ``phast run --json``, keyed ``robot`` and ``input``)."""
+
+    def counts(self) -> Mapping[str, Any]:
+        """Names → counts (and a few words: the last rejection's reason), JSON-ready."""
 
 
 @dataclass(frozen=True)
@@ -51,6 +61,7 @@ class TrialResult:
     lateness_us: dict[str, float] = field(default_factory=dict)
     wall_s: float = 0.0
     source_holds: int = 0
+    counts: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> Any:
         """A task metric by name (``result["poured_ml"]``)."""
@@ -77,4 +88,5 @@ class TrialResult:
             "tick_us": dict(self.tick_us), "realtime": self.realtime,
             "missed_deadlines": self.missed_deadlines, "lateness_us": dict(self.lateness_us),
             "wall_s": self.wall_s,
+            **({"counts": {k: dict(v) for k, v in self.counts.items()}} if self.counts else {}),
         }

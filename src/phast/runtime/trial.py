@@ -6,7 +6,8 @@ trial. It builds the world from the scene, the scene's task (:mod:`phast.tasks`)
 controller, the robot (:data:`phast.robots.ROBOTS`, unless one is given), the input source
 (:func:`phast.inputs.make_source`) and the two stages; connects the robot, starts the task
 and the source; runs :func:`~phast.runtime.loop.run_loop` — as fast as possible, or in real
-time on absolute deadlines (:mod:`phast.runtime.clock`) — and returns a
+time on absolute deadlines (:mod:`phast.runtime.clock`; always with a
+:class:`~phast.robots.base.RealRobot`) — and returns a
 :class:`~phast.runtime.result.TrialResult`.
 
 The trial ends when the task says so (its outcome decides success), when the duration is
@@ -26,17 +27,18 @@ import statistics
 import time
 from collections.abc import Sequence
 from dataclasses import replace
+from typing import Any
 
 from phast.inputs.base import InputError, TrialView
 from phast.inputs.registry import make_source
-from phast.robots.base import RobotFault
+from phast.robots.base import RealRobot, RobotFault
 from phast.robots.registry import make_robot
 from phast.runtime.clock import FastClock, RealTimeClock
 from phast.runtime.config import TrialConfig
 from phast.runtime.input_stage import InputStage
 from phast.runtime.loop import LoopEnd, run_loop
 from phast.runtime.observer import Observer, RunningTrial
-from phast.runtime.result import TrialResult
+from phast.runtime.result import Counting, TrialResult
 from phast.runtime.safety import SafetyStage
 from phast.tasks.registry import task_class
 
@@ -102,7 +104,8 @@ def run_trial(config: TrialConfig, observers: Sequence[Observer] = ()) -> TrialR
     inputs = InputStage(scene.input.deadband, scene.input.timeout_s)
     safety = SafetyStage(scene.safety, dt)
     trial = RunningTrial(config, scene, world, task, policy, robot, source, inputs, safety)
-    clock = RealTimeClock(dt) if config.realtime else FastClock()
+    realtime = config.realtime or isinstance(robot, RealRobot)  # a real robot will not wait
+    clock = RealTimeClock(dt) if realtime else FastClock()
     gc_was_enabled = gc.isenabled()
     try:
         failed = ""
@@ -120,7 +123,7 @@ def run_trial(config: TrialConfig, observers: Sequence[Observer] = ()) -> TrialR
             n_ticks = 0
         for obs in observers:
             obs.on_start(trial)
-        if config.realtime:
+        if realtime:
             # A full collection takes tens of milliseconds; the loop makes no reference
             # cycles, so collect once now and not during the loop.
             gc.collect()
@@ -145,11 +148,18 @@ def run_trial(config: TrialConfig, observers: Sequence[Observer] = ()) -> TrialR
         try:
             try:
                 robot.hold()
+                counts = _counts(trial)
             finally:
                 robot.close()
         finally:
             _close(observers)
-    return replace(result, wall_s=round(time.perf_counter() - wall0, 4))
+    return replace(result, wall_s=round(time.perf_counter() - wall0, 4), counts=counts)
+
+
+def _counts(trial: RunningTrial) -> dict[str, Any]:
+    """What the robot and the input source counted (:class:`Counting`), after the hold."""
+    return {part: dict(obj.counts()) for part, obj in (("robot", trial.robot), ("input", trial.source))
+            if isinstance(obj, Counting)}
 
 
 def _close(observers: Sequence[Observer]) -> None:

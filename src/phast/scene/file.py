@@ -6,7 +6,9 @@ A scene file describes a :class:`~phast.scene.model.Scene` (docs/design.md §7).
 ``[cup]`` (an open cylinder standing on the table), ``[bottle]`` (the grasped cylinder with a
 neck, holding ``fill_ml``), ``[grasp]`` (the bottle's pose in the end-effector frame), and —
 all optional, with the defaults of :mod:`phast.scene.model` — the kinematic arm's limits
-``[robot]``, the safety bounds on every command ``[safety]`` (speeds and the workspace box),
+``[robot]`` (its sub-tables ``[robot.NAME]`` are the settings of the robot ``NAME``, e.g.
+``[robot.ros2]``, kept as they are in ``Scene.robot_settings`` and checked by that robot when
+it is used), the safety bounds on every command ``[safety]`` (speeds and the workspace box),
 the input stage's deadband and watchdog ``[input]``, and the liquid's discharge coefficient
 ``[liquid]``.
 
@@ -319,6 +321,8 @@ def scene_from_dict(data: dict[str, Any], source: str = "<scene>") -> Scene:
             problems.append(f"{section} must be a table")
             continue
         for key in table:
+            if section == "robot" and isinstance(table[key], dict):
+                continue  # [robot.NAME]: a robot's own settings
             if section and key not in fields:
                 close = [f for f in fields if f.split("_")[0] == key.split("_")[0]]
                 hint = f" (did you mean {close[0]!r}?)" if close else ""
@@ -394,7 +398,9 @@ def scene_from_dict(data: dict[str, Any], source: str = "<scene>") -> Scene:
         problems.append("goals names an object twice")
     if problems:
         raise SceneError(f"{source}: " + "; ".join(problems))
-    robot = _section(RobotLimits, data.get("robot", {}))
+    robot_table = data.get("robot", {})
+    robot = _section(RobotLimits, {k: v for k, v in robot_table.items() if not isinstance(v, dict)})
+    robot_settings = {k: v for k, v in robot_table.items() if isinstance(v, dict)}
     safety = _section(SafetyLimits, data.get("safety", {}))
     inputs = _section(InputSettings, data.get("input", {}))
     lo, hi = safety.workspace_min_m, safety.workspace_max_m
@@ -433,6 +439,7 @@ def scene_from_dict(data: dict[str, Any], source: str = "<scene>") -> Scene:
         input=inputs,
         paths=paths,
         goals=goals,
+        robot_settings=robot_settings,
     )
 
 

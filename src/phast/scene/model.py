@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 from phast.geometry import Pose, Vec3, pose_compose, pose_inverse
 from phast.paths import PathCurve
@@ -122,6 +123,8 @@ class Scene:
     input: InputSettings = InputSettings()
     paths: tuple[PathCurve, ...] = ()
     goals: tuple[str, ...] = ()
+    robot_settings: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    """The ``[robot.NAME]`` tables of the scene file, as they are: each robot checks its own."""
 
     def object(self, name: str) -> SceneObject:
         for obj in self.objects:

@@ -78,6 +78,7 @@ from phast.sim.ik import (
     solve_pose,
 )
 from phast.sim.mujoco_scene import (
+    ARM_JOINTS,
     HOME_QPOS,
     MAX_ACCEL_RAD_S2,
     MAX_SPEED_RAD_S,
@@ -254,6 +255,8 @@ class MujocoRobot:
     """
 
     name = "mujoco"
+    joint_names: tuple[str, ...] = ARM_JOINTS
+    """The arm's joints, base to wrist (:meth:`joint_positions`' order)."""
 
     def __init__(self, scene: Scene | None = None, *, ik: str = DEFAULT_IK,
                  commands: str = "from_reported") -> None:

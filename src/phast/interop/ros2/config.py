@@ -17,7 +17,8 @@ same machine through rmw_zenoh's router::
     ee_target = "/phast/ee_target"  # PoseStamped out: the end-effector target
     ee_twist = ""                   # TwistStamped out (e.g. MoveIt Servo's delta_twist_cmds); "" = off
     ee_pose = "/phast/ee_pose"      # PoseStamped in: the measured end effector (state = "pose")
-    tf = "/tf"                      # TFMessage in (state = "tf")
+    tf = "/tf"                      # TFMessage in (state = "tf"): moving frames
+    tf_static = "/tf_static"        # TFMessage in (state = "tf"): fixed frames, latched
     joint_states = "/joint_states"
     task_state = "/phast/task_state"
     joy = "/joy"                    # sensor_msgs/Joy for --device ros2-joy
@@ -26,7 +27,7 @@ same machine through rmw_zenoh's router::
     [robot.ros2.frames]
     world = "world"                 # frame of every target and measured pose
     ee = "phast_ee"                 # TF child frame of the end effector (state = "tf")
-    twist = ""                      # frame of the TwistStamped; "" = the world frame
+    twist = ""                      # frame of the TwistStamped: "" (the world frame) or ee
     objects = { cup = "cup" }       # TF child frame per tracked object (state = "tf")
 
 Problems are collected, not stopped at: :class:`Ros2ConfigError` lists each with its file and
@@ -67,6 +68,7 @@ class Ros2Topics:
     ee_twist: str = ""
     ee_pose: str = "/phast/ee_pose"
     tf: str = "/tf"
+    tf_static: str = "/tf_static"
     joint_states: str = "/joint_states"
     task_state: str = "/phast/task_state"
     joy: str = "/joy"
@@ -183,7 +185,8 @@ _TOP: dict[str, Check] = {
     "node": _name_check(validate_node_name), "namespace": _name_check(validate_namespace),
     "state": _state, "state_timeout_s": _timeout,
 }
-_TOPIC_KEYS = ("ee_target", "ee_twist", "ee_pose", "tf", "joint_states", "task_state", "joy")
+_TOPIC_KEYS = ("ee_target", "ee_twist", "ee_pose", "tf", "tf_static", "joint_states", "task_state",
+               "joy")
 _OPTIONAL_TOPICS = {"ee_twist"}
 _FRAME_KEYS = ("world", "ee", "twist")
 _DEFAULT_TOPICS = Ros2Topics()
@@ -260,7 +263,7 @@ def ros2_settings_from_dict(table: Mapping[str, Any] | None, source: str = "<sce
             object_topics[name] = resolved
 
     outputs = {k: topics.get(k, "") for k in ("ee_target", "ee_twist", "task_state")}
-    inputs = {k: topics.get(k, "") for k in ("ee_pose", "tf", "joy")}
+    inputs = {k: topics.get(k, "") for k in ("ee_pose", "tf", "tf_static", "joy")}
     inputs.update({f"objects.{n}": t for n, t in object_topics.items()})
     for out_key, out_topic in outputs.items():
         for in_key, in_topic in inputs.items():
@@ -288,6 +291,11 @@ def ros2_settings_from_dict(table: Mapping[str, Any] | None, source: str = "<sce
         else:
             object_frames[name] = value
     world = frames.get("world", Ros2Frames.world)
+    twist = frames.get("twist", "")
+    if twist not in ("", world, frames.get("ee", Ros2Frames.ee)):
+        problems.append(ConfigProblem(source, f"{prefix}.frames.twist",
+                                      f"is {twist!r}: twists are sent in the world frame or the "
+                                      "end effector's (leave it empty for the world frame)"))
     named = [("ee", frames.get("ee", Ros2Frames.ee))]
     named += [(f"objects.{n}", f) for n, f in object_frames.items()]
     for key, value in named:

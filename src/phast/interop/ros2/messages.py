@@ -89,15 +89,16 @@ class JoyInput:
     frame_id: str = ""
 
 
-JsonScalar = float | int | str | bool | None
+JsonValue = float | int | str | bool | list[float] | None
 
 
 @dataclass(frozen=True)
 class TaskState:
     """The task's state as a flat JSON object in a ``std_msgs/msg/String`` (``ros2 topic echo``
-    shows it as is): names to finite numbers, strings, booleans or null."""
+    shows it as is): names to finite numbers, strings, booleans, lists of finite numbers (a
+    point) or null."""
 
-    fields: Mapping[str, JsonScalar] = field(default_factory=dict)
+    fields: Mapping[str, JsonValue] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "fields", MappingProxyType(dict(self.fields)))
@@ -111,8 +112,12 @@ class TaskState:
         if not isinstance(data, dict):
             return "is not a JSON object"
         for key, value in data.items():
-            if value is not None and not isinstance(value, (bool, int, float, str)):
-                return f"field {key!r} is not a number, string, boolean or null"
-            if isinstance(value, float) and not math.isfinite(value):
+            items = value if isinstance(value, list) else [value]
+            if isinstance(value, list) and not all(
+                    isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+                return f"field {key!r} is a list of something else than numbers"
+            if value is not None and not isinstance(value, (bool, int, float, str, list)):
+                return f"field {key!r} is not a number, string, boolean, list of numbers or null"
+            if any(isinstance(v, float) and not math.isfinite(v) for v in items):
                 return f"field {key!r} is not finite"
         return None

@@ -14,14 +14,21 @@ rejected with its reason (``malformed CDR``, ``invalid value``, ``wrong type``,
 to the topic's name with *any* type, so a publisher of another type or another definition of
 the type (whose samples rmw_zenoh would silently never deliver) shows up as ``wrong type``.
 Callbacks run on Zenoh's threads; :meth:`Subscription.latest` gives the newest accepted value
-to a loop that polls.
+to a loop that polls. Rejections and lost or regained routers are logged (logger
+``phast.ros2``; a rejection reason at most once a second per subscription).
+
+Nodes still open when the interpreter exits are closed then (an open Zenoh session would keep
+the process from exiting).
 """
 
 from __future__ import annotations
 
+import atexit
 import itertools
+import logging
 import threading
 import time
+import weakref
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType, TracebackType
@@ -53,6 +60,16 @@ from phast.interop.ros2.qos import DEFAULT, Durability, History, QosProfile, Rel
 from phast.interop.ros2.session import DEFAULT_LISTEN, DEFAULT_ROUTER, open_session, session_config
 
 T = TypeVar("T")
+_log = logging.getLogger("phast.ros2")
+LOG_PERIOD_S = 1.0
+"""At most one log line per rejection reason and subscription in this time."""
+_OPEN_NODES: weakref.WeakSet[Ros2Node] = weakref.WeakSet()
+
+
+@atexit.register
+def _close_open_nodes() -> None:
+    for node in list(_OPEN_NODES):
+        node.close()
 
 
 @dataclass(frozen=True)
@@ -152,6 +169,7 @@ class Subscription(Generic[T]):
         self._accepted = 0
         self._rejected = dict.fromkeys(REJECT_REASONS, 0)
         self._last_rejection = ""
+        self._logged_at = dict.fromkeys(REJECT_REASONS, -LOG_PERIOD_S)
         self._callback_errors = 0
         qos = topic.qos.adapted()
         session = node.session
@@ -195,6 +213,9 @@ class Subscription(Generic[T]):
             except Exception:  # a callback's bug must not kill Zenoh's thread; it is counted
                 with self._lock:
                     self._callback_errors += 1
+                    first = self._callback_errors == 1
+                if first:
+                    _log.exception("%s: the callback failed", self.topic.name)
 
     def _on_any_type(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
@@ -211,10 +232,17 @@ class Subscription(Generic[T]):
         self._reject(WRONG_TYPE, detail)
 
     def _reject(self, reason: str, detail: str) -> None:
+        now = time.monotonic()
         with self._lock:
             self._received += 1
             self._rejected[reason] += 1
             self._last_rejection = f"{reason}: {detail}"
+            log = now - self._logged_at[reason] >= LOG_PERIOD_S
+            if log:
+                self._logged_at[reason] = now
+            count = self._rejected[reason]
+        if log:
+            _log.warning("%s: refused a sample (%s: %s); %d so far", self.topic.name, reason, detail, count)
 
     def latest(self) -> Received[T] | None:
         """The newest accepted sample, or ``None`` if none has arrived."""
@@ -265,6 +293,7 @@ class Ros2Node:
                              self.namespace, self.name, self.enclave)
         self._token: Any = self.session.liveliness().declare_token(self.entity.token_key_expr())
         self._closed = False
+        _OPEN_NODES.add(self)
 
     def _on_transport(self, event: zenoh.TransportEvent) -> None:
         if event.transport.whatami != zenoh.WhatAmI.ROUTER:
@@ -272,8 +301,15 @@ class Ros2Node:
         with self._lock:
             if event.kind == zenoh.SampleKind.PUT:
                 self._router_connects += 1
+                again = self._router_connects > 1
             else:
                 self._router_losses += 1
+        if event.kind == zenoh.SampleKind.PUT:
+            if again:
+                _log.warning("node %s: the Zenoh router at %s is back", self.name, self.endpoint)
+        else:
+            _log.warning("node %s: lost the Zenoh router at %s (links to other peers stay up; "
+                         "reconnecting)", self.name, self.endpoint)
 
     def _topic(self, topic: str, codec: MessageCodec[Any], qos: QosProfile) -> TopicInfo:
         return TopicInfo(fully_qualified_topic(topic, self.namespace), codec.ros_type, codec.type_hash, qos)
@@ -357,6 +393,7 @@ class Ros2Node:
         if self._closed:
             return
         self._closed = True
+        _OPEN_NODES.discard(self)
         for entity in self._entities:
             entity.close()
         self._token.undeclare()

@@ -2,23 +2,15 @@
 
 The ``eclipse-zenoh`` wheel has no ``zenohd`` binary, but a Zenoh session opened in router
 mode routes like one; :class:`ZenohRouter` is such a session. It listens on loopback only
-unless given other endpoints. Run it on its own with::
-
-    python -m phast.interop.ros2.router --listen tcp/127.0.0.1:7447
-
-which prints ``zenoh router listening on ...`` once it accepts connections and runs until
-interrupted (SIGINT or SIGTERM).
+unless given other endpoints. ``phast zenoh-router --listen tcp/127.0.0.1:7447`` runs one until
+interrupted.
 """
 
 from __future__ import annotations
 
-import argparse
-import signal
 import socket
-import sys
-import threading
 from collections.abc import Sequence
-from types import FrameType, TracebackType
+from types import TracebackType
 
 import zenoh
 
@@ -69,34 +61,3 @@ class ZenohRouter:
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
         self.close()
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m phast.interop.ros2.router",
-                                     description="A Zenoh router for PHAST's ROS 2 bridge.")
-    parser.add_argument("--listen", action="append", metavar="ENDPOINT",
-                        help="endpoint to listen on (repeatable; default tcp/127.0.0.1:7447)")
-    args = parser.parse_args(argv)
-    stop = threading.Event()
-
-    def on_signal(signum: int, frame: FrameType | None) -> None:
-        stop.set()
-
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
-    try:
-        router = ZenohRouter(args.listen or DEFAULT_ROUTER_LISTEN).start()
-    except Ros2Error as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
-    print(f"zenoh router listening on {', '.join(router.listen)} (id {router.zid()})", flush=True)
-    try:
-        while not stop.wait(0.5):
-            pass
-    finally:
-        router.close()
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import json
 import math
 import struct
+import subprocess
+import sys
 import time
 from collections.abc import Callable, Iterator
+from pathlib import Path
 
 import pytest
 
@@ -97,3 +101,27 @@ def test_no_router_fails_the_input_clearly() -> None:
             src.start(view(), seed=0)
     finally:
         joy.CONNECT_TIMEOUT_S = old
+
+
+@pytest.mark.slow
+def test_a_ros_joystick_drives_a_trial(router: ZenohRouter) -> None:
+    pour = str(Path(__file__).resolve().parents[1] / "activities" / "pour.xml")
+    run = subprocess.Popen([sys.executable, "-m", "phast", "run", pour, "--input", "ros2-joy",
+                            "--zenoh", router.endpoint, "--duration", "3", "--json"],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    driver = Ros2Node("joy_node", endpoint=router.endpoint)
+    try:
+        driver.require_router(5.0)
+        pub = driver.publisher("/joy", JOY)
+        while run.poll() is None:  # the stick pushed half forward, as joy_node reports it
+            pub.publish(JoyInput(time.time_ns(), (0.0, 0.5, 0.0, 0.0, 0.0), (0, 0)))
+            time.sleep(0.02)
+        out, err = run.communicate(timeout=30)
+    finally:
+        driver.close()
+    assert run.returncode == 0, err
+    result = json.loads(out)
+    assert result["realtime"] and result["operator"] == "ros2-joy"
+    assert result["counts"]["input"]["accepted"] >= 20
+    assert result["rejected_inputs"] == 0
+    assert result["path_m"] > 0.05  # the bottle moved

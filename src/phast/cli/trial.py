@@ -108,7 +108,8 @@ def run(
     except ReplayError as exc:
         fail(str(exc))
     the_robot = None
-    if zenoh is not None or robot_name == "ros2":
+    links: list[Any] = []  # ROS 2 sessions this command opened for its input, closed at the end
+    if zenoh is not None or robot_name == "ros2" or (input_spec or "").startswith("ros2-joy"):
         from phast.interop.ros2 import Ros2ConfigError
         from phast.interop.ros2.joy import JoySource
         from phast.interop.ros2.robot import Ros2Robot
@@ -122,6 +123,9 @@ def run(
                 raise usage("--zenoh is for --robot ros2 and --input ros2-joy")
             if isinstance(source, JoySource):
                 source = source.with_endpoint(zenoh)
+        if isinstance(source, JoySource):
+            realtime = True  # a person's joystick runs in real time
+            links.append(source)
         if robot_name == "ros2":
             try:
                 the_robot = Ros2Robot.from_scene(the_scene, zenoh=zenoh)
@@ -155,6 +159,8 @@ def run(
     finally:
         if isinstance(source, DeviceSource):
             source.close()
+        for link in links:
+            link.close()
     page = None
     if report is not None and trace is not None and frames is not None:
         page = write_report(report, result, trace, frames, the_scene, controller, tree)
@@ -205,8 +211,10 @@ def print_summary(out: Any, result: TrialResult, record: str | None = None) -> N
         out.print(f"  real time: {result.missed_deadlines} missed deadlines, lateness "
                   f"{result.lateness_us['median']:.0f} µs median", markup=False)
     for part, counted in result.counts.items():
-        shown = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in counted.items()
-                          if v not in ("", None) and not isinstance(v, dict))
+        shown = ", ".join(
+            f"{k.replace('_', ' ')} {sum(v.values()) if k == 'rejected' else v}"
+            for k, v in counted.items()
+            if v not in ("", None) and (k == "rejected" or not isinstance(v, dict)))
         out.print(f"  {part}: {shown}", markup=False)
     if record is not None:
         out.print(f"  recorded to {record}", markup=False)

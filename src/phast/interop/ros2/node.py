@@ -17,8 +17,8 @@ Callbacks run on Zenoh's threads; :meth:`Subscription.latest` gives the newest a
 to a loop that polls. Rejections and lost or regained routers are logged (logger
 ``phast.ros2``; a rejection reason at most once a second per subscription).
 
-Nodes still open when the interpreter exits are closed then (an open Zenoh session would keep
-the process from exiting).
+Nodes still open when the interpreter exits are closed then, before it waits for its threads
+(Zenoh's callback threads would keep an open session's process from exiting).
 """
 
 from __future__ import annotations
@@ -66,10 +66,14 @@ LOG_PERIOD_S = 1.0
 _OPEN_NODES: weakref.WeakSet[Ros2Node] = weakref.WeakSet()
 
 
-@atexit.register
 def _close_open_nodes() -> None:
     for node in list(_OPEN_NODES):
         node.close()
+
+
+# Before the interpreter joins its threads at exit (where ``atexit`` would be too late), as
+# ``concurrent.futures`` does; ``atexit`` where that hook is missing.
+getattr(threading, "_register_atexit", atexit.register)(_close_open_nodes)
 
 
 @dataclass(frozen=True)

@@ -90,9 +90,19 @@ def wire(router: ZenohRouter) -> Iterator[Wire]:
     w.close()
 
 
-def start_sim_node(endpoint: str, sim: str = "kinematic") -> subprocess.Popen[str]:
+def patient_scene(tmp_path: Path) -> str:
+    """The default scene, but a trial ends only after 0.5 s without state (not 0.1 s): on a
+    machine busy with other work a process can stall for more than 0.1 s, and these tests are
+    about the pour over the bridge; the 0.1 s rule is the kill test's."""
+    path = tmp_path / "patient.toml"
+    text = (ROOT / "src/phast/data/default_scene.toml").read_text(encoding="utf-8")
+    path.write_text(text + "\n[robot.ros2]\nstate_timeout_s = 0.5\n", encoding="utf-8")
+    return str(path)
+
+
+def start_sim_node(endpoint: str, sim: str = "kinematic", *extra: str) -> subprocess.Popen[str]:
     proc = subprocess.Popen([sys.executable, "-m", "phast", "sim-node", "--sim", sim, "--zenoh", endpoint,
-                             "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                             "--json", *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert proc.stderr is not None
     line = proc.stderr.readline()
     assert line.rstrip().endswith("; ready"), line + proc.stderr.read()
@@ -142,10 +152,11 @@ def _pose(payload: bytes) -> tuple[tuple[float, ...], tuple[float, ...]]:
 
 
 @pytest.mark.slow
-def test_the_pour_succeeds_over_the_bridge(router: ZenohRouter, wire: Wire) -> None:
-    sim = start_sim_node(router.endpoint)
+def test_the_pour_succeeds_over_the_bridge(router: ZenohRouter, wire: Wire, tmp_path: Path) -> None:
+    scene = patient_scene(tmp_path)
+    sim = start_sim_node(router.endpoint, "kinematic", "--scene", scene)
     try:
-        run = run_pour(router.endpoint)
+        run = run_pour(router.endpoint, "--scene", scene)
         out, err = run.communicate(timeout=300)
         assert run.returncode == 0, err
     finally:
@@ -208,10 +219,12 @@ def test_killing_the_sim_node_ends_the_run_with_a_hold(router: ZenohRouter, wire
 
 @pytest.mark.slow
 @pytest.mark.mujoco
-def test_the_pour_succeeds_with_the_mujoco_arm_behind_the_bridge(router: ZenohRouter, wire: Wire) -> None:
-    sim = start_sim_node(router.endpoint, sim="mujoco")
+def test_the_pour_succeeds_with_the_mujoco_arm_behind_the_bridge(router: ZenohRouter, wire: Wire,
+                                                                tmp_path: Path) -> None:
+    scene = patient_scene(tmp_path)
+    sim = start_sim_node(router.endpoint, "mujoco", "--scene", scene)
     try:
-        run = run_pour(router.endpoint)
+        run = run_pour(router.endpoint, "--scene", scene)
         out, err = run.communicate(timeout=300)
         assert run.returncode == 0, err
     finally:

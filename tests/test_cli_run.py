@@ -149,7 +149,7 @@ def test_invalid_files_exit_1(tmp_path):
 def test_help_lists_what_the_registries_hold():
     from phast.baselines import BASELINES
     from phast.inputs import PRESETS, SOURCES
-    from phast.robots import ROBOTS
+    from phast.robots import ROBOTS, simulation_names
 
     res = runner.invoke(app, ["run", "--help"], env={"COLUMNS": "300"})
     assert res.exit_code == 0
@@ -158,7 +158,8 @@ def test_help_lists_what_the_registries_hold():
         assert names.listing() in text, names
     res = runner.invoke(app, ["eval", "--help"], env={"COLUMNS": "300"})
     text = " ".join(res.stdout.split())
-    assert BASELINES.listing() in text and ROBOTS.listing() in text
+    assert BASELINES.listing() in text and ", ".join(simulation_names()) in text  # the study simulates
+    assert "ros2" not in simulation_names() and "ros2" in ROBOTS
     assert " ".join(PRESETS.names()) in text
 
 

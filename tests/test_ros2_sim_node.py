@@ -91,11 +91,14 @@ def wire(router: ZenohRouter) -> Iterator[Wire]:
 
 
 def patient_scene(tmp_path: Path) -> str:
-    """The default scene, but a trial ends only after 0.5 s without state (not 0.1 s): on a
-    machine busy with other work a process can stall for more than 0.1 s, and these tests are
-    about the pour over the bridge; the 0.1 s rule is the kill test's."""
+    """The default scene, but a trial ends only after 0.5 s without state (not 0.1 s) and has
+    three minutes (not one): on a machine busy with other work a process can stall for more
+    than 0.1 s, and real time runs slower; these tests are about the pour over the bridge, the
+    0.1 s rule is the kill test's."""
     path = tmp_path / "patient.toml"
     text = (ROOT / "src/phast/data/default_scene.toml").read_text(encoding="utf-8")
+    assert "\ntime_limit_s = 60.0" in text
+    text = text.replace("\ntime_limit_s = 60.0", "\ntime_limit_s = 180.0")
     path.write_text(text + "\n[robot.ros2]\nstate_timeout_s = 0.5\n", encoding="utf-8")
     return str(path)
 

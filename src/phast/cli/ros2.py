@@ -21,7 +21,7 @@ from typing import Annotated, Any
 import typer
 
 from phast.cli.common import EXIT_INVALID, fail, out_console, usage
-from phast.robots.registry import ROBOTS
+from phast.robots.registry import simulation_names
 from phast.runtime.trial import check_duration_s, check_rate_hz
 from phast.scene import SceneError, load_scene
 
@@ -65,9 +65,8 @@ def sim_node(
     from phast.interop.ros2 import Ros2ConfigError, Ros2NameError, ros2_settings_from_dict
     from phast.interop.ros2.sim_node import SimNode, SimNodeError
 
-    if sim not in ROBOTS or sim == "ros2":
-        raise usage(f"--sim {sim}: not a simulation (choose from "
-                    f"{', '.join(n for n in ROBOTS if n != 'ros2')})")
+    if sim not in simulation_names():
+        raise usage(f"--sim {sim}: not a simulation (choose from {', '.join(simulation_names())})")
     if scene is not None and not Path(scene).is_file():
         raise usage(f"{scene}: no such scene file")
     problem = check_rate_hz(rate) or check_duration_s(duration)

@@ -23,7 +23,7 @@ from phast.eval.executors import ExecutorError, TrialFailed
 from phast.eval.outcome import DEFAULT_BASELINES, EvalOptions
 from phast.eval.sweep import DEFAULT_TREES, EvalError, run_eval
 from phast.inputs.registry import PRESETS
-from phast.robots.registry import ROBOTS
+from phast.robots.registry import simulation_names
 
 COMMAND = variadic("--trees", "--operators")
 """The command class of ``phast eval`` (several values after ``--trees`` and ``--operators``)."""
@@ -76,7 +76,7 @@ def eval_(
         help=f"operator presets (default: all: {' '.join(PRESETS.names())})")] = None,
     trials: Annotated[int, typer.Option(min=1, metavar="N",
                                         help="trials per controller × operator")] = 100,
-    sim: Annotated[str, typer.Option(help=f"simulation: {ROBOTS.listing()}")] = "kinematic",
+    sim: Annotated[str, typer.Option(help=f"simulation: {', '.join(simulation_names())}")] = "kinematic",
     seed: Annotated[int, typer.Option(
         metavar="S", help="base seed; trial i's seed is derived from it")] = 0,
     workers: Annotated[int | None, typer.Option(

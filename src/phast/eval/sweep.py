@@ -36,7 +36,7 @@ from phast.eval.trials import TrialSpec, result_row, trial_seed
 from phast.formats.btcpp import dump_tree, load_tree
 from phast.inputs.registry import PRESETS
 from phast.observers.trace import Trace, TraceObserver
-from phast.robots.registry import ROBOTS, RobotUnavailable, make_robot
+from phast.robots.registry import RobotUnavailable, make_robot, simulation_names
 from phast.runtime.trial import check_duration_s, check_rate_hz, run_trial
 from phast.scene import Scene, SceneError, load_scene
 from phast.tasks.base import TaskError
@@ -190,8 +190,9 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     problem = check_duration_s(opts.duration_s)
     if problem:
         raise EvalError(f"--duration: {problem}")
-    if opts.sim not in ROBOTS:
-        raise EvalError(f"unknown simulation {opts.sim!r} (choose from {ROBOTS.listing()})")
+    if opts.sim not in simulation_names():
+        raise EvalError(f"unknown simulation {opts.sim!r} (choose from "
+                        f"{', '.join(simulation_names())})")
     try:
         scene = load_scene(opts.scene)
     except SceneError as exc:

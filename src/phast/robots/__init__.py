@@ -11,9 +11,17 @@ from phast.robots.base import (
     RobotState,
     Simulation,
 )
-from phast.robots.registry import ROBOTS, RobotFactory, RobotUnavailable, make_robot
+from phast.robots.registry import (
+    REAL_ROBOTS,
+    ROBOTS,
+    RobotFactory,
+    RobotUnavailable,
+    make_robot,
+    simulation_names,
+)
 
 __all__ = [
+    "REAL_ROBOTS",
     "ROBOTS",
     "Articulated",
     "Marker",
@@ -27,4 +35,5 @@ __all__ = [
     "RobotUnavailable",
     "Simulation",
     "make_robot",
+    "simulation_names",
 ]

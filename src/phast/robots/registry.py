@@ -28,6 +28,16 @@ ROBOTS: Catalog[RobotFactory] = Catalog("robot", {
 })
 """Robot name → factory making it for a scene."""
 
+REAL_ROBOTS: set[str] = {"ros2"}
+"""The names in :data:`ROBOTS` of robots outside the process (:class:`~phast.robots.base.
+RealRobot`): the study, the studio and ``phast sim-node`` take simulations only. Add the name of
+a real robot you register."""
+
+
+def simulation_names() -> list[str]:
+    """The names in :data:`ROBOTS` that are simulations, in order."""
+    return [name for name in ROBOTS if name not in REAL_ROBOTS]
+
 
 class RobotUnavailable(RuntimeError):
     """A robot that cannot be used here: an unknown name, or one whose software is missing."""

@@ -50,7 +50,7 @@ from phast.formats.btcpp import tree_nodes_model
 from phast.inputs.browser import LINKS
 from phast.inputs.registry import PRESETS
 from phast.palette.registry import PALETTE
-from phast.robots.registry import ROBOTS
+from phast.robots.registry import simulation_names
 from phast.scene import Scene, SceneError, load_scene
 from phast.studio.auth import Guard
 from phast.studio.limits import BodyLimit
@@ -247,7 +247,7 @@ def create_app(settings: StudioSettings) -> Any:
     def options() -> dict[str, Any]:
         presets = [{"name": n, "description": PRESETS.get(n).description}
                    for n in PRESETS.names()]
-        return {"sims": ROBOTS.names(), "operators": presets, "browser": BROWSER,
+        return {"sims": simulation_names(), "operators": presets, "browser": BROWSER,
                 "baselines": BASELINES.names(), "three": three_version(),
                 "phase_colours": list(PHASE_CYCLE), "no_phase_colour": NO_PHASE}
 

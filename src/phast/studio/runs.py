@@ -44,7 +44,7 @@ from phast.formats.btcpp import load_tree_string
 from phast.inputs.base import InputError, InputSource, Sample, SourceError, TrialView
 from phast.inputs.browser import close_link, open_link
 from phast.inputs.registry import PRESETS, make_source
-from phast.robots.registry import ROBOTS
+from phast.robots.registry import simulation_names
 from phast.runtime.config import TrialConfig
 from phast.runtime.observer import Observer
 from phast.runtime.trial import check_duration_s, check_rate_hz, run_trial
@@ -324,9 +324,9 @@ class RunManager:
                            f"(at most {MAX_ACTIVE_RUNS} at once)")
         controller, tree_source = self._controller(request)
         scene = self._scene(request.scene)
-        if request.sim not in ROBOTS:
+        if request.sim not in simulation_names():
             raise RunError(f"unknown simulation {request.sim!r} (choose from "
-                           f"{ROBOTS.listing()})")
+                           f"{', '.join(simulation_names())})")
         problem = check_rate_hz(request.rate_hz) or check_duration_s(request.duration_s)
         if problem:
             raise RunError(problem)

@@ -106,7 +106,7 @@ def test_no_router_fails_the_input_clearly() -> None:
 @pytest.mark.slow
 def test_a_ros_joystick_drives_a_trial(router: ZenohRouter) -> None:
     pour = str(Path(__file__).resolve().parents[1] / "activities" / "pour.xml")
-    run = subprocess.Popen([sys.executable, "-m", "phast", "run", pour, "--input", "ros2-joy",
+    run = subprocess.Popen([sys.executable, "-m", "phast", "run", pour, "--input", "ros2-joy:/joy",
                             "--zenoh", router.endpoint, "--duration", "3", "--json"],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     driver = Ros2Node("joy_node", endpoint=router.endpoint)

@@ -13,8 +13,12 @@ from phast.tasks import TASKS, TaskError, task_class
 from phast.tasks.pour import Observation, PouringPlan, PourTask
 
 
-def _task(**settings):
+def _task(cup_obstacle: bool = True, **settings):
     scene = load_scene()
+    if not cup_obstacle:
+        scene = dataclasses.replace(scene, objects=tuple(
+            dataclasses.replace(o, obstacle=False) if o.name == "cup" else o
+            for o in scene.objects))
     if settings:
         scene = dataclasses.replace(scene, task_settings={**scene.task_settings, **settings})
     world = scene.build_world()
@@ -49,7 +53,9 @@ def test_a_scene_without_a_cup_or_a_bottle_is_refused():
 
 
 def test_pouring_into_the_cup_succeeds_and_ends_the_trial():
-    scene, world, task = _task(target_ml=20.0)
+    # Tipped to 100° at this stance the body grazes the rim (the next test): with the cup not
+    # an obstacle, this is the liquid's rule alone.
+    scene, world, task = _task(target_ml=20.0, cup_obstacle=False)
     _tip_over_the_cup(world, 100.0)
     over = False
     for _ in range(200):
@@ -63,6 +69,27 @@ def test_pouring_into_the_cup_succeeds_and_ends_the_trial():
     assert list(m) == [x.name for x in PourTask.METRICS]
     assert m["poured_ml"] >= 20.0 and m["spill_pct"] <= 5.0 and m["max_tilt_deg"] > 90.0
     assert task.outcome(scene.time_limit_s + 1.0) == (False, "target reached after the time limit")
+    assert m["collision"] == 0
+
+
+def test_a_bottle_that_enters_the_cup_fails_even_if_the_target_is_reached():
+    """Tipped to 100° at this stance, the bottle's body goes through the cup's rim: a
+    collision, which ends the trial and fails it whatever was poured."""
+    scene, world, task = _task(target_ml=1.0)
+    _tip_over_the_cup(world, 100.0)
+    assert task.step(0.01)
+    assert task.outcome(1.0) == (False, "the bottle hit the cup")
+    m = task.metrics()
+    assert m["collision"] == 1 and m["min_clearance_m"] < 0.0
+
+
+def test_a_bottle_pushed_into_the_table_is_a_collision():
+    scene, world, task = _task()
+    p = world.pose_of("bottle").position
+    world.set_ee_pose(world.ee_command_for(g.Pose((p[0], p[1], 0.09), g.IDENTITY_QUAT)))
+    assert task.step(0.01)
+    assert task.outcome(1.0) == (False, "the bottle hit the table")
+    assert task.metrics()["min_clearance_m"] == pytest.approx(0.09 - 0.11, abs=1e-4)
 
 
 def test_pouring_beside_the_cup_spills_and_the_sample_follows():

@@ -38,6 +38,7 @@ from phast.robots.base import Marker
 from phast.scene.model import Cylinder, Scene
 from phast.sim.liquid import BottleShape, CupOpening, LiquidModel, pour_onset_deg, stream_points
 from phast.tasks.base import Intent, Metric, Series, Task, TaskError
+from phast.tasks.collisions import ObstacleWatch, collision_summary
 from phast.tasks.views import (
     Distribution,
     Figure,
@@ -115,6 +116,10 @@ class PourTask(Task):
         Metric("left_bottle_ml", "volume that left the bottle", "ml", place="outcome"),
         Metric("spill_pct", "spilled, in percent of what left the bottle", "%",
                place="outcome"),
+        Metric("collision", "1 if the bottle touched the cup, the table or an obstacle",
+               kind="int", place="outcome"),
+        Metric("min_clearance_m", "smallest clearance between the bottle and the cup, the "
+               "table or an obstacle", "m", place="outcome"),
         Metric("target_ml", "the volume to pour", "ml", place="outcome", column=False),
         Metric("max_tilt_deg", "the bottle's largest tilt", "deg"),
         Metric("distance_at_max_tilt_m", "distance from the cup at the largest tilt", "m",
@@ -154,6 +159,7 @@ class PourTask(Task):
         "_radius",
         "liquid",
         "max_spill_fraction",
+        "obstacles",
         "shape",
         "target",
         "target_ml",
@@ -176,6 +182,7 @@ class PourTask(Task):
         self._max_tilt_far = 0.0
         self._dist_at_max = 0.0
         self.aim(self.TARGET)
+        self.obstacles = ObstacleWatch(scene, world, table=True)
 
     def aim(self, target: str, others: Sequence[str] = ()) -> None:
         """Pour into the cup ``target`` (the liquid is made anew; ``others``: the cups whose
@@ -227,6 +234,7 @@ class PourTask(Task):
         pose = self._bottle.pose
         self.liquid.look(pose)
         self._dist_at_max = math.dist(pose.position, self._cup_pos)
+        self.obstacles.step()
 
     def step(self, dt: float) -> bool:
         liquid = self.liquid
@@ -248,10 +256,13 @@ class PourTask(Task):
                 self._dist_at_max = math.sqrt(d2)
             if d2 > self._far2:
                 self._max_tilt_far = tilt
-        return liquid.poured_ml >= self.target_ml or liquid.in_bottle_ml <= 0.0
+        hit = self.obstacles.step()
+        return hit or liquid.poured_ml >= self.target_ml or liquid.in_bottle_ml <= 0.0
 
     def outcome(self, time_s: float) -> tuple[bool, str]:
         liquid = self.liquid
+        if self.obstacles.collided:
+            return False, f"the bottle hit the {self.obstacles.hit}"
         if liquid.poured_ml < self.target_ml:
             return False, "bottle empty"
         within = time_s <= self.scene.time_limit_s + 1e-9
@@ -270,6 +281,8 @@ class PourTask(Task):
             "spilled_ml": spilled,
             "left_bottle_ml": left,
             "spill_pct": round(100.0 * spilled / left if left > 0.0 else 0.0, 4),
+            "collision": int(self.obstacles.collided),
+            "min_clearance_m": self.obstacles.min_clearance(),
             "target_ml": self.target_ml,
             "max_tilt_deg": round(self._max_tilt, 3),
             "distance_at_max_tilt_m": round(self._dist_at_max, 4),
@@ -382,7 +395,8 @@ class PourTask(Task):
                              Reference(limit, f"{limit:g} % limit", "#d62728", "--"))
         summary = (SummaryColumn("mean_spilled_ml", "mean spill (ml)", "spill ml"),
                    SummaryColumn("mean_spill_pct", "mean spill (%)", "spill %"),
-                   SummaryColumn("max_spill_pct", "max spill (%)", ""))
+                   SummaryColumn("max_spill_pct", "max spill (%)", ""),
+                   SummaryColumn("collision_rate", "collisions (share of trials)", "coll."))
         return TaskViews((timeline, liquid), cls.TARGET, typical, (spill,), summary)
 
     # --- many trials -------------------------------------------------------------------
@@ -395,7 +409,7 @@ class PourTask(Task):
             "mean_spilled_ml": _rounded(_mean([float(r["spilled_ml"]) for r in rows]), 3),
             "mean_spill_pct": _rounded(_mean(spill_pct), 3),
             "max_spill_pct": _rounded(max(spill_pct) if spill_pct else None, 3),
-        }
+        } | collision_summary(rows)
 
     @classmethod
     def targets(cls, summary: Sequence[Mapping[str, Any]]) -> list[tuple[str, bool | None]]:

@@ -25,9 +25,7 @@ from typing import Any
 
 from phast.scene.model import Cylinder, Scene
 from phast.tasks.base import Metric, TaskError
-from phast.tasks.collisions import ObstacleWatch
 from phast.tasks.pour import PourTask
-from phast.tasks.serve import collision_summary
 from phast.tasks.views import SummaryColumn, TaskViews
 from phast.world import World
 
@@ -52,10 +50,6 @@ class PourChoiceTask(PourTask):
                place="outcome"),
         Metric("right_cup", "1 if the cup that received most was the one meant", kind="int",
                place="outcome"),
-        Metric("collision", "1 if the bottle touched a cup or another obstacle", kind="int",
-               place="outcome"),
-        Metric("min_clearance_m", "smallest clearance between the bottle and an obstacle", "m",
-               place="outcome"),
         *PourTask.METRICS[4:],
         Metric("goal", "the cup meant", column=False),
     )
@@ -65,7 +59,6 @@ class PourChoiceTask(PourTask):
         self.goals = tuple(scene.goals)
         self.goal_index = 0
         super().__init__(scene, world)
-        self.obstacles = ObstacleWatch(scene, world)
 
     @classmethod
     def check_scene(cls, scene: Scene) -> None:
@@ -101,13 +94,11 @@ class PourChoiceTask(PourTask):
         goal = self.goals[self.goal_index]
         self.aim(goal, [g for g in self.goals if g != goal])
         super().start(seed)
-        self.obstacles.step()
 
     def step(self, dt: float) -> bool:
         over = super().step(dt)
-        hit = self.obstacles.step()
         others = self.liquid.other_ml
-        return over or hit or (bool(others) and max(others) >= self.target_ml)
+        return over or (bool(others) and max(others) >= self.target_ml)
 
     def outcome(self, time_s: float) -> tuple[bool, str]:
         liquid = self.liquid
@@ -137,8 +128,6 @@ class PourChoiceTask(PourTask):
         out["goal_index"] = self.goal_index
         out["right_cup"] = int(self.liquid.poured_ml > 0.0 and self.liquid.poured_ml >= got)
         out["goal"] = self.target
-        out["collision"] = int(self.obstacles.collided)
-        out["min_clearance_m"] = self.obstacles.min_clearance()
         return {m.name: out[m.name] for m in self.METRICS}
 
     @classmethod
@@ -161,8 +150,7 @@ class PourChoiceTask(PourTask):
         base = PourTask.views(scene)
         goal = scene.goals[0] if scene.goals else base.path_goal
         summary = (*base.summary,
-                   SummaryColumn("right_cup_rate", "poured into the cup meant (share)", "right"),
-                   SummaryColumn("collision_rate", "collisions (share of trials)", "coll."))
+                   SummaryColumn("right_cup_rate", "poured into the cup meant (share)", "right"))
         return TaskViews(base.figures, goal, base.typical, base.distributions, summary)
 
     @classmethod
@@ -170,7 +158,7 @@ class PourChoiceTask(PourTask):
         out = PourTask.aggregate(rows)
         right = [int(r["right_cup"]) for r in rows if r.get("right_cup") not in (None, "")]
         out["right_cup_rate"] = round(sum(right) / len(right), 4) if right else None
-        return out | collision_summary(rows)
+        return out
 
     @classmethod
     def targets(cls, summary: Sequence[Mapping[str, Any]]) -> list[tuple[str, bool | None]]:

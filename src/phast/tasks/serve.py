@@ -35,7 +35,7 @@ from phast.robots.base import Marker
 from phast.scene.model import Cylinder, Scene
 from phast.sim.liquid import BottleShape, LiquidModel
 from phast.tasks.base import Intent, Metric, Series, Task, TaskError
-from phast.tasks.collisions import ObstacleWatch
+from phast.tasks.collisions import ObstacleWatch, collision_summary
 from phast.tasks.views import Distribution, Figure, Line, Panel, Reference, SummaryColumn, TaskViews
 from phast.world import World
 
@@ -285,18 +285,6 @@ class ServeTask(Task):
         return collision_summary(rows) | {
             "mean_spilled_ml": _mean([float(r["spilled_ml"]) for r in rows], 3)}
 
-
-def collision_summary(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """The share of trials with a collision and the median smallest clearance."""
-    hits = [int(r["collision"]) for r in rows if r.get("collision") not in (None, "")]
-    clear = sorted(float(r["min_clearance_m"]) for r in rows
-                   if r.get("min_clearance_m") not in (None, ""))
-    median = None
-    if clear:
-        mid = len(clear) // 2
-        median = clear[mid] if len(clear) % 2 else 0.5 * (clear[mid - 1] + clear[mid])
-    return {"collision_rate": round(sum(hits) / len(hits), 4) if hits else None,
-            "median_min_clearance_m": None if median is None else round(median, 4)}
 
 
 def _mean(xs: Sequence[float], nd: int) -> float | None:

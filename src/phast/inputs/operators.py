@@ -17,7 +17,19 @@ An operator is three layers, each the same whatever the controller:
    meets the same noise.
 
 Presets (:data:`phast.inputs.registry.PRESETS`) name realistic levels; a virtual participant
-is a preset of its own, with its plan settings (``OperatorPreset.plan``).
+(:mod:`phast.inputs.participants`) is a preset of its own, with its plan settings
+(``OperatorPreset.plan``) and what a person adds (drawn per trial from the seed, each from its
+own stream, so none depends on the controller): an error in the seen position of the target
+(larger in depth), errors in judging fill and the onset of pouring (handed to the task's plan
+as settings, :data:`PERCEPTION_SETTINGS`), attention lapses (no input meant), fatigue (noise
+growing over the trial), and the mode switches' lognormal durations, failed and unmeant
+switches (handed to a modal interface).
+
+The operator **logs what it meant**: ``intent_effort`` integrates the magnitude of the axes
+it meant to give (before any noise; nothing during a switch or a lapse) and ``switch_s`` the
+time its mode switches took; both are in :meth:`SimulatedOperator.counts`. A decoder's
+low-pass starts afresh after a change of mode (what was decoded for one mode's axes does not
+leak into the other's).
 """
 
 from __future__ import annotations
@@ -28,10 +40,75 @@ from dataclasses import dataclass
 import numpy as np
 
 from phast.inputs.base import Sample, TrialView
-from phast.inputs.interfaces import AssistedInterface, ModalInterface, make_interface
+from phast.inputs.interfaces import AssistedInterface, Device, ModalInterface, make_interface
 from phast.inputs.noise import ar1, dropouts, first_order_alpha, lowpass_white, tremor
 from phast.inputs.presets import PRESETS, OperatorPreset
 from phast.tasks.base import STILL, OperatorPlan
+
+PERCEPTION_SETTINGS = ("seen_offset_x_m", "seen_offset_y_m", "seen_offset_z_m", "fill_error",
+                       "onset_error_deg")
+"""Plan settings a participant's perception errors are handed to the task's plan as (only
+when the participant has them): the error of the seen target position (m, world frame), the
+relative error of the judged fill, the error of the judged pouring onset (deg)."""
+
+
+@dataclass(frozen=True)
+class PersonDraw:
+    """What a participant adds in one trial: the plan settings of its perception errors, the
+    mode switches' durations (s) and failures, the times of unmeant switches (s), and the
+    mask of ticks in an attention lapse."""
+
+    settings: tuple[tuple[str, float], ...]
+    switch_s: tuple[float, ...]
+    switch_fails: tuple[bool, ...]
+    spurious_s: tuple[float, ...]
+    lapsed: np.ndarray
+
+
+def draw_person(preset: OperatorPreset, seed: int, n: int, dt: float) -> PersonDraw:
+    """A participant's draws for a trial of ``n`` ticks (streams 11-15 of ``seed``)."""
+
+    def gen(stream: int) -> np.random.Generator:
+        return np.random.default_rng(np.random.SeedSequence([int(seed), stream]))
+
+    p = preset
+    settings: list[tuple[str, float]] = []
+    lat, depth = p.perception_sigma_m
+    if lat > 0.0 or depth > 0.0:
+        e = gen(11).standard_normal(3)
+        settings += [("seen_offset_x_m", float(depth * e[0])),
+                     ("seen_offset_y_m", float(lat * e[1])),
+                     ("seen_offset_z_m", float(lat * e[2]))]
+    judge = gen(12).standard_normal(2)
+    if p.fill_sigma > 0.0:
+        settings.append(("fill_error", float(p.fill_sigma * judge[0])))
+    if p.onset_sigma_deg > 0.0:
+        settings.append(("onset_error_deg", float(p.onset_sigma_deg * judge[1])))
+    k = 256  # more switches than any trial makes
+    median, sigma = p.switch_time_s
+    g = gen(13)
+    durations = median * np.exp(sigma * g.standard_normal(k)) if sigma > 0.0 \
+        else np.full(k, median)
+    fails = g.uniform(size=k) < p.wrong_mode_p
+    t_end = n * dt
+    spurious: list[float] = []
+    if p.spurious_switch_hz > 0.0:
+        g = gen(14)
+        t = g.exponential(1.0 / p.spurious_switch_hz)
+        while t < t_end:
+            spurious.append(float(t))
+            t += g.exponential(1.0 / p.spurious_switch_hz)
+    lapsed = np.zeros(max(n, 0), dtype=bool)
+    if p.lapse_rate_hz > 0.0:
+        g = gen(15)
+        t = g.exponential(1.0 / p.lapse_rate_hz)
+        while t < t_end:
+            length = p.lapse_s[0] * math.exp(p.lapse_s[1] * g.standard_normal())
+            a = int(t / dt)
+            lapsed[a:min(n, int((t + length) / dt) + 1)] = True
+            t += length + g.exponential(1.0 / p.lapse_rate_hz)
+    return PersonDraw(tuple(settings), tuple(float(d) for d in durations),
+                      tuple(bool(f) for f in fails), tuple(spurious), lapsed)
 
 
 @dataclass(frozen=True)
@@ -83,19 +160,38 @@ class SimulatedOperator:
         self.preset = preset
         self.decision_period_s = decision_period_s
         self.name = self.preset.name
-        self.interface: AssistedInterface | ModalInterface = AssistedInterface()
+        self.interface: Device = AssistedInterface()
         self.plan: OperatorPlan | None = None
         self.mode_switches = 0
+        self.intent_effort = 0.0
+
+    def counts(self) -> dict[str, float | int]:
+        """What the operator logged: the effort it meant (full deflection × s), the time its
+        mode switches took (s), its unmeant and the system's switches."""
+        device = self.interface
+        return {"intent_effort": round(self.intent_effort, 4),
+                "mode_switch_s": round(float(device.switch_s), 4),
+                "spurious_switches": int(getattr(device, "spurious_switches", 0)),
+                "auto_switches": int(getattr(device, "auto_switches", 0))}
 
     def start(self, view: TrialView, seed: int) -> None:
         task = view.task
-        self.plan = task.operator_plan(dict(self.preset.plan))
-        self._perceive = task.perceive
-        self.interface = make_interface(view.interface)
-        self.interface.reset()
         p = self.preset
         dt = view.dt
         n = view.n_ticks + 1
+        person = draw_person(p, seed, n, dt)
+        self.plan = task.operator_plan(dict(self.preset.plan) | dict(person.settings))
+        self._perceive = task.perceive
+        controlled = view.world.get(view.world.controlled)
+        self.interface = make_interface(view.interface, lambda: controlled.pose.quat)
+        self.interface.reset()
+        if isinstance(self.interface, ModalInterface):
+            self.interface.set_draws(person.switch_s, person.switch_fails)
+        self._spurious = list(person.spurious_s)
+        self._lapsed = person.lapsed.tolist()
+        self._fatigue = p.fatigue_per_min / 60.0
+        self._mode = self.interface.mode
+        self.intent_effort = 0.0
         self.dt = dt
         self.k = 0
 
@@ -138,27 +234,39 @@ class SimulatedOperator:
         elif k % self._every == 0:
             self._intent = plan.decide(seen, t)[0]
         device = self.interface
-        axes = device.axes(self._intent, t)
+        spurious = self._spurious
+        if spurious and t >= spurious[0]:
+            spurious.pop(0)
+            if isinstance(device, ModalInterface):
+                device.spurious(t)
+        lapsed = self._lapsed[k] if k < len(self._lapsed) else False
+        axes = device.axes(STILL._replace(toward=self._intent.toward) if lapsed
+                           else self._intent, t)
         self.mode_switches = device.mode_switches
+        if device.mode != self._mode:
+            self._mode = device.mode
+            self._lp = (0.0, 0.0, 0.0)  # the decoder starts afresh in the new mode
         sample: tuple[float, tuple[float, ...]] | None
         if axes is None:
             sample = (t, device.sample((0.0, 0.0, 0.0)))
         else:
             x, y, z = axes
+            self.intent_effort += math.sqrt(x * x + y * y + z * z) * self.dt
+            grow = 1.0 + self._fatigue * t
             if self._decoding:
                 e = self._decoder[k]
                 a = self._alpha
                 lp = self._lp
-                lp = (lp[0] + a * (x + e[0] - lp[0]), lp[1] + a * (y + e[1] - lp[1]),
-                      lp[2] + a * (z + e[2] - lp[2]))
+                lp = (lp[0] + a * (x + grow * e[0] - lp[0]), lp[1] + a * (y + grow * e[1] - lp[1]),
+                      lp[2] + a * (z + grow * e[2] - lp[2]))
                 self._lp = lp
                 x, y, z = lp
             n = self._additive[k]
             s = self._sd_list[k]
             mag = math.sqrt(x * x + y * y + z * z)
-            x += n[0] + mag * s[0]
-            y += n[1] + mag * s[1]
-            z += n[2] + mag * s[2]
+            x += grow * (n[0] + mag * s[0])
+            y += grow * (n[1] + mag * s[1])
+            z += grow * (n[2] + mag * s[2])
             x = -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
             y = -1.0 if y < -1.0 else (1.0 if y > 1.0 else y)
             z = -1.0 if z < -1.0 else (1.0 if z > 1.0 else z)

@@ -40,6 +40,27 @@ class OperatorPreset:
     ``plan``
         settings of the task's plan for this operator, ``(name, value)`` pairs (e.g. the
         pouring plan's ``("stance_margin_m", 0.02)``); empty: the plan's defaults.
+
+    What makes a virtual participant (docs/design.md §8; all off in the built-in presets but
+    the mode switch's fixed 0.5 s; drawn per trial from the seed where random):
+
+    ``perception_sigma_m``
+        (lateral, depth) standard deviations (m) of the error in the seen position of the
+        target, drawn once per trial; depth is along the line of sight (world x).
+    ``fill_sigma``, ``onset_sigma_deg``
+        relative error of the judged fill of a container and error (deg) of the judged tilt
+        at which it pours, drawn once per trial (tasks whose plans judge them: pouring).
+    ``switch_time_s``
+        (median, sigma of ln) of a mode switch's duration, lognormal per switch.
+    ``wrong_mode_p``
+        probability that a mode switch does not take (the operator has to switch again).
+    ``spurious_switch_hz``
+        rate (Poisson) of mode switches the operator did not mean.
+    ``lapse_rate_hz``, ``lapse_s``
+        rate (Poisson) of attention lapses, with no input meant, and their (median, sigma of
+        ln) duration.
+    ``fatigue_per_min``
+        growth of the hand's and the decoder's noise per minute of the trial (fraction).
     """
 
     name: str
@@ -58,6 +79,15 @@ class OperatorPreset:
     dropout_rate_hz: float = 0.0
     dropout_s: tuple[float, float] = (0.2, 1.0)
     plan: tuple[tuple[str, float], ...] = ()
+    perception_sigma_m: tuple[float, float] = (0.0, 0.0)
+    fill_sigma: float = 0.0
+    onset_sigma_deg: float = 0.0
+    switch_time_s: tuple[float, float] = (0.5, 0.0)
+    wrong_mode_p: float = 0.0
+    spurious_switch_hz: float = 0.0
+    lapse_rate_hz: float = 0.0
+    lapse_s: tuple[float, float] = (0.8, 0.5)
+    fatigue_per_min: float = 0.0
 
     @property
     def loop_delay_s(self) -> float:

@@ -181,6 +181,13 @@ class Task:
         """Raise :class:`TaskError` if the task cannot be set in ``scene``."""
 
     @classmethod
+    def random_scene(cls, base: Scene, seed: int, index: int) -> Scene:
+        """Scene ``index`` of a randomised sweep with ``seed`` (``phast eval --scenes
+        random:N``), drawn around ``base``: a documented, seeded distribution that depends on
+        ``(seed, index)`` alone. Raise :class:`TaskError` if the task has none."""
+        raise TaskError(f"the task {cls.NAME!r} has no scene randomiser")
+
+    @classmethod
     def views(cls, scene: Scene) -> TaskViews:
         """The figures that show this task."""
         return TaskViews(figures=(), path_goal="", typical=())

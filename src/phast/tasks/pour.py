@@ -55,7 +55,8 @@ WATER_RGBA = (0.25, 0.5, 1.0, 0.85)
 """The colour of the liquid's stream in rendered frames."""
 _RIM_ANGLES = tuple(math.radians(a) for a in (-30.0, -15.0, 0.0, 15.0, 30.0, 180.0))
 _NUM = {"type": "number"}
-_PLAN_STATE = {"cup_centre", "bottle", "target_ml", "in_position", "offset"}
+_PLAN_STATE = {"cup_centre", "bottle", "target_ml", "in_position", "offset", "obstacles",
+               "judged_fill_ml"}
 """Fields of :class:`PouringPlan` that are its situation and state, not a person's settings."""
 
 
@@ -229,6 +230,14 @@ class PourTask(Task):
         if problems:
             raise TaskError(f"{where}: " + "; ".join(problems))
 
+    @classmethod
+    def random_scene(cls, base: Scene, seed: int, index: int) -> Scene:
+        """A randomised scene of pouring into the cup meant, one of one to three
+        (:mod:`phast.tasks.pour_scenes`)."""
+        from phast.tasks.pour_scenes import random_pour_scene
+
+        return random_pour_scene(base, seed, index)
+
     # --- the trial ---------------------------------------------------------------------
     def start(self, seed: int = 0) -> None:
         pose = self._bottle.pose
@@ -318,10 +327,34 @@ class PourTask(Task):
         if extra:
             raise TaskError(f"the pouring plan has no setting {', '.join(map(repr, extra))} "
                             f"(settings: {', '.join(sorted(known))})")
-        plan = PouringPlan(self._cup_pos, self.shape, self.target_ml)
+        plan = PouringPlan(self._cup_pos, self.shape, self.target_ml,
+                           obstacles=self._obstacle_boxes())
         for key, value in (settings or {}).items():
             setattr(plan, key, float(value))
+        c = self._cup_pos
+        plan.cup_centre = (c[0] + plan.seen_offset_x_m, c[1] + plan.seen_offset_y_m,
+                           c[2] + plan.seen_offset_z_m)
         return plan
+
+    def _obstacle_boxes(self) -> list[tuple[float, float, float, float]]:
+        """What the operator sees of what stands in the way: every obstacle but the cup it
+        pours into, as (x, y, horizontal radius, top z) (m)."""
+        out = []
+        for o in self.scene.obstacles():
+            if o.name == self.target or o.shape is None:
+                continue
+            pose = self.world.get(o.name).pose
+            shape = o.shape
+            if isinstance(shape, Cylinder):
+                radius, top = shape.radius_m, pose.position[2] + shape.top_z_m
+            elif hasattr(shape, "size_m"):
+                sx, sy, sz = shape.size_m  # type: ignore[attr-defined]
+                radius, top = 0.5 * math.hypot(sx, sy), pose.position[2] + 0.5 * sz
+            else:
+                r = float(getattr(shape, "radius_m", 0.0))
+                radius, top = r, pose.position[2] + r
+            out.append((pose.position[0], pose.position[1], radius, top))
+        return out
 
     # --- views -------------------------------------------------------------------------
     def markers(self) -> Sequence[Marker]:
@@ -463,11 +496,19 @@ class PouringPlan:
     above ``flow_high_ml_s``. A stream that misses the cup makes it tip back
     and shift the stance against the miss. When the cup holds the target, it tips back.
 
-    The expected onset is the bottle's critical tilt for the volume the operator sees in it
-    (:func:`~phast.sim.liquid.pour_onset_deg`): people judge when a container will pour
-    well by imagining it tilted (Schwartz & Black, "Inferences through imagined actions",
-    J. Exp. Psychol. LMC 1999); ``caution_deg`` covers the rest. A move-and-wait operator
-    tips in steps: to ``caution_deg / 2`` short of the expected onset, then 2° at a time.
+    The expected onset is the bottle's critical tilt (:func:`~phast.sim.liquid.pour_onset_deg`)
+    for the volume the operator *judges* to be in it: the fill it saw at its first look, off by
+    the relative ``fill_error``, less what it has seen leave (in the cup and spilled), plus its
+    ``onset_error_deg``: people judge when a container will pour by imagining it tilted
+    (Schwartz & Black, "Inferences through imagined actions", J. Exp. Psychol. LMC 1999), and
+    a person cannot read the liquid's state, only watch the stream; ``caution_deg`` covers the
+    rest. A move-and-wait operator tips in steps: to ``caution_deg / 2`` short of the expected
+    onset, then 2° at a time.
+
+    ``cup_centre`` is where the operator *sees* the cup (the task adds the seen offset,
+    ``seen_offset_*_m``). ``obstacles`` are what it sees standing in the way, ``(x, y, radius,
+    top z)``: moving to the stance, it lifts the bottle's base ``lift_margin_m`` over any
+    that is ahead within the bottle's reach of the straight line, before going on.
     """
 
     cup_centre: tuple[float, float, float]
@@ -487,6 +528,14 @@ class PouringPlan:
     margin_rate_deg_s: float = 2.0
     track_deg: float = 4.0
     lean_gain: float = 2.0
+    lift_margin_m: float = 0.04
+    seen_offset_x_m: float = 0.0
+    seen_offset_y_m: float = 0.0
+    seen_offset_z_m: float = 0.0
+    fill_error: float = 0.0
+    onset_error_deg: float = 0.0
+    obstacles: list[tuple[float, float, float, float]] = field(default_factory=list)
+    judged_fill_ml: float = -1.0
     in_position: bool = False
     offset: list[float] = field(default_factory=lambda: [0.0, 0.0])
     _last_decision: float = 0.0
@@ -534,12 +583,19 @@ class PouringPlan:
         if flowing and not obs.into_cup:
             self._shift_stance(obs, h)
             return Intent(still, -self.tilt_slow * w_full, lean, h), 0.3
+        if self.judged_fill_ml < 0.0:  # the first look at the bottle
+            self.judged_fill_ml = obs.in_bottle_ml * (1.0 + self.fill_error)
         if not (self.in_position or flowing):
+            lift = self._lift(c, g)
+            if lift is not None:
+                ex, ey, ez = lift
+                err = math.sqrt(ex * ex + ey * ey + ez * ez)
             speed = NOMINAL_SPEED_M_S * min(1.0, err / self.slow_m)
             s = speed / err if err > 1e-9 else 0.0
             return Intent((ex * s, ey * s, ez * s), 0.0, lean, h), 0.95 * err / max(speed, 1e-9)
         tilt = math.degrees(math.acos(min(1.0, max(-1.0, obs.axis[2]))))
-        onset = pour_onset_deg(self.bottle, obs.in_bottle_ml)
+        judged = max(0.0, self.judged_fill_ml - obs.poured_ml - obs.spilled_ml)
+        onset = pour_onset_deg(self.bottle, judged) + self.onset_error_deg
         if not flowing:
             to_go = onset - tilt
             if to_go > self.caution_deg:
@@ -558,6 +614,30 @@ class PouringPlan:
         rate = max(-1.0, min(1.0, error / self.track_deg)) * self.tilt_slow * w_full
         hold = math.radians(abs(error)) / abs(rate) if rate else 0.0
         return Intent(still, rate, lean, h), hold
+
+    def _lift(self, c: Sequence[float], g: Sequence[float]) -> tuple[float, float, float] | None:
+        """The displacement (m) to aim for instead of ``g - c`` while an obstacle ahead is too
+        high to pass: straight up, and forward once the base is high enough to clear it."""
+        if not self.obstacles:
+            return None
+        dx, dy = g[0] - c[0], g[1] - c[1]
+        length = math.hypot(dx, dy)
+        if length < 1e-6:
+            return None
+        half = 0.5 * self.bottle.height_m
+        reach = self.bottle.radius_m + 0.03
+        for ox, oy, radius, top in self.obstacles:
+            s = ((ox - c[0]) * dx + (oy - c[1]) * dy) / length
+            if s < -radius - reach or s > length + radius:
+                continue  # behind the bottle or beyond the stance
+            px, py = c[0] + s * dx / length, c[1] + s * dy / length
+            if math.hypot(ox - px, oy - py) > radius + reach:
+                continue
+            need = top + half + self.lift_margin_m
+            if c[2] < need - 0.005 and s - radius - reach < 0.05:
+                return (0.0, 0.0, need - c[2] + 0.01)  # close and too low: straight up
+            return (dx, dy, max(need - c[2], g[2] - c[2]))  # keep above it until past
+        return None
 
     def _lean(self, a: Sequence[float], h: Sequence[float]) -> tuple[float, float, float]:
         """Rotation (world rotation vector, rad/s) that removes the bottle's sideways lean."""

@@ -2,9 +2,11 @@
 
 The scene is pouring's (a grasped bottle holding ``fill_ml``, ``target_ml``,
 ``max_spill_fraction``, the liquid's ``discharge_coefficient``) with two or three cups, the
-``goals``: open cylinders on the table. Each trial the operator means one of them, drawn from
-the trial's seed (:meth:`PourChoiceTask.start`), so that every controller meets the same goal
-in the same trial; the controller is not told.
+``goals``: open cylinders on the table (one is allowed: a randomised scene may have a single
+cup). Each trial the operator means one of them: the scene's task setting ``meant_goal`` (an
+index into ``goals``) if it has one (randomised scenes, :mod:`phast.tasks.pour_scenes`), else
+drawn from the trial's seed (:meth:`PourChoiceTask.start`), so that every controller meets the
+same goal in the same trial; the controller is not told.
 
 The liquid is pouring's model: what lands in the meant cup is poured, what lands in another
 cup is counted apart (``wrong_cup_ml``), the rest spilled. The trial ends when the meant cup
@@ -71,8 +73,12 @@ class PourChoiceTask(PourTask):
             if not (isinstance(b, Cylinder) and 0.0 < b.opening_radius_m < b.radius_m):
                 problems.append(f"the grasped object {scene.grasped!r} is not a bottle "
                                 "(a cylinder with a neck)")
-        if len(scene.goals) < 2:
-            problems.append("choosing a cup needs at least two cups in goals")
+        if not scene.goals:
+            problems.append("pouring into the cup meant needs at least one cup in goals")
+        meant = scene.task_settings.get("meant_goal")
+        if meant is not None and not (float(meant).is_integer()
+                                      and 0 <= int(meant) < len(scene.goals)):
+            problems.append(f"meant_goal {meant} is not an index into goals")
         for g in scene.goals:
             shape = scene.object(g).shape
             if not (isinstance(shape, Cylinder) and shape.open_top):
@@ -90,7 +96,9 @@ class PourChoiceTask(PourTask):
         super().aim(target, others)
 
     def start(self, seed: int = 0) -> None:
-        self.goal_index = draw_goal(seed, len(self.goals))
+        meant = self.scene.task_settings.get("meant_goal")
+        self.goal_index = (int(meant) if meant is not None
+                           else draw_goal(seed, len(self.goals)))
         goal = self.goals[self.goal_index]
         self.aim(goal, [g for g in self.goals if g != goal])
         super().start(seed)

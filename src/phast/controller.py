@@ -16,6 +16,11 @@ baseline (:mod:`phast.baselines`) — that :meth:`~Controller.bind` compiles aga
     a 3-axis device with a mode button that switches between translation and rotation
     (:class:`phast.inputs.interfaces.ModalInterface`), producing 6 components: direct
     teleoperation.
+``"modal-hand"``, ``"modal-auto"``
+    the modal device with rotation about the hand's axes (the JACO's), and with the mode
+    switched by the system (automatic mode switching).
+``"six"``
+    simultaneous 6-D velocity (translation and rotation at once), the BCI standard.
 """
 
 from __future__ import annotations
@@ -27,7 +32,7 @@ from typing import Literal, Protocol
 from phast.tree import NodeInfo, PhastTree, Tick
 from phast.world import World
 
-Interface = Literal["assisted", "modal"]
+Interface = Literal["assisted", "modal", "modal-hand", "modal-auto", "six"]
 
 
 class ControllerError(ValueError):

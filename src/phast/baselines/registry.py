@@ -2,8 +2,10 @@
 :func:`load_controller`, which turns a command line's controller argument into a controller.
 
 Each entry is a zero-argument factory of a :class:`~phast.controller.Controller` (its class).
-Built in, named lazily: ``direct`` (:mod:`phast.baselines.direct`) and ``sct``
-(:mod:`phast.baselines.sct`). Add your own with ``BASELINES.add("mine", MyController)`` or
+Built in, named lazily: ``direct``, ``direct6`` and ``autoswitch``
+(:mod:`phast.baselines.direct`), ``blend`` and ``auto`` (:mod:`phast.baselines.blend`) and
+``sct`` (:mod:`phast.baselines.sct`, an equivalence test and authoring comparison, not an
+outcome of the study). Add your own with ``BASELINES.add("mine", MyController)`` or
 ``BASELINES.add("mine", "mypackage.module:MyController")``.
 """
 
@@ -19,6 +21,10 @@ from phast.formats.btcpp import load_tree
 
 BASELINES: Catalog[Callable[[], Controller]] = Catalog("baseline", {
     "direct": "phast.baselines.direct:DirectController",
+    "direct6": "phast.baselines.direct:direct6",
+    "autoswitch": "phast.baselines.direct:autoswitch",
+    "blend": "phast.baselines.blend:BlendController",
+    "auto": "phast.baselines.blend:AutoController",
     "sct": "phast.baselines.sct:SCTController",
 })
 """Baseline name → factory of the controller."""

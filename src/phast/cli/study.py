@@ -94,6 +94,13 @@ def eval_(
         metavar="S", help="trial length (default: the scene's time limit)")] = None,
     no_figures: Annotated[bool, typer.Option("--no-figures",
                                              help="skip figures and the report")] = False,
+    scenes: Annotated[str, typer.Option(
+        metavar="default|random:N",
+        help="the scene, or N randomised scenes drawn from the seed (every controller gets "
+        "the same)")] = "default",
+    participants: Annotated[int | None, typer.Option(
+        min=1, metavar="M", help="M virtual participants per operator preset, drawn from "
+        "the shipped participants.toml (default: the presets themselves)")] = None,
 ) -> None:
     """A simulated user study: every controller × operator preset × trial in the closed loop.
 
@@ -104,7 +111,7 @@ def eval_(
         trees=_split(trees), baselines=_split([baselines]) or [],
         operators=_split(operators), trials=trials, sim=sim, seed=seed, workers=workers,
         dask=dask, out=out, scene=scene, rate_hz=rate, duration_s=duration,
-        figures=not no_figures,
+        figures=not no_figures, scenes=scenes, participants=participants,
     )
     if operators is not None and not opts.operators:
         fail("--operators needs at least one preset", EXIT_USAGE)

@@ -35,6 +35,8 @@ class EvalOptions:
     figures: bool = True
     progress: bool | None = None
     trial_fn: TrialFn = run_spec
+    scenes: str = "default"
+    participants: int | None = None
 
 
 @dataclass
@@ -55,3 +57,8 @@ class EvalOutcome:
     figures: list[Path] = field(default_factory=list)
     traces: dict[str, tuple[dict[str, Any], Trace]] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    design: dict[str, Any] = field(default_factory=dict)
+    """The scenes and participants (``design.json``), when the sweep has a study design."""
+    comparisons: list[dict[str, Any]] = field(default_factory=list)
+    trees: list[str] = field(default_factory=list)
+    validation: list[dict[str, Any]] = field(default_factory=list)

@@ -7,6 +7,8 @@ import statistics
 from collections.abc import Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
+from phast.eval.survival import km_median_s
+
 if TYPE_CHECKING:
     from phast.tasks.base import Task
 
@@ -59,8 +61,10 @@ def summarize(rows: Iterable[Mapping[str, Any]], controllers: Sequence[str] | No
     """One object per controller × operator, in the order given (else first seen).
 
     ``success_rate`` and ``success_ci95`` (Wilson, [low, high]) over all trials;
-    ``median_time_s`` over successful trials (``None`` when none succeeded; failed trials
-    end at the time limit and would only measure it), ``median_time_all_s`` over all; then
+    ``median_time_s`` the Kaplan–Meier median time to success, failures censored at the time
+    they ended (:mod:`phast.eval.survival`; ``None`` when fewer than half succeed),
+    ``median_success_time_s`` the median over successful trials alone, ``median_time_all_s``
+    over all; then
     the task's own figures (:meth:`~phast.tasks.base.Task.aggregate`: for pouring, mean
     volumes in ml and spill in percent of what left the bottle), then the loop's.
     """
@@ -85,7 +89,9 @@ def summarize(rows: Iterable[Mapping[str, Any]], controllers: Sequence[str] | No
                 "successes": k,
                 "success_rate": _r(k / n if n else 0.0),
                 "success_ci95": [round(lo, 4), round(hi, 4)],
-                "median_time_s": _r(_median(ok_times), 3),
+                "median_time_s": _r(km_median_s([float(r["time_s"]) for r in g],
+                                                [bool(r["success"]) for r in g]), 3),
+                "median_success_time_s": _r(_median(ok_times), 3),
                 "median_time_all_s": _r(_median([float(r["time_s"]) for r in g]), 3),
                 **(task.aggregate(g) if task is not None else {}),
                 "mean_mode_switches": _r(_mean(switches), 3),

@@ -1,9 +1,11 @@
 """``trials.csv``: its columns, rows appended and flushed one by one, read back to resume a sweep.
 
 The columns (:class:`Columns`) are the loop's and the task's: the trial (controller,
-operator, trial, seed, sim), its outcome (success, reason, time), the task's outcome metrics
-(pouring: poured, spilled, left the bottle, spill %), the input's and the loop's (path, mode
-switches, effort, time without a phase, rejected inputs, held ticks), the task's other metric
+operator, trial, seed, sim, scene, participant), its outcome (success, reason, time), the
+task's outcome metrics (pouring: poured, spilled, left the bottle, spill %, collision, smallest
+clearance), the input's and the loop's (path, mode switches and the time they took, phase
+transitions, effort — what the operator meant where it logs it —, time without a phase,
+rejected inputs, held ticks), the task's other metric
 columns (pouring: largest tilts) and the time per phase. Nothing in a row depends on the
 machine or the worker count (no wall-clock times), so the same sweep gives the same rows
 anywhere.
@@ -30,12 +32,13 @@ from typing import Any
 
 from phast.tasks.base import Task
 
-TRIAL_COLUMNS = ("controller", "operator", "trial", "seed", "sim", "success", "reason", "time_s")
-LOOP_COLUMNS = ("path_m", "mode_switches", "input_effort", "no_phase_s", "rejected_inputs",
-                "held_ticks")
+TRIAL_COLUMNS = ("controller", "operator", "trial", "seed", "sim", "scene", "participant",
+                 "success", "reason", "time_s")
+LOOP_COLUMNS = ("path_m", "mode_switches", "mode_switch_s", "phase_transitions", "input_effort",
+                "no_phase_s", "rejected_inputs", "held_ticks")
 PHASE_COLUMN = "phase_time_s"
-_INT = {"trial", "seed", "mode_switches", "rejected_inputs", "held_ticks"}
-_FLOAT = {"time_s", "path_m", "input_effort", "no_phase_s"}
+_INT = {"trial", "seed", "mode_switches", "phase_transitions", "rejected_inputs", "held_ticks"}
+_FLOAT = {"time_s", "path_m", "mode_switch_s", "input_effort", "no_phase_s"}
 
 
 class StoreError(RuntimeError):
@@ -73,7 +76,7 @@ class Columns:
             elif c == "success":
                 out.append("true" if v else "false")
             elif c in self.floats:
-                out.append(_num(v))
+                out.append("" if v is None else _num(v))
             else:
                 out.append(str(v))
         return out
@@ -88,7 +91,7 @@ class Columns:
                 if c in self.ints:
                     row[c] = int(v)
                 elif c in self.floats:
-                    row[c] = float(v)
+                    row[c] = None if v == "" else float(v)
                 elif c == "success":
                     if v not in ("true", "false"):
                         raise RowError(f"success must be true or false, not {v!r}")

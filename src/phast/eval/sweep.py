@@ -28,7 +28,9 @@ from phast.baselines.authoring import authoring_for
 from phast.baselines.registry import BASELINES, make_baseline
 from phast.controller import Controller, ControllerError, TreeController
 from phast.diagnostics import TreeFileError
+from phast.eval.design import Design, DesignError, design_tables, make_design
 from phast.eval.executors import ProgressView, execute
+from phast.eval.fitting import FittedTree
 from phast.eval.outcome import EvalOptions, EvalOutcome
 from phast.eval.stats import summarize
 from phast.eval.store import Columns, ResultStore, StoreError
@@ -117,7 +119,7 @@ def resolve_operators(names: Sequence[str] | None) -> list[str]:
 
 
 def _fingerprint(c: Controller) -> str:
-    text = dump_tree(c.tree) if isinstance(c, TreeController) else repr(c)
+    text = dump_tree(c.tree) if isinstance(c, TreeController | FittedTree) else repr(c)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -129,8 +131,13 @@ def _scene_fingerprint(scene: Scene) -> str:
 
 def plan(controllers: Sequence[tuple[str, Controller]], operators: Sequence[str], trials: int,
          seed: int, *, sim: str = "kinematic", rate_hz: float = 100.0,
-         duration_s: float | None = None, scene: Scene | None = None) -> list[TrialSpec]:
-    """Every trial of the sweep, interleaved by trial index."""
+         duration_s: float | None = None, scene: Scene | None = None,
+         design: Design | None = None) -> list[TrialSpec]:
+    """Every trial of the sweep, interleaved by trial index (with a ``design``: every scene ×
+    participant × repetition, :mod:`phast.eval.design`)."""
+    if design is not None and (design.random_scenes or design.drawn_participants):
+        return plan_design(controllers, operators, trials, seed, design, sim=sim,
+                           rate_hz=rate_hz, duration_s=duration_s)
     specs = []
     for i in range(trials):
         s = trial_seed(seed, i)
@@ -138,6 +145,34 @@ def plan(controllers: Sequence[tuple[str, Controller]], operators: Sequence[str]
             for op in operators:
                 specs.append(TrialSpec(name, op, i, s, sim=sim, rate_hz=rate_hz,
                                        duration_s=duration_s, policy=ctrl, scene=scene))
+    return specs
+
+
+def plan_design(controllers: Sequence[tuple[str, Controller]], operators: Sequence[str],
+                trials: int, seed: int, design: Design, *, sim: str = "kinematic",
+                rate_hz: float = 100.0, duration_s: float | None = None) -> list[TrialSpec]:
+    """Trial ``i = (j·M + m)·trials + r`` is scene ``j``, participant ``m``, repetition ``r``
+    for every controller and operator, with the seed ``trial_seed(seed, i)``."""
+    m_count = design.per_operator
+    specs = []
+    seen: set[int] = set()
+    for j, (sid, scene) in enumerate(design.scenes):
+        for m in range(m_count):
+            for r in range(trials):
+                i = (j * m_count + m) * trials + r
+                s = trial_seed(seed, i)
+                if s in seen:
+                    raise EvalError(f"two trials of the sweep have the seed {s}; use another "
+                                    "--seed")
+                seen.add(s)
+                for name, ctrl in controllers:
+                    for op in operators:
+                        people = design.participants[op]
+                        who, preset = people[m % len(people)]
+                        specs.append(TrialSpec(
+                            name, op, i, s, sim=sim, rate_hz=rate_hz, duration_s=duration_s,
+                            policy=ctrl, scene=scene, scene_id=sid, participant=who,
+                            preset=preset if design.drawn_participants else None))
     return specs
 
 
@@ -150,10 +185,11 @@ def _check_sweep_file(out: Path, meta: dict[str, Any]) -> None:
         old = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
         raise EvalError(f"{path}: unreadable ({exc}); use another --out directory") from None
-    for key in ("sim", "rate_hz", "duration_s", "scene"):
-        if old.get(key) != meta[key]:
+    for key in ("sim", "rate_hz", "duration_s", "scene", "scenes", "participants",
+                "participants_first"):
+        if old.get(key) != meta.get(key):
             raise EvalError(
-                f"{out} holds results made with {key} = {old.get(key)!r}, not {meta[key]!r}; "
+                f"{out} holds results made with {key} = {old.get(key)!r}, not {meta.get(key)!r}; "
                 "use another --out directory")
     for name, fp in meta["controllers"].items():
         was = old.get("controllers", {}).get(name)
@@ -203,10 +239,18 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
         raise EvalError(str(exc), code=1) from None
     trees = resolve_trees(opts.trees)
     baselines = resolve_baselines(opts.baselines)
-    controllers: list[tuple[str, Controller]] = [(n, c) for n, c, _ in trees] + baselines
+    operators = resolve_operators(opts.operators)
+    try:
+        design = make_design(scene, task, opts.scenes, opts.participants, operators, opts.seed)
+    except DesignError as exc:
+        raise EvalError(str(exc)) from None
+    if design.random_scenes:
+        # Randomised scenes have one to three cups; trees are fitted to each (eval.fitting).
+        task = task_class(design.scenes[0][1])
+    fitted = [(n, FittedTree(c.tree, n) if design.random_scenes else c) for n, c, _ in trees]
+    controllers: list[tuple[str, Controller]] = [*fitted, *baselines]
     if not controllers:
         raise EvalError("nothing to evaluate: no trees and no baselines")
-    operators = resolve_operators(opts.operators)
     if opts.sim != "kinematic":
         try:
             make_robot(opts.sim, scene).close()
@@ -219,6 +263,7 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
         "sim": opts.sim, "rate_hz": opts.rate_hz, "duration_s": opts.duration_s,
         "scene": _scene_fingerprint(scene), "scene_source": scene.source,
         "controllers": {n: _fingerprint(c) for n, c in controllers},
+        **design.fingerprint(scene, opts.seed),
     }
     _check_sweep_file(out, meta)
     try:
@@ -230,7 +275,7 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
         raise EvalError(f"{out}: cannot write there: {exc}") from None
     _write_sweep_file(out, {**meta, "seed": opts.seed})
     specs = plan(controllers, operators, opts.trials, opts.seed, sim=opts.sim,
-                 rate_hz=opts.rate_hz, duration_s=opts.duration_s, scene=scene)
+                 rate_hz=opts.rate_hz, duration_s=opts.duration_s, scene=scene, design=design)
     todo = [s for s in specs if not store.has(s.key)]
     workers = opts.workers if opts.workers is not None else (os.cpu_count() or 1)
     workers = max(1, min(workers, len(todo))) if todo else 1
@@ -247,6 +292,12 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     outcome = EvalOutcome(out, summary, rows, ran, len(specs) - len(todo), store.dropped,
                           names, operators, scene, task)
+    outcome.trees = [n for n, _, _ in trees]
+    if design.random_scenes or design.drawn_participants:
+        from phast.eval.analysis import study_outputs
+
+        outcome.design = design_tables(design, task)
+        study_outputs(outcome, [n for n, _ in baselines])
     default = load_tree(_default_tree(DEFAULT_TREES[0])).tree
     outcome.authoring = authoring_for({n: c.tree for n, c, _ in trees}, default)
     (out / "authoring.json").write_text(json.dumps(outcome.authoring, indent=2) + "\n",

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from phast.controller import Controller
+from phast.inputs.presets import OperatorPreset
 from phast.runtime.result import TrialResult
 from phast.runtime.trial import TrialConfig, run_trial
 from phast.scene.model import Scene
@@ -40,7 +41,9 @@ def trial_seed(base_seed: int, trial: int) -> int:
 
 @dataclass(frozen=True)
 class TrialSpec:
-    """One trial: ``controller`` (its label in results) × ``operator`` × ``trial`` index."""
+    """One trial: ``controller`` (its label in results) × ``operator`` × ``trial`` index;
+    ``scene_id`` and ``participant`` name the scene and the participant (``preset``, a drawn
+    :class:`~phast.inputs.presets.OperatorPreset`; ``None``: the operator preset itself)."""
 
     controller: str
     operator: str
@@ -51,6 +54,9 @@ class TrialSpec:
     duration_s: float | None = None
     policy: Controller | None = field(default=None, compare=False, repr=False)
     scene: Scene | None = field(default=None, compare=False, repr=False)
+    scene_id: str = "default"
+    participant: str = ""
+    preset: OperatorPreset | None = field(default=None, compare=False, repr=False)
 
     @property
     def key(self) -> tuple[str, str, int]:
@@ -63,7 +69,8 @@ class TrialSpec:
         kw: dict[str, Any] = {}
         if self.scene is not None:
             kw["scene"] = self.scene
-        return TrialConfig(self.policy, operator=self.operator, seed=self.seed,
+        operator: str | OperatorPreset = self.preset if self.preset is not None else self.operator
+        return TrialConfig(self.policy, operator=operator, seed=self.seed,
                            rate_hz=self.rate_hz, duration_s=self.duration_s, sim=self.sim,
                            time_ticks=False, **kw)
 
@@ -77,16 +84,21 @@ def result_row(spec: TrialSpec, r: TrialResult) -> dict[str, Any]:
         "trial": spec.trial,
         "seed": spec.seed,
         "sim": spec.sim,
+        "scene": spec.scene_id,
+        "participant": spec.participant or spec.operator,
         "success": bool(r.success),
         "reason": r.reason,
         "time_s": float(r.time_s),
     }
     for m in task.columns("outcome"):
         row[m.name] = _cast(m.kind, r.metrics[m.name])
+    logged = r.counts.get("input", {})
     row.update({
         "path_m": float(r.path_m),
         "mode_switches": int(r.mode_switches),
-        "input_effort": float(r.input_effort),
+        "mode_switch_s": float(logged.get("mode_switch_s", 0.0)),
+        "phase_transitions": int(r.phase_transitions),
+        "input_effort": float(logged.get("intent_effort", r.input_effort)),
         "no_phase_s": float(r.no_phase_s),
         "rejected_inputs": int(r.rejected_inputs),
         "held_ticks": int(r.held_ticks),
@@ -98,6 +110,8 @@ def result_row(spec: TrialSpec, r: TrialResult) -> dict[str, Any]:
 
 
 def _cast(kind: str, value: Any) -> Any:
+    if value is None:
+        return None
     return int(value) if kind == "int" else float(value)
 
 

@@ -57,6 +57,8 @@ class LoopEnd:
     input_effort: float
     phase_time_s: list[float]
     tick_ns: list[int]
+    phase_transitions: int = 0
+    """Changes of the active phase (hold counts as a phase) after the first tick."""
 
 
 def run_loop(trial: RunningTrial, n_ticks: int, dt: float, clock: FastClock | RealTimeClock,
@@ -77,6 +79,8 @@ def run_loop(trial: RunningTrial, n_ticks: int, dt: float, clock: FastClock | Re
     effort = 0.0
     last_pos = controlled.pose.position
     last_active = -2
+    prev_active = -2
+    transitions = 0
     last_rejected = 0
     last_stale = False
     last_switches = 0
@@ -125,6 +129,10 @@ def run_loop(trial: RunningTrial, n_ticks: int, dt: float, clock: FastClock | Re
         over = task_step(dt)
         active = tick.active
         phase_time[active + 1] += dt
+        if active != prev_active:
+            if prev_active != -2:
+                transitions += 1
+            prev_active = active
         p = controlled.pose.position
         dx, dy, dz = p[0] - last_pos[0], p[1] - last_pos[1], p[2] - last_pos[2]
         path += sqrt(dx * dx + dy * dy + dz * dz)
@@ -168,7 +176,7 @@ def run_loop(trial: RunningTrial, n_ticks: int, dt: float, clock: FastClock | Re
     else:
         k = n_ticks
     return LoopEnd(k, t + dt if over else k * dt, over, reason, held, path, effort,
-                   phase_time, tick_ns)
+                   phase_time, tick_ns, transitions)
 
 
 def _event(observers: Sequence[Observer], trial: RunningTrial, kind: str,

@@ -62,6 +62,8 @@ class TrialResult:
     wall_s: float = 0.0
     source_holds: int = 0
     counts: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    phase_transitions: int = 0
+    """How often the active phase changed (chatter, with the time: transitions per minute)."""
 
     def __getitem__(self, name: str) -> Any:
         """A task metric by name (``result["poured_ml"]``)."""
@@ -83,6 +85,7 @@ class TrialResult:
             "held_ticks": self.held_ticks,
             "limited_commands": self.limited_commands,
             "rejected_commands": self.rejected_commands, "mode_switches": self.mode_switches,
+            "phase_transitions": self.phase_transitions,
             "path_m": self.path_m, "input_effort": self.input_effort,
             **detail,
             "tick_us": dict(self.tick_us), "realtime": self.realtime,

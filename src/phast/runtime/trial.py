@@ -195,6 +195,7 @@ def _result(config: TrialConfig, trial: RunningTrial, end: LoopEnd, success: boo
         limited_commands=safety.limited,
         rejected_commands=safety.rejected,
         mode_switches=int(trial.source.mode_switches),
+        phase_transitions=end.phase_transitions,
         path_m=round(end.path_m, 4),
         input_effort=round(end.input_effort, 4),
         tick_us=_quantiles([v / 1000.0 for v in end.tick_ns]),

@@ -188,6 +188,12 @@ class Task:
         raise TaskError(f"the task {cls.NAME!r} has no scene randomiser")
 
     @classmethod
+    def scene_summary(cls, scene: Scene) -> dict[str, Any]:
+        """What a (randomised) scene is, in a few numbers, for the study's tables and figures
+        (pouring: the number of cups, the start distance, the fill, an obstacle or not)."""
+        return {}
+
+    @classmethod
     def views(cls, scene: Scene) -> TaskViews:
         """The figures that show this task."""
         return TaskViews(figures=(), path_goal="", typical=())

@@ -238,6 +238,12 @@ class PourTask(Task):
 
         return random_pour_scene(base, seed, index)
 
+    @classmethod
+    def scene_summary(cls, scene: Scene) -> dict[str, Any]:
+        from phast.tasks.pour_scenes import scene_summary
+
+        return scene_summary(scene)
+
     # --- the trial ---------------------------------------------------------------------
     def start(self, seed: int = 0) -> None:
         pose = self._bottle.pose

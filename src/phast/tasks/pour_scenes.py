@@ -198,11 +198,12 @@ def _clear_at_start(scene: Scene) -> bool:
 
 def scene_summary(scene: Scene) -> dict[str, Any]:
     """What a random scene is, in numbers (the columns the study's figures group by)."""
-    meant = scene.goals[int(scene.task_settings.get("meant_goal", 0))]
+    goals = scene.goals or ("cup",)
+    meant = goals[int(scene.task_settings.get("meant_goal", 0))]
     assert scene.grasped is not None
     b = scene.object(scene.grasped)
     cup = scene.object(meant).pose.position
     start = b.pose.position
-    return {"cups": len(scene.goals), "meant": meant,
+    return {"cups": len(goals), "meant": meant,
             "start_distance_m": round(math.hypot(start[0] - cup[0], start[1] - cup[1]), 4),
             "fill_ml": round(b.fill_ml, 1), "obstacle": int(scene.has("obstacle"))}

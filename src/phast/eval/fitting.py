@@ -1,0 +1,74 @@
+"""A tree written for up to several cups, run in a scene with fewer (docs/design.md §9).
+
+Randomised scenes have one to three cups (``cup_a``, ``cup_b``, ``cup_c``). A tree written for
+three — ``InferGoal`` over ``cup_a,cup_b,cup_c``, a ``KeepOut`` per cup and one for the
+``obstacle`` — runs in a scene with fewer by a fixed, documented rule, applied when the tree is
+bound to the trial's world (:class:`FittedTree`), never by looking at results:
+
+1. an ``objects`` port (``InferGoal``'s ``candidates``) keeps the names the world has;
+2. a node with an ``object`` port naming an object the world lacks (a ``KeepOut`` from an
+   absent cup or obstacle) is left out; so is a node whose candidate list is left empty;
+3. a phase that is left without a SCAN is left out, and so is a phase that lost a Condition
+   (it would be active where it was not meant to be).
+
+Blackboard entries (``{goal}``) are not names of the world and are kept.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from phast.controller import Interface, Policy
+from phast.palette.base import Node
+from phast.palette.ports import blackboard_key
+from phast.tree import Phase, PhastTree
+from phast.world import World
+
+
+def _fit_node(node: Node, world: World) -> Node | None:
+    changed = False
+    for port in node.PORTS:
+        value = node.params.get(port.name)
+        if port.kind == "object":
+            if blackboard_key(value) is None and not world.has(str(value)):
+                return None
+        elif port.kind == "objects":
+            names = tuple(value)
+            kept = tuple(n for n in names if world.has(n))
+            if not kept:
+                return None
+            if kept != names:
+                changed = True
+    if not changed:
+        return node
+    ports = {p.name: node.params[p.name] for p in node.PORTS}
+    for port in node.PORTS:
+        if port.kind == "objects":
+            ports[port.name] = ",".join(n for n in ports[port.name] if world.has(n))
+    return type(node)(node.name, line=node.line, **ports)
+
+
+def fit_tree(tree: PhastTree, world: World) -> PhastTree:
+    """``tree`` with what ``world`` lacks left out (see the module docstring)."""
+    phases: list[Phase] = []
+    for phase in tree.phases:
+        conditions = [_fit_node(c, world) for c in phase.conditions]
+        if any(c is None for c in conditions):
+            continue
+        scans = [s for s in (_fit_node(s, world) for s in phase.scans) if s is not None]
+        if not scans:
+            continue
+        phases.append(replace(phase, conditions=conditions, scans=scans))  # type: ignore[arg-type]
+    return replace(tree, phases=phases)
+
+
+@dataclass(frozen=True)
+class FittedTree:
+    """A PHAST tree fitted to each trial's world when it is bound (a controller)."""
+
+    tree: PhastTree
+    name: str
+    interface: Interface = "assisted"
+
+    def bind(self, world: World) -> Policy:
+        return fit_tree(self.tree, world).compile(world)

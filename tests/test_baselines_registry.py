@@ -18,7 +18,7 @@ def test_load_controller_by_file_or_name():
     c = load_controller(POUR)
     assert isinstance(c, TreeController) and c.name == "pour" and c.interface == "assisted"
     d = load_controller("direct")
-    assert isinstance(d, DirectController) and d.interface == "modal"
+    assert isinstance(d, DirectController) and d.interface == "modal-hand"
     with pytest.raises(ControllerError, match="no such tree file"):
         load_controller("nothing.xml")
 

@@ -52,7 +52,9 @@ def test_summary_fields():
     assert pour["trials"] == 3 and pour["successes"] == 2
     assert pour["success_rate"] == pytest.approx(2 / 3, abs=1e-4)
     assert pour["success_ci95"] == [round(x, 4) for x in wilson_interval(2, 3)]
-    assert pour["median_time_s"] == 25.0  # successful trials only
+    # Kaplan–Meier, the failure censored at 60 s: S = 2/3 after 20 s, 1/3 after 30 s.
+    assert pour["median_time_s"] == 30.0
+    assert pour["median_success_time_s"] == 25.0  # successful trials only
     assert pour["median_time_all_s"] == 30.0
     assert pour["mean_spilled_ml"] == pytest.approx(16.0 / 3, abs=1e-3)
     assert pour["max_spill_pct"] == pytest.approx(10.0)

@@ -21,10 +21,11 @@ COLUMNS = Columns.for_task(PourTask)
 
 def test_the_columns_are_the_loops_and_the_tasks():
     assert COLUMNS.names == (
-        "controller", "operator", "trial", "seed", "sim", "success", "reason", "time_s",
-        "poured_ml", "spilled_ml", "left_bottle_ml", "spill_pct", "path_m", "mode_switches",
-        "input_effort", "no_phase_s", "rejected_inputs", "held_ticks", "max_tilt_deg",
-        "max_tilt_far_deg", "phase_time_s")
+        "controller", "operator", "trial", "seed", "sim", "scene", "participant", "success",
+        "reason", "time_s", "poured_ml", "spilled_ml", "left_bottle_ml", "spill_pct",
+        "collision", "min_clearance_m", "path_m", "mode_switches", "mode_switch_s",
+        "phase_transitions", "input_effort", "no_phase_s", "rejected_inputs", "held_ticks",
+        "max_tilt_deg", "max_tilt_far_deg", "phase_time_s")
 
 
 def test_rows_round_trip_through_the_csv(tmp_path):

@@ -188,3 +188,49 @@ def test_a_participant_brings_its_plan_settings():
     assert op.plan is not None and op.plan.stance_margin_m == 0.03
     with pytest.raises(ValueError, match="no setting 'stance'"):
         SimulatedOperator(OperatorPreset("x", "y", plan=(("stance", 1.0),))).start(view(n=5), 0)
+
+
+class _Plan:
+    """Translate for the first half second, then tip: a mode switch in between."""
+
+    def decide(self, seen, now_s):
+        if now_s < 0.5:
+            return Intent((0.1, 0.0, 0.0), 0.0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0)), 0.1
+        return Intent((0.0, 0.0, 0.0), math.radians(15.0), (0.0, 0.0, 0.0),
+                      (1.0, 0.0, 0.0)), 0.1
+
+
+def test_the_decoder_starts_afresh_after_a_mode_switch():
+    """With decoding, what was decoded for translation must not leak into the rotation axes:
+    the low-pass restarts at zero in the new mode. Noise-free decoding isolates the filter."""
+    clean = OperatorPreset("clean decoder", "2 Hz decoder low-pass, no noise",
+                           decoder_cutoff_hz=2.0)
+    op = SimulatedOperator(clean)
+    v = view("modal", n=200)
+    op.start(v, 0)
+    op.plan = _Plan()
+    out = [op.read(k * DT) for k in range(200)]
+    values = [s[0][1] for s in out if s]
+    first_rotation = next(vals for vals in values if any(vals[3:6]))
+    alpha = 1.0 - math.exp(-2.0 * math.pi * 2.0 * DT)
+    # The first rotation sample is one filter step from zero towards 0.5 about +y, not the
+    # translation's ~1.0 carried over.
+    assert first_rotation[4] == pytest.approx(alpha * 0.5, rel=1e-6)
+    assert first_rotation[3] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_the_operator_logs_its_intended_effort_and_switch_time():
+    op = SimulatedOperator("bci")
+    v = view("modal", n=200)
+    op.start(v, 0)
+    op.plan = _Plan()
+    for k in range(200):
+        op.read(k * DT)
+    counts = op.counts()
+    # meant: 1.0 of full deflection for the translation ticks, 0.5 for the rotation ones,
+    # nothing during the 0.5 s switch; the decoder's noise is not in it.
+    assert counts["mode_switch_s"] == pytest.approx(0.5)
+    translating = sum(1 for k in range(200) if k * DT < 0.5)
+    rotating = 200 - translating - 50
+    assert counts["intent_effort"] == pytest.approx((translating * 1.0 + rotating * 0.5) * DT,
+                                                    abs=0.02)

@@ -1,5 +1,5 @@
 """Shared autonomy baselines: ``blend`` (goal inference and predict-then-blend) and ``auto``
-(autonomy, the upper bound), docs/design.md §9.
+(autonomy, the upper bound), docs/design.md §16.
 
 Both infer which cup the user means from its input, with the maximum-entropy predictor the
 palette's ``InferGoal`` uses (Dragan & Srinivasa, "A policy-blending formalism for shared

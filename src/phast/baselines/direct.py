@@ -1,5 +1,5 @@
 """Direct teleoperation: the baselines every assistance is measured against
-(docs/design.md §9).
+(docs/design.md §16).
 
 - ``direct``: one always-active phase with the ``Direct`` SCAN, driven through a modal 3-axis
   interface (translation or rotation at a time, a mode button between them) whose rotation is

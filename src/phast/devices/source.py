@@ -73,8 +73,8 @@ class DeviceSource:
         self.start(None, 0)
 
     def start(self, view: TrialView | None, seed: int) -> None:
-        """Reset for a trial (``view.interface == "modal"`` turns the mode button on)."""
-        self.modal = view is not None and view.interface == "modal"
+        """Reset for a trial (a ``modal`` or ``modal-hand`` interface turns the mode button on)."""
+        self.modal = view is not None and view.interface in ("modal", "modal-hand")
         self.mode = TRANSLATE
         self.mode_switches = 0
         self.mode_switch_s = 0.0

@@ -1,4 +1,4 @@
-"""The study's analysis (docs/design.md §9): paired comparisons, the extra per-cell figures,
+"""The study's analysis (docs/design.md §16): paired comparisons, the extra per-cell figures,
 the validation of the operator model, and the files they go into.
 
 :func:`comparisons` pairs every tree with every outcome baseline (``sct`` is an equivalence
@@ -24,9 +24,9 @@ from phast.eval.paired import PairedTable, holm, mcnemar_exact, newcombe_paired_
 if TYPE_CHECKING:
     from phast.eval.outcome import EvalOutcome
 
+# Baselines that are no outcome of the study: ``sct`` equals its tree by construction (an
+# equivalence test and an authoring comparison).
 NOT_OUTCOMES = ("sct",)
-"""Baselines that are no outcome of the study (``sct`` equals the ``pour`` tree by
-construction: it is an equivalence test and an authoring comparison)."""
 HERLANT_SWITCH_SHARE = 0.174
 """Share of task time spent switching modes with the JACO's modal joystick (Herlant, Holladay
 & Srinivasa, HRI 2016)."""

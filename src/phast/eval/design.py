@@ -1,5 +1,5 @@
 """The study's design: which scenes and which participants every controller meets
-(docs/design.md §9, ``--scenes default|random:N``, ``--participants M``).
+(docs/design.md §16, ``--scenes default|random:N``, ``--participants M``).
 
 With ``--scenes random:N`` the scenes are the task's randomised scenes ``0..N-1`` for the
 sweep's seed (:meth:`~phast.tasks.base.Task.random_scene`); with ``default`` the one scene.

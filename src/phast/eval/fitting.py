@@ -1,4 +1,4 @@
-"""A tree written for up to several cups, run in a scene with fewer (docs/design.md §9).
+"""A tree written for up to several cups, run in a scene with fewer (docs/design.md §16).
 
 Randomised scenes have one to three cups (``cup_a``, ``cup_b``, ``cup_c``). A tree written for
 three — ``InferGoal`` over ``cup_a,cup_b,cup_c``, a ``KeepOut`` per cup and one for the
@@ -6,10 +6,13 @@ three — ``InferGoal`` over ``cup_a,cup_b,cup_c``, a ``KeepOut`` per cup and on
 bound to the trial's world (:class:`FittedTree`), never by looking at results:
 
 1. an ``objects`` port (``InferGoal``'s ``candidates``) keeps the names the world has;
-2. a node with an ``object`` port naming an object the world lacks (a ``KeepOut`` from an
-   absent cup or obstacle) is left out; so is a node whose candidate list is left empty;
-3. a phase that is left without a SCAN is left out, and so is a phase that lost a Condition
-   (it would be active where it was not meant to be).
+2. a SCAN with an ``object`` port naming an object the world lacks (a ``KeepOut`` from an
+   absent cup or obstacle) is left out;
+3. a Condition naming an absent object reads as if the object were infinitely far: one that
+   compares with ``gt`` or ``ge`` (far enough from it, ``Clearance ... op="gt"``) holds and is
+   left out; any other (``lt``, ``le``: near it) never holds, and its phase is left out; so
+   is a phase whose candidate list is left empty;
+4. a phase left without a SCAN is left out.
 
 Blackboard entries (``{goal}``) are not names of the world and are kept.
 """
@@ -17,15 +20,20 @@ Blackboard entries (``{goal}``) are not names of the world and are kept.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import TypeVar
 
 from phast.controller import Interface, Policy
-from phast.palette.base import Node
+from phast.palette.base import Condition, Node, Scan
 from phast.palette.ports import blackboard_key
 from phast.tree import Phase, PhastTree
 from phast.world import World
 
 
-def _fit_node(node: Node, world: World) -> Node | None:
+N = TypeVar("N", bound=Node)
+
+
+def _fit_node(node: N, world: World) -> N | None:
+    """``node`` fitted to ``world`` (rules 1-2), ``None`` when it names what is absent."""
     changed = False
     for port in node.PORTS:
         value = node.params.get(port.name)
@@ -52,13 +60,21 @@ def fit_tree(tree: PhastTree, world: World) -> PhastTree:
     """``tree`` with what ``world`` lacks left out (see the module docstring)."""
     phases: list[Phase] = []
     for phase in tree.phases:
-        conditions = [_fit_node(c, world) for c in phase.conditions]
-        if any(c is None for c in conditions):
+        conditions: list[Condition] = []
+        never = False
+        for c in phase.conditions:
+            fitted = _fit_node(c, world)
+            if fitted is not None:
+                conditions.append(fitted)
+            elif str(c.params.get("op", "")) not in ("gt", "ge"):
+                never = True
+        if never:
             continue
-        scans = [s for s in (_fit_node(s, world) for s in phase.scans) if s is not None]
+        scans: list[Scan] = [s for s in (_fit_node(s, world) for s in phase.scans)
+                             if s is not None]
         if not scans:
             continue
-        phases.append(replace(phase, conditions=conditions, scans=scans))  # type: ignore[arg-type]
+        phases.append(replace(phase, conditions=conditions, scans=scans))
     return replace(tree, phases=phases)
 
 

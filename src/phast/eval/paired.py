@@ -1,4 +1,4 @@
-"""Paired comparisons of two controllers' successes on the same trials (docs/design.md §9).
+"""Paired comparisons of two controllers' successes on the same trials (docs/design.md §16).
 
 Two controllers ``a`` and ``b`` ran the same trials (scene, participant, seed). The pairs form
 a 2×2 table: both succeeded (``n11``), only ``a`` (``only_a``), only ``b`` (``only_b``),

@@ -1,4 +1,4 @@
-"""Time to success with failures censored at the time limit (docs/design.md §9).
+"""Time to success with failures censored at the time limit (docs/design.md §16).
 
 A failed trial says only that success did not come before it ended: its time is right-
 censored (at the time limit, or when it ended by a collision or an empty bottle, at that

@@ -310,6 +310,12 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
         from phast.eval.report import write_study_report
 
         outcome.figures = draw_all(outcome)
+        if outcome.design:
+            from phast.eval.study_figures import draw_study
+            from phast.eval.study_report import write_study_page
+
+            outcome.figures += draw_study(outcome)
+            write_study_page(outcome, opts)
         write_study_report(outcome, opts)
     return outcome
 

@@ -245,12 +245,12 @@ def _to_body(q: Quat, v: tuple[float, float, float]) -> tuple[float, float, floa
             vz + w * tz + (x * ty - y * tx))
 
 
-Device = AssistedInterface | ModalInterface | SixAxisInterface
+InputInterface = AssistedInterface | ModalInterface | SixAxisInterface
 INTERFACES = ("assisted", "modal", "modal-hand", "modal-auto", "six")
 """The input interfaces a controller may ask for (:attr:`phast.controller.Controller.interface`)."""
 
 
-def make_interface(interface: str, orientation: Callable[[], Quat] | None = None) -> Device:
+def make_interface(interface: str, orientation: Callable[[], Quat] | None = None) -> InputInterface:
     """The interface an operator drives for a controller's ``interface``; ``orientation``
     gives the controlled object's orientation now (for the hand-frame interfaces)."""
     if interface == "assisted":

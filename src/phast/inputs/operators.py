@@ -40,16 +40,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from phast.inputs.base import Sample, TrialView
-from phast.inputs.interfaces import AssistedInterface, Device, ModalInterface, make_interface
+from phast.inputs.interfaces import AssistedInterface, InputInterface, ModalInterface, make_interface
 from phast.inputs.noise import ar1, dropouts, first_order_alpha, lowpass_white, tremor
 from phast.inputs.presets import PRESETS, OperatorPreset
 from phast.tasks.base import STILL, OperatorPlan
 
 PERCEPTION_SETTINGS = ("seen_offset_x_m", "seen_offset_y_m", "seen_offset_z_m", "fill_error",
                        "onset_error_deg")
-"""Plan settings a participant's perception errors are handed to the task's plan as (only
-when the participant has them): the error of the seen target position (m, world frame), the
-relative error of the judged fill, the error of the judged pouring onset (deg)."""
+# Plan settings a participant's perception errors are handed to the task's plan as (only
+# when the participant has them): the error of the seen target position (m, world frame), the
+# relative error of a judged fill, the error of a judged onset (deg).
 
 
 @dataclass(frozen=True)
@@ -160,7 +160,7 @@ class SimulatedOperator:
         self.preset = preset
         self.decision_period_s = decision_period_s
         self.name = self.preset.name
-        self.interface: Device = AssistedInterface()
+        self.interface: InputInterface = AssistedInterface()
         self.plan: OperatorPlan | None = None
         self.mode_switches = 0
         self.intent_effort = 0.0

@@ -38,12 +38,12 @@ class ParticipantError(ValueError):
 
 
 @dataclass(frozen=True)
-class Distribution:
+class ParameterDistribution:
     """One parameter's distribution (``kind``: fixed, uniform, lognormal, normal, tuple)."""
 
     kind: str
     args: Mapping[str, float]
-    items: tuple[Distribution, ...] = ()
+    items: tuple[ParameterDistribution, ...] = ()
     source: str = ""
 
     def draw(self, rng: np.random.Generator) -> Any:
@@ -66,7 +66,7 @@ _FIELDS = {f.name: f for f in dataclasses.fields(OperatorPreset)}
 _NOT_DRAWN = {"name", "description", "plan"}
 
 
-def _distribution(where: str, t: Any, top: bool) -> Distribution:
+def _distribution(where: str, t: Any, top: bool) -> ParameterDistribution:
     if not isinstance(t, dict):
         raise ParticipantError(f"{where}: not a table")
     kind = t.get("dist")
@@ -78,7 +78,7 @@ def _distribution(where: str, t: Any, top: bool) -> Distribution:
         items = t.get("items")
         if not isinstance(items, list) or not items:
             raise ParticipantError(f"{where}: a tuple needs a list of items")
-        return Distribution("tuple", {}, tuple(_distribution(f"{where}.items[{i}]", it, False)
+        return ParameterDistribution("tuple", {}, tuple(_distribution(f"{where}.items[{i}]", it, False)
                                                for i, it in enumerate(items)), source)
     if kind not in _ARGS:
         raise ParticipantError(f"{where}: unknown distribution {kind!r} (fixed, uniform, "
@@ -96,10 +96,10 @@ def _distribution(where: str, t: Any, top: bool) -> Distribution:
         raise ParticipantError(f"{where}: low > high")
     if kind in ("lognormal",) and (args["median"] <= 0.0 or args["sigma"] < 0.0):
         raise ParticipantError(f"{where}: a lognormal needs median > 0 and sigma >= 0")
-    return Distribution(str(kind), args, (), source)
+    return ParameterDistribution(str(kind), args, (), source)
 
 
-def load_distributions(path: str | Path | None = None) -> dict[str, dict[str, Distribution]]:
+def load_distributions(path: str | Path | None = None) -> dict[str, dict[str, ParameterDistribution]]:
     """The parameter file's distributions, by preset (``all`` for every preset) and parameter;
     raises :class:`ParticipantError` naming the file and the entry."""
     if path is None:
@@ -116,13 +116,13 @@ def load_distributions(path: str | Path | None = None) -> dict[str, dict[str, Di
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ParticipantError(f"{where}: not TOML ({exc})") from None
-    out: dict[str, dict[str, Distribution]] = {}
+    out: dict[str, dict[str, ParameterDistribution]] = {}
     for group, table in data.items():
         if group == "version":
             continue
         if not isinstance(table, dict):
             raise ParticipantError(f"{where}: {group!r} is not a table of parameters")
-        params: dict[str, Distribution] = {}
+        params: dict[str, ParameterDistribution] = {}
         for name, t in table.items():
             if name not in _FIELDS or name in _NOT_DRAWN:
                 raise ParticipantError(f"{where}: [{group}.{name}] is no parameter of an "
@@ -144,7 +144,7 @@ def participant_name(preset: str, index: int) -> str:
 
 
 def draw_participant(base: OperatorPreset, index: int, seed: int,
-                     distributions: Mapping[str, Mapping[str, Distribution]] | None = None,
+                     distributions: Mapping[str, Mapping[str, ParameterDistribution]] | None = None,
                      ) -> OperatorPreset:
     """Participant ``index`` of ``base``: the preset with the ``all`` and the preset's own
     distributions drawn (the preset's own win), in the file's order."""
@@ -162,7 +162,7 @@ def draw_participant(base: OperatorPreset, index: int, seed: int,
 
 
 def draw_participants(base: OperatorPreset, count: int, seed: int,
-                      distributions: Mapping[str, Mapping[str, Distribution]] | None = None,
+                      distributions: Mapping[str, Mapping[str, ParameterDistribution]] | None = None,
                       ) -> list[OperatorPreset]:
     """Participants ``0..count-1`` of ``base`` (see :func:`draw_participant`)."""
     dists = load_distributions() if distributions is None else distributions

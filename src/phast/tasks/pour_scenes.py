@@ -1,4 +1,4 @@
-"""Randomised pouring scenes for the study (docs/design.md §9, ``phast eval --scenes random:N``).
+"""Randomised pouring scenes for the study (docs/design.md §16, ``phast eval --scenes random:N``).
 
 :func:`random_pour_scene` draws scene number ``index`` of a sweep started with ``seed`` from
 the distributions below; the draw depends on ``(seed, index)`` alone (its own
@@ -170,10 +170,10 @@ def _draw(rng: np.random.Generator, tables: dict[str, Any], seed: int, index: in
         return None
     scene = dataclasses.replace(scene, task_settings={**scene.task_settings,
                                                       "meant_goal": float(meant)})
-    from phast.tasks.pour_choice import PourChoiceTask  # the task of every random scene
+    from phast.tasks.registry import task_class  # the task's own validation (pour_choice)
 
     try:
-        PourChoiceTask.check_scene(scene)
+        task_class(scene)
     except TaskError:
         return None
     if not _clear_at_start(scene):

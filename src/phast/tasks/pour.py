@@ -56,7 +56,7 @@ WATER_RGBA = (0.25, 0.5, 1.0, 0.85)
 _RIM_ANGLES = tuple(math.radians(a) for a in (-30.0, -15.0, 0.0, 15.0, 30.0, 180.0))
 _NUM = {"type": "number"}
 _PLAN_STATE = {"cup_centre", "bottle", "target_ml", "in_position", "offset", "obstacles",
-               "judged_fill_ml"}
+               "judged_fill_ml", "miss_centre"}
 """Fields of :class:`PouringPlan` that are its situation and state, not a person's settings."""
 
 
@@ -338,6 +338,7 @@ class PourTask(Task):
         for key, value in (settings or {}).items():
             setattr(plan, key, float(value))
         c = self._cup_pos
+        plan.miss_centre = c
         plan.cup_centre = (c[0] + plan.seen_offset_x_m, c[1] + plan.seen_offset_y_m,
                            c[2] + plan.seen_offset_z_m)
         return plan
@@ -542,6 +543,7 @@ class PouringPlan:
     onset_error_deg: float = 0.0
     obstacles: list[tuple[float, float, float, float]] = field(default_factory=list)
     judged_fill_ml: float = -1.0
+    miss_centre: tuple[float, float, float] | None = None
     in_position: bool = False
     offset: list[float] = field(default_factory=lambda: [0.0, 0.0])
     _last_decision: float = 0.0
@@ -662,7 +664,9 @@ class PouringPlan:
     def _shift_stance(self, obs: Observation, h: Sequence[float]) -> None:
         if obs.landing is None:
             return
-        cc = self.cup_centre
+        # The miss is seen relative to the cup itself (where the stream lands beside it), which
+        # people judge far better than where the cup is: the true centre, not the seen one.
+        cc = self.miss_centre if self.miss_centre is not None else self.cup_centre
         mx, my = obs.landing[0] - cc[0], obs.landing[1] - cc[1]
         # Move the stance against the miss, a little at a time (bounded).
         for i, m in enumerate((mx, my)):

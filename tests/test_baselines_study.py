@@ -48,7 +48,7 @@ def test_hand_frame_rotation_is_turned_into_the_world_frame():
     before = world.get(world.controlled).pose
     tick = policy.tick((0.0, 0.0, 0.0, 1.0, 0.0, 0.0), 0.1)  # about the hand's own x axis
     # the hand's x is the world's y after the yaw: the bottle tips about world y
-    from phast.geometry import quat_mul, quat_conj, quat_to_rotvec
+    from phast.geometry import quat_conj, quat_mul, quat_to_rotvec
 
     rv = quat_to_rotvec(quat_mul(tick.pose.quat, quat_conj(before.quat)))
     assert abs(rv[0]) < 1e-9 and rv[1] > 0.0

@@ -75,7 +75,7 @@ def test_pouring_into_the_cup_succeeds_and_ends_the_trial():
 def test_a_bottle_that_enters_the_cup_fails_even_if_the_target_is_reached():
     """Tipped to 100° at this stance, the bottle's body goes through the cup's rim: a
     collision, which ends the trial and fails it whatever was poured."""
-    scene, world, task = _task(target_ml=1.0)
+    _scene, world, task = _task(target_ml=1.0)
     _tip_over_the_cup(world, 100.0)
     assert task.step(0.01)
     assert task.outcome(1.0) == (False, "the bottle hit the cup")
@@ -84,7 +84,7 @@ def test_a_bottle_that_enters_the_cup_fails_even_if_the_target_is_reached():
 
 
 def test_a_bottle_pushed_into_the_table_is_a_collision():
-    scene, world, task = _task()
+    _scene, world, task = _task()
     p = world.pose_of("bottle").position
     world.set_ee_pose(world.ee_command_for(g.Pose((p[0], p[1], 0.09), g.IDENTITY_QUAT)))
     assert task.step(0.01)

@@ -60,7 +60,7 @@ def cup_candidates(world: World) -> list[WorldObject]:
 class GoalBelief:
     """The predictor of ``InferGoal`` over ``candidates`` (see the module docstring)."""
 
-    __slots__ = ("_decay", "_dt", "beta", "best", "cands", "logits", "obj", "probs", "tau")
+    __slots__ = ("_decay", "_dt", "best", "beta", "cands", "logits", "obj", "probs", "tau")
 
     def __init__(self, obj: WorldObject, candidates: Sequence[WorldObject],
                  rationality: float = 6.0, memory_s: float = 6.0) -> None:
@@ -147,7 +147,7 @@ class BlendPolicy:
         self.p0 = p0
         self.phase_names: list[str] = self._direct.phase_names
         self.nodes: list[NodeInfo] = self._direct.nodes
-        self.tree = None
+        self.tree: PhastTree | None = None
 
     def tick(self, u: Sequence[float], dt: float) -> Tick:
         belief = self._belief
@@ -196,7 +196,7 @@ class AutoPolicy:
         self.tilt_rate = tilt_rate
         self.phase_names: list[str] = self._direct.phase_names
         self.nodes: list[NodeInfo] = self._direct.nodes
-        self.tree = None
+        self.tree: PhastTree | None = None
 
     def tick(self, u: Sequence[float], dt: float) -> Tick:
         belief = self._belief

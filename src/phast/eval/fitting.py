@@ -28,7 +28,6 @@ from phast.palette.ports import blackboard_key
 from phast.tree import Phase, PhastTree
 from phast.world import World
 
-
 N = TypeVar("N", bound=Node)
 
 
@@ -41,7 +40,7 @@ def _fit_node(node: N, world: World) -> N | None:
             if blackboard_key(value) is None and not world.has(str(value)):
                 return None
         elif port.kind == "objects":
-            names = tuple(value)
+            names = tuple(value or ())
             kept = tuple(n for n in names if world.has(n))
             if not kept:
                 return None

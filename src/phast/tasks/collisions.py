@@ -26,7 +26,7 @@ TABLE = "table"
 def lowest_z_m(pose: Pose, shape: Cylinder) -> float:
     """The height (m, world z) of the lowest point of ``shape`` at ``pose``: of the two end
     discs, the lower one's lowest rim point."""
-    w, x, y, z = pose.quat
+    _w, x, y, _z = pose.quat
     az = 1.0 - 2.0 * (x * x + y * y)  # the body z axis's world z
     side = math.sqrt(max(0.0, 1.0 - az * az)) * shape.radius_m
     pz = pose.position[2]

@@ -355,7 +355,7 @@ class PourTask(Task):
             if isinstance(shape, Cylinder):
                 radius, top = shape.radius_m, pose.position[2] + shape.top_z_m
             elif hasattr(shape, "size_m"):
-                sx, sy, sz = shape.size_m  # type: ignore[attr-defined]
+                sx, sy, sz = shape.size_m
                 radius, top = 0.5 * math.hypot(sx, sy), pose.position[2] + 0.5 * sz
             else:
                 r = float(getattr(shape, "radius_m", 0.0))

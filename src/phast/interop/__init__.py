@@ -1,0 +1,1 @@
+"""Interoperation with the tools of the field: Groot2 monitoring, Foxglove recordings and live views."""

@@ -1,0 +1,58 @@
+"""Foxglove recordings and live views with Foxglove's own schemas (foxglove-sdk)."""
+
+from phast.interop.foxglove.finite import all_finite, array_finite, json_safe
+from phast.interop.foxglove.messages import (
+    WORLD_FRAME,
+    foxglove_pose,
+    joint_states,
+    log_message,
+    pose_in_frame,
+    timestamp,
+)
+from phast.interop.foxglove.mujoco_view import MujocoView, body_frame
+from phast.interop.foxglove.output import (
+    COMMAND,
+    COMMAND_TREE,
+    DEFAULT_PORT,
+    JOINT_STATES,
+    LOG,
+    POSE_EE,
+    POSE_OBJECT,
+    SCENE,
+    TF,
+    TREE_STATUS,
+    TREE_STRUCTURE,
+    FoxgloveError,
+    FoxgloveOutput,
+)
+from phast.interop.foxglove.world_view import Shape, WorldView, pour_shapes
+
+__all__ = [
+    "COMMAND",
+    "COMMAND_TREE",
+    "DEFAULT_PORT",
+    "JOINT_STATES",
+    "LOG",
+    "POSE_EE",
+    "POSE_OBJECT",
+    "SCENE",
+    "TF",
+    "TREE_STATUS",
+    "TREE_STRUCTURE",
+    "WORLD_FRAME",
+    "FoxgloveError",
+    "FoxgloveOutput",
+    "MujocoView",
+    "Shape",
+    "WorldView",
+    "all_finite",
+    "array_finite",
+    "body_frame",
+    "foxglove_pose",
+    "joint_states",
+    "json_safe",
+    "log_message",
+    "pose_in_frame",
+    "pour_shapes",
+    "timestamp",
+]

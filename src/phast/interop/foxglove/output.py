@@ -1,0 +1,269 @@
+"""Where Foxglove messages go: an MCAP recording, a live websocket server, or both at once.
+
+:class:`FoxgloveOutput` owns one ``foxglove.Context``: the channels are made once, and every
+message logged on them reaches each sink of the context — the MCAP file written by
+foxglove-sdk's writer and the websocket server Foxglove connects to (``ws://HOST:PORT``,
+loopback unless told otherwise). Log times are wall-clock nanoseconds since the epoch.
+
+Channels (``foxglove.*`` are Foxglove's typed schemas, protobuf-encoded by foxglove-sdk; the
+others are JSON with a JSON schema):
+
+====================  ========================  ===============================================
+``/tf``               foxglove.FrameTransforms  every body's and every object's frame
+``/scene``            foxglove.SceneUpdate      the scene's entities, frame-locked to frames
+``/log``              foxglove.Log              events: phase changes, rejected input, holds
+``/command``          foxglove.PoseInFrame      the pose sent to the robot
+``/command/tree``     foxglove.PoseInFrame      the pose the tree asked for
+``/pose/ee``          foxglove.PoseInFrame      the end effector after the tick
+``/pose/object``      foxglove.PoseInFrame      the controlled object after the tick
+``/joint_states``     foxglove.JointStates      the arm's joints (a simulated or real arm)
+``/tree/structure``   phast.TreeStructure       the tree's phases and nodes (once)
+``/tree/status``      phast.TreeStatus (JSON)   the active phase and every node's status
+====================  ========================  ===============================================
+
+Further JSON channels (task plots, input) are added with :meth:`FoxgloveOutput.json_channel`.
+A message whose numbers are not all finite is never logged (:mod:`.finite`): typed builders
+return ``None`` and :attr:`FoxgloveOutput.dropped` counts it per topic; JSON messages carry
+``null`` in place of the number.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import foxglove
+from foxglove.channels import (
+    FrameTransformsChannel,
+    JointStatesChannel,
+    LogChannel,
+    PoseInFrameChannel,
+    SceneUpdateChannel,
+)
+from foxglove.messages import FrameTransforms, JointStates, SceneUpdate
+from foxglove.websocket import ChannelView, Client, WebSocketServer
+
+from phast.geometry import Pose
+from phast.interop.foxglove.finite import json_safe
+from phast.interop.foxglove.messages import WORLD_FRAME, log_message, pose_in_frame
+
+DEFAULT_PORT = 8765
+"""foxglove-sdk's (and Foxglove's) default websocket port."""
+
+TF = "/tf"
+SCENE = "/scene"
+LOG = "/log"
+COMMAND = "/command"
+COMMAND_TREE = "/command/tree"
+POSE_EE = "/pose/ee"
+POSE_OBJECT = "/pose/object"
+JOINT_STATES = "/joint_states"
+TREE_STATUS = "/tree/status"
+TREE_STRUCTURE = "/tree/structure"
+POSE_TOPICS = (COMMAND, COMMAND_TREE, POSE_EE, POSE_OBJECT)
+
+TREE_STATUS_SCHEMA: dict[str, Any] = {
+    "title": "phast.TreeStatus",
+    "description": "One tick of a PHAST tree: the active phase and the status of every node "
+                   "(0 not ticked, 1 success, 2 failure, 3 running), in the order of the nodes of "
+                   "/tree/structure.",
+    "type": "object",
+    "properties": {
+        "t_s": {"type": "number", "description": "trial time at the end of the tick, s"},
+        "active": {"type": "integer", "description": "index of the active phase, -1 none"},
+        "phase": {"type": ["string", "null"], "description": "name of the active phase"},
+        "statuses": {"type": "array", "items": {"type": "integer", "minimum": 0,
+                                                "maximum": 3}},
+    },
+    "required": ["t_s", "active", "phase", "statuses"],
+    "additionalProperties": False,
+}
+
+
+TREE_STRUCTURE_SCHEMA: dict[str, Any] = {
+    "title": "phast.TreeStructure",
+    "description": "A PHAST tree: its phases in priority order and its nodes in status order.",
+    "type": "object",
+    "properties": {
+        "tree": {"type": "string"},
+        "phases": {"type": "array", "items": {"type": "string"}},
+        "nodes": {"type": "array", "items": {
+            "type": "object",
+            "properties": {"name": {"type": "string"},
+                           "kind": {"enum": ["root", "phase", "condition", "scan"]},
+                           "phase": {"type": "integer", "description": "-1 for the root"}},
+            "required": ["name", "kind", "phase"], "additionalProperties": False}},
+        "statuses": {"type": "object", "description": "status code → name",
+                     "additionalProperties": {"type": "string"}},
+    },
+    "required": ["tree", "phases", "nodes"],
+    "additionalProperties": False,
+}
+
+
+class FoxgloveError(RuntimeError):
+    """The recording cannot be written, or the live server cannot listen."""
+
+
+class _SceneOnSubscribe:
+    """Server listener: a client that subscribes to the scene gets it sent again."""
+
+    def __init__(self) -> None:
+        self.pending = False
+
+    def on_subscribe(self, client: Client, channel: ChannelView) -> None:
+        if channel.topic == SCENE:
+            self.pending = True
+
+
+class FoxgloveOutput:
+    """Foxglove channels with an MCAP recording (``record``) and/or a live server (``serve``:
+    a port, 0 for any free one). ``flush_s``: the recording is flushed to disk at least this
+    often (wall time), so a killed run leaves a readable file."""
+
+    def __init__(self, *, record: str | Path | None = None, serve: int | None = None,
+                 host: str = "127.0.0.1", name: str = "phast", flush_s: float = 0.5) -> None:
+        if record is None and serve is None:
+            raise ValueError("a Foxglove output needs a recording path, a server port or both")
+        self.context = foxglove.Context()
+        self.path = None if record is None else Path(record)
+        self._writer: Any = None
+        self.server: WebSocketServer | None = None
+        self._listener = _SceneOnSubscribe()
+        self._scene: SceneUpdate | None = None
+        if self.path is not None:
+            try:
+                self._writer = foxglove.open_mcap(self.path, allow_overwrite=True,
+                                                  context=self.context)
+            except Exception as exc:  # foxglove-sdk raises its own error types
+                raise FoxgloveError(f"{self.path}: cannot write the recording: {exc}") from None
+        ctx = self.context
+        self.tf = FrameTransformsChannel(TF, context=ctx)
+        self.scene = SceneUpdateChannel(SCENE, context=ctx)
+        self.log = LogChannel(LOG, context=ctx)
+        self.joints = JointStatesChannel(JOINT_STATES, context=ctx)
+        self.poses = {topic: PoseInFrameChannel(topic, context=ctx) for topic in POSE_TOPICS}
+        self.json: dict[str, foxglove.Channel] = {}
+        self.json_channel(TREE_STRUCTURE, TREE_STRUCTURE_SCHEMA)
+        self.json_channel(TREE_STATUS, TREE_STATUS_SCHEMA)
+        if serve is not None:
+            try:
+                self.server = foxglove.start_server(name=name, host=host, port=serve,
+                                                    context=ctx,
+                                                    server_listener=self._listener)
+            except Exception as exc:
+                self.close()
+                raise FoxgloveError(f"the Foxglove server cannot listen on {host}:{serve}: "
+                                    f"{exc}") from None
+        self.flush_s = flush_s
+        self._last_flush = time.monotonic()
+        self.dropped: Counter[str] = Counter()
+        self.messages = 0
+        self._closed = False
+
+    @property
+    def port(self) -> int | None:
+        """The live server's port (``None`` without a server)."""
+        return None if self.server is None else self.server.port
+
+    # --- channels ------------------------------------------------------------------------
+    def json_channel(self, topic: str, schema: Mapping[str, Any]) -> foxglove.Channel:
+        """A JSON channel with this JSON schema (its ``title`` names the schema)."""
+        title = str(schema.get("title", topic.strip("/").replace("/", ".")))
+        channel = foxglove.Channel(topic, schema=foxglove.Schema(
+            name=title, encoding="jsonschema", data=json.dumps(schema).encode()),
+            message_encoding="json", context=self.context)
+        self.json[topic] = channel
+        return channel
+
+    # --- logging -------------------------------------------------------------------------
+    def log_scene(self, update: SceneUpdate, t_ns: int) -> None:
+        """The scene's entities; sent again to every client that subscribes later."""
+        self._scene = update
+        self.scene.log(update, log_time=t_ns)
+        self.messages += 1
+
+    def log_transforms(self, transforms: FrameTransforms | None, t_ns: int) -> None:
+        if transforms is None:
+            self.dropped[TF] += 1
+            return
+        self.tf.log(transforms, log_time=t_ns)
+        self.messages += 1
+        if self._listener.pending and self._scene is not None:
+            self._listener.pending = False
+            self.scene.log(self._scene, log_time=t_ns)
+
+    def log_pose(self, topic: str, pose: Pose, t_ns: int, frame_id: str = WORLD_FRAME) -> None:
+        msg = pose_in_frame(pose, t_ns, frame_id)
+        if msg is None:
+            self.dropped[topic] += 1
+            return
+        self.poses[topic].log(msg, log_time=t_ns)
+        self.messages += 1
+
+    def log_joint_states(self, states: JointStates | None, t_ns: int) -> None:
+        if states is None:
+            self.dropped[JOINT_STATES] += 1
+            return
+        self.joints.log(states, log_time=t_ns)
+        self.messages += 1
+
+    def log_event(self, message: str, t_ns: int, *, level: str = "info",
+                  name: str = "phast") -> None:
+        self.log.log(log_message(message, t_ns, level=level, name=name), log_time=t_ns)
+        self.messages += 1
+
+    def log_tree_structure(self, tree: str, phases: Sequence[str],
+                           nodes: Sequence[tuple[str, str, int]], t_ns: int) -> None:
+        """The tree's phases and its nodes as ``(name, kind, phase index)``, in status order."""
+        self.log_json(TREE_STRUCTURE, {
+            "tree": tree, "phases": list(phases),
+            "nodes": [{"name": n, "kind": k, "phase": p} for n, k, p in nodes],
+            "statuses": {"0": "NOT_TICKED", "1": "SUCCESS", "2": "FAILURE", "3": "RUNNING"}},
+            t_ns)
+
+    def log_tree_status(self, t_s: float, active: int, phase: str | None,
+                        statuses: Sequence[int], t_ns: int) -> None:
+        self.log_json(TREE_STATUS, {"t_s": t_s, "active": active, "phase": phase,
+                                    "statuses": list(statuses)}, t_ns)
+
+    def log_json(self, topic: str, message: Mapping[str, Any], t_ns: int) -> None:
+        """A JSON message; non-finite numbers are written as ``null``."""
+        data = json.dumps(json_safe(message), separators=(",", ":"), allow_nan=False)
+        self.json[topic].log(data.encode(), log_time=t_ns)
+        self.messages += 1
+
+    def maybe_flush(self) -> None:
+        """Flush the recording if ``flush_s`` has passed since the last flush."""
+        if self._writer is None:
+            return
+        now = time.monotonic()
+        if now - self._last_flush >= self.flush_s:
+            self._writer.flush()
+            self._last_flush = now
+
+    def write_metadata(self, name: str, values: Mapping[str, str]) -> None:
+        if self._writer is not None:
+            self._writer.write_metadata(name, {str(k): str(v) for k, v in values.items()})
+
+    def close(self) -> None:
+        """Finish the recording and stop the server (idempotent)."""
+        if getattr(self, "_closed", False):
+            return
+        self._closed = True
+        try:
+            if self._writer is not None:
+                self._writer.close()
+        finally:
+            if self.server is not None:
+                self.server.stop()
+
+    def __enter__(self) -> FoxgloveOutput:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

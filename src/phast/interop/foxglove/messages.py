@@ -14,12 +14,12 @@ from foxglove.messages import (
     JointStates,
     Log,
     LogLevel,
-    Pose as FoxglovePose,
     PoseInFrame,
     Quaternion,
     Timestamp,
     Vector3,
 )
+from foxglove.messages import Pose as FoxglovePose
 
 from phast.geometry import Pose
 from phast.interop.foxglove.finite import all_finite

@@ -34,7 +34,6 @@ from foxglove.messages import (
     FrameTransforms,
     JointStates,
     Point3,
-    Pose as FoxglovePose,
     Quaternion,
     SceneEntity,
     SceneUpdate,
@@ -42,6 +41,7 @@ from foxglove.messages import (
     TriangleListPrimitive,
     Vector3,
 )
+from foxglove.messages import Pose as FoxglovePose
 
 from phast.interop.foxglove.finite import array_finite
 from phast.interop.foxglove.messages import WORLD_FRAME, joint_states, timestamp

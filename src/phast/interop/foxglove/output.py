@@ -45,7 +45,7 @@ from foxglove.channels import (
     SceneUpdateChannel,
 )
 from foxglove.messages import FrameTransforms, JointStates, SceneUpdate
-from foxglove.websocket import ChannelView, Client, WebSocketServer
+from foxglove.websocket import ChannelView, Client, ServerListener, WebSocketServer
 
 from phast.geometry import Pose
 from phast.interop.foxglove.finite import json_safe
@@ -109,7 +109,7 @@ class FoxgloveError(RuntimeError):
     """The recording cannot be written, or the live server cannot listen."""
 
 
-class _SceneOnSubscribe:
+class _SceneOnSubscribe(ServerListener):
     """Server listener: a client that subscribes to the scene gets it sent again."""
 
     def __init__(self) -> None:

@@ -11,11 +11,10 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from phast.interop.groot2.server import BlackboardSource
 from phast.palette.base import ThresholdCondition
 from phast.tree import PhastTree
 from phast.world import World
-
-from phast.interop.groot2.server import BlackboardSource
 
 
 def feature_blackboard(tree: PhastTree, world: World,

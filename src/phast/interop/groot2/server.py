@@ -20,9 +20,9 @@ from __future__ import annotations
 
 import contextlib
 import math
-import uuid
 import threading
 import time
+import uuid
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any

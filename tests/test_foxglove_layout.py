@@ -5,8 +5,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from phast.interop.foxglove import COMMAND, LOG, SCENE, TREE_STATUS
-from phast.interop.foxglove.layout import layout_json
+from phast.formats.recording import COMMAND, TREE_STATUS
+from phast.interop.foxglove import LOG, SCENE
+from phast.interop.foxglove.layout import layout_json, task_plots
+from phast.tasks.registry import TASKS
+
+POUR = TASKS.get("pour")
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "foxglove-layout.json"
 
@@ -18,11 +22,11 @@ def _panels(node: dict) -> list[dict]:
 
 
 def test_docs_layout_is_current() -> None:
-    assert DOC.read_text(encoding="utf-8") == layout_json()
+    assert DOC.read_text(encoding="utf-8") == layout_json(POUR)
 
 
 def test_layout_shows_scene_tree_status_plots_and_log() -> None:
-    layout = json.loads(layout_json())
+    layout = json.loads(layout_json(POUR))
     assert layout["version"] == 1
     panels = {p["panelType"]: p for p in _panels(layout["content"])}
     assert set(panels) == {"ThreeDee", "StateTransitions", "Plot", "Log"}
@@ -30,5 +34,6 @@ def test_layout_shows_scene_tree_status_plots_and_log() -> None:
     assert three_d["followTf"] == "world" and {SCENE, COMMAND} <= set(three_d["topics"])
     assert panels["StateTransitions"]["config"]["paths"][0]["value"] == f"{TREE_STATUS}.phase"
     plotted = [p["value"] for p in panels["Plot"]["config"]["paths"]]
-    assert "/liquid.poured_ml" in plotted
+    assert plotted == [path for path, _ in task_plots(POUR)]
+    assert {f"{POUR.CHANNEL}.poured_ml", f"{POUR.CHANNEL}.tilt_deg"} <= set(plotted)
     assert panels["Log"]["config"]["topicToRender"] == LOG

@@ -10,16 +10,16 @@ import numpy as np
 import pytest
 
 from phast.geometry import Pose
-from phast.interop.foxglove import FoxgloveOutput, WorldView, pour_shapes
+from phast.formats.recording import read_recording
+from phast.interop.foxglove import FoxgloveOutput, WorldView
 from phast.interop.foxglove.preview import PreviewError, render_png, scene_faces
-from phast.interop.foxglove.reader import read_foxglove
 from phast.scene import load_scene
 
 
 def _record(path: Path, with_scene: bool = True) -> None:
     scene = load_scene()
     world = scene.build_world()
-    view = WorldView(world, pour_shapes(scene))
+    view = WorldView.of_scene(world, scene)
     now = time.time_ns()
     with FoxgloveOutput(record=path) as out:
         if with_scene:
@@ -34,23 +34,23 @@ def _record(path: Path, with_scene: bool = True) -> None:
 def test_faces_follow_the_frames(tmp_path: Path) -> None:
     path = tmp_path / "r.mcap"
     _record(path)
-    rec = read_foxglove(path)
+    rec = read_recording(path)
     scene = load_scene()
-    cup = scene.cup_origin()
+    cup = scene.object("cup").pose.position
     green = [f for f, c in scene_faces(rec) if c[:3] == pytest.approx((0.55, 0.8, 0.55))]
     centre = np.mean([f.mean(axis=0) for f in green], axis=0)
     # The bottle was moved 0.1 m before and 0.1 m above the cup's opening.
     assert centre == pytest.approx((cup[0] - 0.1, cup[1], cup[2] + 0.1), abs=0.01)
-    first = [f for f, c in scene_faces(rec, at_ns=min(t for _, t, _ in rec.all_messages()))
+    first = [f for f, c in scene_faces(rec, at_s=0.0)
              if c[:3] == pytest.approx((0.55, 0.8, 0.55))]
     start = np.mean([f.mean(axis=0) for f in first], axis=0)
-    assert start == pytest.approx(scene.bottle.position_m, abs=0.01)
+    assert start == pytest.approx(scene.object("bottle").pose.position, abs=0.01)
 
 
 def test_render_png(tmp_path: Path) -> None:
     path = tmp_path / "r.mcap"
     _record(path)
-    png = render_png(read_foxglove(path), tmp_path / "scene.png", size_px=(400, 300))
+    png = render_png(read_recording(path), tmp_path / "scene.png", size_px=(400, 300))
     img = mpimg.imread(png)
     assert img.shape[:2] == (300, 400)
     wood = np.all(np.abs(img[..., :3] - np.array([0.62, 0.45, 0.30])) < 0.25, axis=-1)
@@ -61,4 +61,4 @@ def test_a_recording_without_a_scene_is_an_error(tmp_path: Path) -> None:
     path = tmp_path / "r.mcap"
     _record(path, with_scene=False)
     with pytest.raises(PreviewError, match="no /scene"):
-        scene_faces(read_foxglove(path))
+        scene_faces(read_recording(path))

@@ -95,7 +95,7 @@ def test_palette_ports_are_py_trees_input_ports(world):
 
 
 def test_parser_reports_bad_port_values_and_undeclared_ports(tmp_path, world):
-    text = dump_tree(read_tree(ACTIVITIES / "pour_paper.xml"))
+    text = dump_tree(read_tree(ACTIVITIES / "pour_paper.xml"), fresh=True)
     out_of_range = tmp_path / "range.xml"
     out_of_range.write_text(text.replace('op="le" value="0.5"', 'op="le" value="-1"'))
     assert 'value="-1"' in out_of_range.read_text()
@@ -114,7 +114,7 @@ def test_parser_reports_bad_port_values_and_undeclared_ports(tmp_path, world):
 
 
 def test_port_wired_to_blackboard_key_is_read_on_first_tick(tmp_path, world):
-    text = dump_tree(read_tree(ACTIVITIES / "pour_paper.xml"))
+    text = dump_tree(read_tree(ACTIVITIES / "pour_paper.xml"), fresh=True)
     path = tmp_path / "wired.xml"
     path.write_text(text.replace('op="le" value="0.5"', 'op="le" value="{near_m}"'))
     tree = load_py_trees(path, world)

@@ -21,8 +21,12 @@ from phast.runtime.observer import Observer
 
 ROOT = Path(__file__).resolve().parents[1]
 POUR = ROOT / "activities" / "pour.xml"
-TOPICS = {"/input", "/input/filtered", "/command/tree", "/command", "/pose/ee", "/pose/bottle",
-          "/pose/cup", "/tree/structure", "/tree/status", "/liquid", "/events"}
+JSON_TOPICS = {"/input", "/input/filtered", "/tree/structure", "/tree/status", "/liquid",
+               "/events"}
+FOXGLOVE_TOPICS = {"/command/tree": "foxglove.PoseInFrame", "/command": "foxglove.PoseInFrame",
+                   "/pose/ee": "foxglove.PoseInFrame", "/pose/bottle": "foxglove.PoseInFrame",
+                   "/pose/cup": "foxglove.PoseInFrame", "/tf": "foxglove.FrameTransforms",
+                   "/scene": "foxglove.SceneUpdate", "/log": "foxglove.Log"}
 
 
 @pytest.fixture(scope="module")
@@ -33,23 +37,42 @@ def recorded(tmp_path_factory):
     return path, result
 
 
-def test_every_tick_is_recorded_on_json_schema_channels(recorded):
+def test_every_tick_is_recorded_on_foxglove_and_json_schema_channels(recorded):
     path, result = recorded
     with open(path, "rb") as f:
         reader = make_reader(f)
         summary = reader.get_summary()
         assert summary is not None
         topics = {ch.topic: ch for ch in summary.channels.values()}
-        assert set(topics) == TOPICS
-        for ch in topics.values():
+        assert set(topics) == JSON_TOPICS | set(FOXGLOVE_TOPICS)
+        for topic in JSON_TOPICS:
+            ch = topics[topic]
             assert ch.message_encoding == "json"
             schema = summary.schemas[ch.schema_id]
             assert schema.encoding == "jsonschema"
             json.loads(schema.data)
-        assert summary.schemas[topics["/pose/bottle"].schema_id].name == "foxglove.PoseInFrame"
+        for topic, name in FOXGLOVE_TOPICS.items():
+            ch = topics[topic]
+            assert ch.message_encoding == "protobuf"
+            assert summary.schemas[ch.schema_id].name == name
         counts = summary.statistics.channel_message_counts
         for topic in ("/tree/status", "/liquid", "/command", "/input/filtered"):
             assert counts[topics[topic].id] == result.ticks
+        assert counts[topics["/tf"].id] == result.ticks + 1  # and once at the start
+        assert counts[topics["/scene"].id] == 1
+
+
+def test_log_times_are_wall_clock_and_trial_times_are_kept(recorded):
+    path, result = recorded
+    with open(path, "rb") as f:
+        times = [m.log_time for _, _, m in make_reader(f).iter_messages()]
+    now = time.time_ns()
+    # The trial's start plus its time: dated now (not 1970), within the trial's length of it.
+    assert all(abs(now - t) < 60e9 for t in times)
+    rec = read_recording(path)
+    status = rec.messages("/tree/status")
+    assert [t for t, _ in status] == pytest.approx([m["t"] for _, m in status], abs=1e-6)
+    assert rec.metadata["trial"]["start_ns"] == str(rec.start_ns)
 
 
 def test_reading_back_matches_the_result(recorded):
@@ -83,7 +106,10 @@ def test_bad_input_is_recorded_readably(tmp_path):
               observers=[Recorder(path)])
     rec = read_recording(path)
     raw = [s["u"][0] for _, m in rec.messages("/input") for s in m["samples"]]
-    assert raw == [0.1, "nan", "inf"]
+    assert raw == [0.1, None, None]  # JSON has no NaN: a value that was not finite is null
+    assert b"NaN" not in path.read_bytes() and b"Infinity" not in path.read_bytes()
+    warnings = [m["message"] for _, m in rec.messages("/log") if m.get("level") == "WARNING"]
+    assert any("input rejected" in w for w in warnings)
     assert summarize_recording(rec)["rejected_inputs"] == 2
 
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from phast.bt.nodes import ActionLeaf, ConditionLeaf, Fallback
 from phast.bt.nodes import Sequence as BTSequence
@@ -57,13 +57,19 @@ class Phase:
 
 @dataclass
 class PhastTree:
-    """A PHAST tree: named phases in priority order under a Fallback root."""
+    """A PHAST tree: named phases in priority order under a Fallback root.
+
+    ``document`` is the file a tree was read from, kept whole by the reader
+    (:mod:`phast.formats.btcpp`) so that writing the tree back keeps the file's SubTrees,
+    includes, descriptions and comments; ``None`` for a tree built in Python.
+    """
 
     name: str
     phases: list[Phase]
     root_name: str = ""
     source: str = ""
     line: int = 0
+    document: Any = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         problems = self.problems()

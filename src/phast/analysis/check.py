@@ -63,10 +63,11 @@ def _entry(d: Diagnostic) -> dict[str, Any]:
 
 
 def check_tree(path: str, scene: Scene | None = None, *, scene_name: str = "",
-               strict: bool = False) -> TreeCheck:
+               strict: bool = False, main: str | None = None) -> TreeCheck:
     """Check the tree file ``path`` (see the module docstring); never raises for problems in
-    the file. ``scene_name`` is how diagnostics about the scene's names refer to it."""
-    return _finish(load_tree(path), path, scene, scene_name, strict)
+    the file. ``scene_name`` is how diagnostics about the scene's names refer to it; ``main``
+    picks the tree of a file with several."""
+    return _finish(load_tree(path, main=main), path, scene, scene_name, strict)
 
 
 def check_tree_text(xml: str, file: str = "<string>", scene: Scene | None = None, *,

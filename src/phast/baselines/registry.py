@@ -34,12 +34,13 @@ def make_baseline(name: str) -> Controller:
         raise ControllerError(str(exc)) from None
 
 
-def load_controller(spec: str | Path) -> Controller:
-    """A tree file (named by its path; the controller is named by the file's stem) or a
-    registered baseline's name. Raises :class:`ControllerError` with every problem."""
+def load_controller(spec: str | Path, *, main: str | None = None) -> Controller:
+    """A tree file (named by its path; the controller is named by the file's stem; ``main``
+    picks one of several trees in it) or a registered baseline's name. Raises
+    :class:`ControllerError` with every problem."""
     path = Path(spec)
     if path.is_file():
-        result = load_tree(path)
+        result = load_tree(path, main=main)
         if result.tree is None or result.errors:
             raise ControllerError(str(TreeFileError(result.diagnostics)))
         return TreeController(result.tree, name=path.stem)

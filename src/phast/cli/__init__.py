@@ -1,7 +1,7 @@
 """The ``phast`` command (docs/design.md §6). Thin: it parses arguments, calls the library and
 formats the result; a module per command group:
 
-* :mod:`phast.cli.trees` — ``check``, ``show``, ``palette``;
+* :mod:`phast.cli.trees` — ``check``, ``show``, ``fmt``, ``palette``;
 * :mod:`phast.cli.trial` — ``run``, ``replay``;
 * :mod:`phast.cli.study` — ``eval``;
 * :mod:`phast.cli.demo` — ``demo``;
@@ -30,8 +30,9 @@ app = typer.Typer(
 )
 app.command()(trees.check)
 app.command()(trees.show)
+app.command()(trees.fmt)
 app.command()(trees.palette)
-app.command()(trial.run)
+app.command(cls=trial.RUN_COMMAND)(trial.run)
 app.command()(trial.replay)
 app.command("eval", cls=study.COMMAND)(study.eval_)
 app.command()(demo.demo)

@@ -97,6 +97,34 @@ def variadic(*names: str) -> type[TyperCommand]:
     return Variadic
 
 
+def optional_value(**defaults: str) -> type[TyperCommand]:
+    """A command class whose options take an optional value: ``--groot`` alone means
+    ``--groot 1667`` when ``groot="1667"`` is given. A value is the next argument when it is a
+    number (a port), so ``--groot TREE`` still reads ``TREE`` as the argument."""
+    flags = {f"--{name.replace('_', '-')}": value for name, value in defaults.items()}
+
+    class OptionalValue(TyperCommand):
+        def parse_args(self, ctx: Any, args: list[str]) -> list[str]:
+            return super().parse_args(ctx, _fill_defaults(args, flags))
+
+    return OptionalValue
+
+
+def _fill_defaults(args: list[str], flags: dict[str, str]) -> list[str]:
+    out: list[str] = []
+    i = 0
+    while i < len(args):
+        arg = args[i]
+        out.append(arg)
+        i += 1
+        if arg == "--":
+            out.extend(args[i:])
+            break
+        if arg in flags and (i >= len(args) or not args[i].isdigit()):
+            out.append(flags[arg])
+    return out
+
+
 def _expand(args: list[str], names: Sequence[str], ctx: Any) -> list[str]:
     out: list[str] = []
     i = 0

@@ -94,6 +94,9 @@ def eval_(
         metavar="S", help="trial length (default: the scene's time limit)")] = None,
     no_figures: Annotated[bool, typer.Option("--no-figures",
                                              help="skip figures and the report")] = False,
+    main: Annotated[str | None, typer.Option(
+        metavar="ID", help="the tree to use in files with several trees (default: "
+        "main_tree_to_execute, else the only one)")] = None,
 ) -> None:
     """A simulated user study: every controller × operator preset × trial in the closed loop.
 
@@ -101,7 +104,7 @@ def eval_(
     --out runs only the trials not yet in trials.csv.
     """
     opts = EvalOptions(
-        trees=_split(trees), baselines=_split([baselines]) or [],
+        trees=_split(trees), main=main, baselines=_split([baselines]) or [],
         operators=_split(operators), trials=trials, sim=sim, seed=seed, workers=workers,
         dask=dask, out=out, scene=scene, rate_hz=rate, duration_s=duration,
         figures=not no_figures,

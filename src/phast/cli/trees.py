@@ -1,4 +1,5 @@
-"""``phast check``, ``phast show``, ``phast palette``: trees and the node palette."""
+"""``phast check``, ``phast show``, ``phast fmt``, ``phast palette``: trees and the node
+palette."""
 
 from __future__ import annotations
 
@@ -16,6 +17,10 @@ from phast.palette.registry import PALETTE
 from phast.scene import SceneError, load_scene
 
 
+MAIN_HELP = ("the tree to use, by its ID, when a file has several (default: "
+             "main_tree_to_execute, else the only one)")
+
+
 def check(
     trees: Annotated[list[str], typer.Argument(help="tree files (BT.CPP v4 XML)")],
     scene: Annotated[str | None, typer.Option(help="check object and keypoint names against "
@@ -29,6 +34,7 @@ def check(
         "plane coloured by active phase")] = None,
     features: Annotated[str | None, typer.Option(
         help="features drawn by --map, comma-separated, e.g. distance,tilt")] = None,
+    main: Annotated[str | None, typer.Option(help=MAIN_HELP)] = None,
 ) -> None:
     """Check tree files against the PHAST rules; every problem is reported with file and line.
 
@@ -46,7 +52,7 @@ def check(
             the_scene = load_scene(scene)
         except SceneError as exc:
             raise usage(str(exc)) from None
-    checks = [check_tree(path, the_scene, scene_name=scene or "", strict=strict)
+    checks = [check_tree(path, the_scene, scene_name=scene or "", strict=strict, main=main)
               for path in trees]
     maps = _draw_maps(checks, map_file, features)
     if as_json:
@@ -101,17 +107,82 @@ def _draw_maps(checks: list[TreeCheck], map_file: str | None,
     return out
 
 
-def show(tree: Annotated[str, typer.Argument(help="tree file")]) -> None:
+def show(tree: Annotated[str, typer.Argument(help="tree file")],
+         main: Annotated[str | None, typer.Option(help=MAIN_HELP)] = None) -> None:
     """Print a tree as text: its phases in priority order with their Conditions and SCANs."""
     if not Path(tree).is_file():
         raise usage(f"{tree}: no such file")
-    result = load_tree(tree)
+    result = load_tree(tree, main=main)
     if result.tree is None:
         err = err_console()
         for d in result.diagnostics:
             err.print(d.format(), markup=False)
         fail(f"{tree}: not a valid PHAST tree")
     out_console().print(tree_renderable(result.tree, tree))
+
+
+def fmt(
+    trees: Annotated[list[str], typer.Argument(help="tree files (BT.CPP v4 XML)")],
+    check_only: Annotated[bool, typer.Option(
+        "--check", help="change nothing; exit 1 if a file is not in canonical form")] = False,
+    stdout: Annotated[bool, typer.Option(
+        "--stdout", help="print the formatted files instead of rewriting them")] = False,
+) -> None:
+    """Rewrite tree files in PHAST's canonical BT.CPP form, as black does for code.
+
+    Only whitespace changes: an element per line indented by two spaces, attributes in their
+    order, the XML declaration. Comments, descriptions, SubTrees, includes and the file's node
+    model stay as they are. A file is replaced atomically (a temporary file, then a rename).
+    """
+    import os
+    import tempfile
+
+    from phast.diagnostics import TreeFileError
+    from phast.formats.btcpp import format_tree_text
+
+    for path in trees:
+        if not Path(path).is_file():
+            raise usage(f"{path}: no such file" if not Path(path).exists()
+                        else f"{path}: not a regular file")
+    out = out_console()
+    err = err_console()
+    changed: list[str] = []
+    bad = False
+    for path in trees:
+        data = Path(path).read_bytes()
+        try:
+            text = format_tree_text(data, path)
+        except TreeFileError as exc:
+            for d in exc.diagnostics:
+                err.print(d.format(), markup=False)
+            bad = True
+            continue
+        if stdout:
+            print(text, end="")
+            continue
+        if text.encode() == data:
+            continue
+        changed.append(path)
+        if check_only:
+            out.print(f"{path}: would be reformatted", markup=False)
+            continue
+        target = Path(path)
+        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as f:
+                f.write(text)
+            os.replace(tmp, target)
+        except OSError as exc:
+            Path(tmp).unlink(missing_ok=True)
+            fail(f"{path}: cannot write: {exc.strerror or exc}")
+        out.print(f"{path}: reformatted", markup=False)
+    if bad:
+        raise typer.Exit(EXIT_INVALID)
+    if check_only and changed:
+        raise typer.Exit(EXIT_INVALID)
+    if not stdout and not check_only and not changed:
+        out.print(f"{len(trees)} file{'s' if len(trees) != 1 else ''} already formatted",
+                  markup=False)
 
 
 def palette(as_json: Annotated[bool, typer.Option("--json", help="print the palette as "

@@ -8,13 +8,14 @@ operator presets and input kinds (:data:`phast.inputs.PRESETS`, :data:`phast.inp
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 
 from phast.baselines.registry import BASELINES, load_controller
-from phast.cli.common import fail, out_console, usage
+from phast.cli.common import fail, optional_value, out_console, usage
 from phast.controller import ControllerError, TreeController
 from phast.inputs.base import SourceError
 from phast.inputs.registry import PRESETS, SOURCES, make_source
@@ -49,6 +50,12 @@ def _usage_checks(tree: str, scene: str | None, sim: str, operator: str, rate: f
                         f"(kinds: {SOURCES.listing()})")
 
 
+GROOT_PORT = "1667"
+FOXGLOVE_PORT = "8765"
+RUN_COMMAND = optional_value(groot=GROOT_PORT, foxglove=FOXGLOVE_PORT)
+"""``phast run``'s command class: ``--groot`` and ``--foxglove`` take an optional port."""
+
+
 def run(
     tree: Annotated[str, typer.Argument(
         help=f"tree file (BT.CPP v4 XML), or a baseline: {BASELINES.listing()}")],
@@ -70,14 +77,29 @@ def run(
     as_json: Annotated[bool, typer.Option("--json", help="print the metrics as JSON")] = False,
     report: Annotated[str | None, typer.Option(help="write a report (metrics, figures, frames "
                                                "with --sim mujoco) into this directory")] = None,
+    groot: Annotated[int | None, typer.Option(
+        metavar="[PORT]", help=f"serve the running tree to Groot2 (BT.CPP's monitor protocol) "
+        f"on 127.0.0.1:PORT and PORT+1 (default {GROOT_PORT})")] = None,
+    foxglove: Annotated[int | None, typer.Option(
+        metavar="[PORT]", help=f"serve the trial live to Foxglove on ws://127.0.0.1:PORT "
+        f"(default {FOXGLOVE_PORT})")] = None,
+    main_tree: Annotated[str | None, typer.Option(
+        "--main", help="the tree to run, when the file has several and no "
+        "main_tree_to_execute")] = None,
 ) -> None:
     """Run one closed-loop trial: a tree (or baseline) with a simulated operator."""
+    from phast.formats.recording import RecordingError
     from phast.inputs.replay import ReplayError
-    from phast.observers.recorder import Recorder, RecordingError
+    from phast.interop.attach import live_observers
+    from phast.interop.foxglove import FoxgloveError
+    from phast.interop.groot2 import Groot2Error
 
     _usage_checks(tree, scene, sim, operator, rate, duration, input_spec)
+    for flag, port in (("--groot", groot), ("--foxglove", foxglove)):
+        if port is not None and not 0 <= port <= 65534:
+            raise usage(f"{flag} {port}: not a TCP port (1-65534, 0 for any free one)")
     try:
-        controller = load_controller(tree)
+        controller = load_controller(tree, main=main_tree)
     except ControllerError as exc:
         fail(str(exc))
     try:
@@ -102,11 +124,13 @@ def run(
 
         trace, frames = TraceObserver(), FrameObserver()
         observers = [trace, frames]
-    if record is not None:
-        try:
-            observers.append(Recorder(record))
-        except RecordingError as exc:
-            raise usage(str(exc)) from None
+    try:
+        live = live_observers(groot=groot, foxglove=foxglove, record=record)
+    except (RecordingError, FoxgloveError, Groot2Error) as exc:
+        raise usage(str(exc)) from None
+    observers.extend(live)
+    if not as_json:
+        _announce(live)
     try:
         result = run_trial(config, observers=observers)
     except (RobotUnavailable, TrialError) as exc:
@@ -152,6 +176,19 @@ def run(
                   f"{result.lateness_us['median']:.0f} µs median", markup=False)
     if record is not None:
         out.print(f"  recorded to {record}", markup=False)
+
+
+def _announce(observers: list[Observer]) -> None:
+    """Say where the live servers listen (on standard error: the output stays the result)."""
+    from phast.interop.groot2.observer import Groot2Observer
+    from phast.observers.recorder import Recorder
+
+    for obs in observers:
+        if isinstance(obs, Groot2Observer):
+            print(f"groot2: tcp://127.0.0.1:{obs.port} (publisher {obs.port + 1})",
+                  file=sys.stderr, flush=True)
+        elif isinstance(obs, Recorder) and obs.port is not None:
+            print(f"foxglove: ws://127.0.0.1:{obs.port}", file=sys.stderr, flush=True)
 
 
 def replay(

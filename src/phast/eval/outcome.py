@@ -21,6 +21,7 @@ class EvalOptions:
     """The options of ``phast eval`` (``None`` means the default)."""
 
     trees: Sequence[str] | None = None
+    main: str | None = None
     baselines: Sequence[str] = DEFAULT_BASELINES
     operators: Sequence[str] | None = None
     trials: int = 100

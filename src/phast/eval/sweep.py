@@ -65,8 +65,10 @@ def _default_tree(rel: str) -> Path:
     return _ROOT / rel
 
 
-def resolve_trees(paths: Sequence[str] | None) -> list[tuple[str, TreeController, Path]]:
-    """Each tree file as ``(file stem, controller, path)``; raises :class:`EvalError`."""
+def resolve_trees(paths: Sequence[str] | None,
+                  main: str | None = None) -> list[tuple[str, TreeController, Path]]:
+    """Each tree file as ``(file stem, controller, path)`` (``main``: the tree's ID in files
+    with several); raises :class:`EvalError`."""
     files = [_default_tree(p) for p in DEFAULT_TREES] if paths is None else [Path(p) for p in paths]
     out: list[tuple[str, TreeController, Path]] = []
     seen: dict[str, Path] = {}
@@ -75,7 +77,7 @@ def resolve_trees(paths: Sequence[str] | None) -> list[tuple[str, TreeController
             raise EvalError(f"{path}: no such tree file")
         if not path.is_file():
             raise EvalError(f"{path}: not a regular file")
-        result = load_tree(path)
+        result = load_tree(path, main=main)
         if result.tree is None or result.errors:
             raise EvalError(f"{path}: not a valid PHAST tree:\n"
                             f"{TreeFileError(result.diagnostics)}", code=1)
@@ -200,7 +202,7 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
         task = task_class(scene)
     except TaskError as exc:
         raise EvalError(str(exc), code=1) from None
-    trees = resolve_trees(opts.trees)
+    trees = resolve_trees(opts.trees, opts.main)
     baselines = resolve_baselines(opts.baselines)
     controllers: list[tuple[str, Controller]] = [(n, c) for n, c, _ in trees] + baselines
     if not controllers:

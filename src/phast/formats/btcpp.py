@@ -13,16 +13,28 @@ Reading
     ``TreeNodesModel`` in a file is not authoritative (editors save partial ones): the palette
     is, and a model that disagrees with it produces warnings only.
 
+    BT.CPP's and editors' metadata — ``_description``, ``_uid``, ``_fullpath`` on any node,
+    ``_autoremap`` on a ``<SubTree>``, comments, ``<MetadataFields>`` in the model — is
+    accepted where BT.CPP accepts it. Other attributes on composites (the root Fallback, the
+    phases) are checked like leaf ports: a scripting attribute (``_skipIf``, ``_while``, ...)
+    would change what BT.CPP ticks, an unknown one BT.CPP rejects; both are located errors.
+    ``main`` picks the main tree by its ID (``--main``), over ``main_tree_to_execute``.
+
 Writing
-    :func:`dump_tree` writes a tree as BT.CPP v4 XML with ``main_tree_to_execute`` and a
-    ``TreeNodesModel`` describing every node of the palette, so Groot2 shows the ports and
-    py_trees 2.6's parser can read it.
+    :func:`dump_tree` writes a tree built in Python as BT.CPP v4 XML with
+    ``main_tree_to_execute`` and a ``TreeNodesModel`` describing every node of the palette, so
+    Groot2 shows the ports and py_trees 2.6's parser can read it; numbers are written in
+    positional notation (``0.00001``, never ``1e-05``, which BT.CPP's schema refuses). A tree
+    that was read and not changed since is written as its file was, in canonical form
+    (:mod:`phast.formats.xml_document`): SubTrees, includes, descriptions, comments and the
+    file's own model stay, only whitespace changes (:func:`format_file`, ``phast fmt``).
 """
 
 from __future__ import annotations
 
 import difflib
 import os
+from decimal import Decimal
 import xml.etree.ElementTree as ET
 import xml.sax
 from dataclasses import dataclass, field
@@ -33,6 +45,7 @@ import defusedxml.sax
 from defusedxml.common import DefusedXmlException
 
 from phast.diagnostics import Diagnostic, TreeFileError
+from phast.formats.xml_document import Document, DocumentError, read_document, write_document
 from phast.palette.base import Condition, Node, NodeError, Scan
 from phast.palette.ports import PortValueError
 from phast.palette.registry import PALETTE, Registry
@@ -58,6 +71,11 @@ BTCPP_LEAVES = {
 }
 EXPLICIT_LEAF_TAGS = {"Condition": "Condition", "Action": "Action", "SyncAction": "Action"}
 METADATA_ATTRS = {"_description", "_uid", "_fullpath"}
+SUBTREE_ATTRS = {"ID", "name", "_autoremap"} | METADATA_ATTRS
+"""What BT.CPP writes on a ``<SubTree>`` itself, besides port remappings."""
+SCRIPT_ATTRS = {"_failureIf", "_skipIf", "_successIf", "_while", "_onSuccess", "_onFailure",
+                "_post", "_onHalted"}
+"""BT.CPP's pre- and post-condition scripts: they change what is ticked."""
 
 
 # --- a minimal element tree that remembers lines -------------------------------------------
@@ -288,7 +306,15 @@ class _Loader:
                                  "the palette does not declare", file, port.line, node_id)
 
     # main tree and structure
-    def main_tree(self, root: XElem, file: str) -> _TreeDef | None:
+    def main_tree(self, root: XElem, file: str, main: str | None = None) -> _TreeDef | None:
+        if main is not None:
+            if main in self.trees:
+                return self.trees[main]
+            hint = self._suggest(main, list(self.trees))
+            self.error("main-tree", f"--main {main}: no <BehaviorTree> has that ID", file,
+                       root.line, "root",
+                       hint or f"defined trees: {', '.join(self.trees) or 'none'}")
+            return None
         main_id = root.attrib.get("main_tree_to_execute", "").strip()
         if main_id:
             if main_id in self.trees:
@@ -308,7 +334,8 @@ class _Loader:
             return None
         ids = ", ".join(t.id for t in candidates)
         self.error("main-tree", f"several trees ({ids}) and no main_tree_to_execute", file,
-                   root.line, "root", f'add main_tree_to_execute="{candidates[0].id}" to <root>')
+                   root.line, "root", f'add main_tree_to_execute="{candidates[0].id}" to <root>, '
+                   f"or pick one with --main {candidates[0].id}")
         return None
 
     def build(self, main: _TreeDef) -> PhastTree | None:
@@ -322,6 +349,8 @@ class _Loader:
         root = main.elem.children[0]
         root_id = self._control_id(root)
         children = root.children
+        if root_id in FALLBACKS:
+            self._composite_attrs(root, file, self._name(root), "the root Fallback")
         if root_id not in FALLBACKS:
             what = self._describe(root)
             self.error("rule-1", f"the root is {what}; a PHAST tree's root must be a Fallback whose "
@@ -374,9 +403,26 @@ class _Loader:
                 else:
                     self._not_allowed(elem, file, "under the root", "rule-2")
 
+    def _composite_attrs(self, elem: XElem, file: str, name: str, what: str) -> None:
+        """Attributes of a composite: its name and BT.CPP's metadata, nothing else."""
+        for attr in sorted(set(elem.attrib) - {"name", "ID"} - METADATA_ATTRS):
+            if attr in SCRIPT_ATTRS:
+                self.error("rule-6", f"BT.CPP scripting attribute {attr!r} on {what} changes what "
+                           "is ticked and is not supported in PHAST trees", file, elem.line, name,
+                           "express the condition as a Condition node of a phase")
+            else:
+                self.error("rule-6", f"{what} has no attribute {attr!r} (it takes name and "
+                           f"BT.CPP's metadata: {', '.join(sorted(METADATA_ATTRS))})", file,
+                           elem.line, name, "remove it")
+
     def _subtree(self, elem: XElem, file: str, stack: list[str], out: list[Phase]) -> None:
         ref = elem.attrib.get("ID", "").strip()
-        extra = sorted(set(elem.attrib) - {"ID", "name", "_autoremap"})
+        scripts = sorted(set(elem.attrib) & SCRIPT_ATTRS)
+        if scripts:
+            self.error("rule-6", f"BT.CPP scripting attribute {scripts[0]!r} on a SubTree changes "
+                       "what is ticked and is not supported in PHAST trees", file, elem.line,
+                       ref or "SubTree", "express the condition as a Condition node of a phase")
+        extra = sorted(set(elem.attrib) - SUBTREE_ATTRS - SCRIPT_ATTRS)
         if extra:
             self.error("rule-6", f"SubTree port remapping ({', '.join(extra)}) is not supported: "
                        "phases read the world, not a blackboard", file, elem.line, ref,
@@ -400,6 +446,8 @@ class _Loader:
         top = target.elem.children[0]
         cid = self._control_id(top)
         if cid in FALLBACKS:
+            self._composite_attrs(top, target.file, self._name(top),
+                                  f"the Fallback of SubTree {ref!r}")
             self._phases(top.children, target.file, [*stack, ref], out)
         elif cid in SEQUENCES:
             self._phases([top], target.file, [*stack, ref], out)
@@ -410,9 +458,7 @@ class _Loader:
 
     def _phase(self, elem: XElem, file: str, index: int) -> Phase | None:
         name = elem.attrib.get("name", "").strip() or f"phase_{index}"
-        for attr in sorted(set(elem.attrib) - {"name", "ID"} - METADATA_ATTRS):
-            self.error("rule-6", f"phase attribute {attr!r} is not supported", file, elem.line,
-                       name, "remove it")
+        self._composite_attrs(elem, file, name, f"phase {name!r}")
         phase = Phase(name, line=elem.line, source=file)
         ok = True
         seen_scan: Scan | None = None
@@ -573,42 +619,67 @@ class _Loader:
         return f"{article} {cid}"
 
 
-def load_tree(path: str | os.PathLike[str], registry: Registry = PALETTE) -> LoadResult:
-    """Read and check a tree file; never raises for problems in the file (see module doc)."""
+def load_tree(path: str | os.PathLike[str], registry: Registry = PALETTE, *,
+              main: str | None = None) -> LoadResult:
+    """Read and check a tree file; never raises for problems in the file (see module doc).
+    ``main``: the ID of the tree to load (default: ``main_tree_to_execute``, else the only
+    one)."""
     file = str(path)
     loader = _Loader(registry)
     root = loader.load_file(Path(path), [])
     tree = None
     main_id = ""
     if root is not None:
-        main = loader.main_tree(root, file)
-        if main is not None and not any(d.severity == "error" for d in loader.diags):
-            main_id = main.id
-            tree = loader.build(main)
-        elif main is not None:
-            main_id = main.id
-            loader.build(main)  # collect structural errors too
+        chosen = loader.main_tree(root, file, main)
+        if chosen is not None and not any(d.severity == "error" for d in loader.diags):
+            main_id = chosen.id
+            tree = loader.build(chosen)
+        elif chosen is not None:
+            main_id = chosen.id
+            loader.build(chosen)  # collect structural errors too
             tree = None
+    if tree is not None:
+        tree.document = _document(Path(path), tree)
     diags = sorted(loader.diags, key=lambda d: (d.file != file, d.file, d.line))
     return LoadResult(file, tree, diags, main_id)
 
 
-def read_tree(path: str | os.PathLike[str], registry: Registry = PALETTE) -> PhastTree:
+def _document(path: Path, tree: PhastTree) -> Document | None:
+    """The file kept whole, to write the tree back as it was (see :func:`dump_tree`)."""
+    try:
+        doc = read_document(path.read_bytes())
+    except (OSError, DocumentError):
+        return None
+    doc.fingerprint = _fingerprint(tree)
+    return doc
+
+
+def _fingerprint(tree: PhastTree) -> tuple[object, ...]:
+    """What a tree says, to tell whether it changed since it was read."""
+    return (tree.name, tree.root_name, tuple(
+        (phase.name, tuple((n.ID, n.name, tuple(sorted(n.params.items())))
+                           for n in [*phase.conditions, *phase.scans]))
+        for phase in tree.phases))
+
+
+def read_tree(path: str | os.PathLike[str], registry: Registry = PALETTE, *,
+              main: str | None = None) -> PhastTree:
     """Read a tree file; raises :class:`~phast.diagnostics.TreeFileError` if it is invalid."""
-    result = load_tree(path, registry)
+    result = load_tree(path, registry, main=main)
     if result.tree is None or result.errors:
         raise TreeFileError(result.diagnostics)
     return result.tree
 
 
-def load_tree_string(text: str, file: str = "<string>", registry: Registry = PALETTE) -> LoadResult:
+def load_tree_string(text: str, file: str = "<string>", registry: Registry = PALETTE, *,
+                     main: str | None = None) -> LoadResult:
     """:func:`load_tree` for XML given as a string (``<include>`` paths resolve from the cwd)."""
     import tempfile
 
     with tempfile.TemporaryDirectory() as tmp:
         p = Path(tmp) / "tree.xml"
         p.write_text(text, encoding="utf-8")
-        result = load_tree(p, registry)
+        result = load_tree(p, registry, main=main)
     fixed = [
         Diagnostic(d.severity, d.rule, d.message, file if d.file == str(p) else d.file, d.line,
                    d.node, d.hint)
@@ -624,10 +695,14 @@ def load_tree_string(text: str, file: str = "<string>", registry: Registry = PAL
 # --- writing ---------------------------------------------------------------------------------
 
 
-def _num(value: object) -> str:
+def format_number(value: object) -> str:
+    """A port value as written: the shortest text that reads back as the same float, in
+    positional notation (``0.00001``, ``30``), as BT.CPP's schema (``xs:decimal``) wants."""
     if isinstance(value, float):
-        text = repr(value)
-        return text[:-2] if text.endswith(".0") else text
+        text = format(Decimal(repr(value)), "f")
+        if "." in text:
+            text = text.rstrip("0").rstrip(".")
+        return text
     return str(value)
 
 
@@ -636,7 +711,7 @@ def _node_attrs(node: Node) -> dict[str, str]:
     for port in node.PORTS:
         value = node.params[port.name]
         if port.required or value != port.default:
-            attrs[port.name] = _num(value)
+            attrs[port.name] = format_number(value)
     return attrs
 
 
@@ -648,7 +723,7 @@ def tree_nodes_model(registry: Registry = PALETTE) -> ET.Element:
         for port in cls.PORTS:
             attrs = {"name": port.name, "type": port.btcpp_type}
             if not port.required:
-                attrs["default"] = _num(port.default)
+                attrs["default"] = format_number(port.default)
             el = ET.SubElement(decl, "input_port", attrs)
             extra = [port.unit] if port.unit else []
             rng = port.range_text()
@@ -660,8 +735,18 @@ def tree_nodes_model(registry: Registry = PALETTE) -> ET.Element:
     return model
 
 
-def dump_tree(tree: PhastTree, registry: Registry = PALETTE) -> str:
-    """The tree as BT.CPP v4 XML text (compact leaf form, ``TreeNodesModel`` included)."""
+def dump_tree(tree: PhastTree, registry: Registry = PALETTE, *, fresh: bool = False) -> str:
+    """The tree as BT.CPP v4 XML text.
+
+    A tree read from a file and not changed since: the file as it was, in canonical form — its
+    SubTrees, includes, descriptions, comments and node model kept — with what every file
+    PHAST writes has added if it lacks it: ``main_tree_to_execute`` (the tree that was read)
+    and a ``TreeNodesModel`` of ``registry``. Otherwise, or with ``fresh``: the tree alone, in
+    the compact leaf form, with the model.
+    """
+    doc = tree.document
+    if not fresh and isinstance(doc, Document) and doc.fingerprint == _fingerprint(tree):
+        return write_document(_completed(doc, tree, registry))
     root = ET.Element("root", {"BTCPP_format": "4", "main_tree_to_execute": tree.name})
     bt = ET.SubElement(root, "BehaviorTree", {"ID": tree.name})
     fallback = ET.SubElement(bt, "Fallback", {"name": tree.root_name or tree.name})
@@ -675,5 +760,36 @@ def dump_tree(tree: PhastTree, registry: Registry = PALETTE) -> str:
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + body + "\n"
 
 
+def _completed(doc: Document, tree: PhastTree, registry: Registry) -> Document:
+    """``doc`` with ``main_tree_to_execute`` and a node model, if it has none (a copy)."""
+    root = doc.root
+    if "main_tree_to_execute" in root.attrib and root.find("TreeNodesModel") is not None:
+        return doc
+    attrs = dict(root.attrib)
+    if "main_tree_to_execute" not in attrs:
+        attrs = {"BTCPP_format": attrs.pop("BTCPP_format", "4"),
+                 "main_tree_to_execute": tree.name, **attrs}
+    copy = ET.Element(root.tag, attrs)
+    copy.text = root.text
+    copy.extend(list(root))
+    if root.find("TreeNodesModel") is None:
+        copy.append(tree_nodes_model(registry))
+    return Document(copy, doc.before, doc.after, doc.fingerprint)
+
+
 def write_tree(tree: PhastTree, path: str | os.PathLike[str], registry: Registry = PALETTE) -> None:
     Path(path).write_text(dump_tree(tree, registry), encoding="utf-8")
+
+
+def format_tree_text(data: bytes, file: str = "<tree>") -> str:
+    """A BT.CPP v4 file in PHAST's canonical form (:mod:`phast.formats.xml_document`): only
+    whitespace changes. Raises :class:`~phast.diagnostics.TreeFileError` for a file that is not
+    well-formed XML with a ``<root>`` element."""
+    try:
+        doc = read_document(data)
+    except DocumentError as exc:
+        raise TreeFileError([Diagnostic("error", "xml", str(exc), file, 0)]) from None
+    if doc.root.tag != "root":
+        raise TreeFileError([Diagnostic("error", "xml", f"the top element is <{doc.root.tag}>, "
+                                        "expected <root>", file, 0, doc.root.tag)])
+    return write_document(doc)

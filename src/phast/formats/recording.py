@@ -5,6 +5,14 @@ run: everything up to the last complete chunk, with ``truncated`` set); :func:`s
 says what a recording shows (``phast replay``). The topics are listed in
 :mod:`phast.observers.recorder`; the trial's metadata names the task and the channel its state
 is on.
+
+Messages are decoded against their channel's schema: JSON channels are parsed (strictly: a
+``NaN`` or ``Infinity`` is an error, recordings never hold one), protobuf channels (Foxglove's
+typed schemas) are decoded with the ``FileDescriptorSet`` the writer stored as the schema
+(``mcap-protobuf-support``) into plain dicts with the schema's field names. Log times are
+wall-clock nanoseconds since the epoch (the trial's start plus its time); messages come back
+with the trial time in seconds, counted from the ``/tree/structure`` message written at the
+start (:attr:`Recording.start_ns`).
 """
 
 from __future__ import annotations
@@ -15,28 +23,42 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from google.protobuf.json_format import MessageToDict
 from mcap.exceptions import InvalidMagic
 from mcap.records import Channel, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
+from mcap_protobuf.decoder import DecoderFactory
 
 TREE_STATUS = "/tree/status"
 TREE_STRUCTURE = "/tree/structure"
 EVENTS = "/events"
+INPUT = "/input"
 FILTERED_INPUT = "/input/filtered"
+COMMAND = "/command"
+COMMAND_TREE = "/command/tree"
+POSE_PREFIX = "/pose/"
 
 
 class RecordingError(ValueError):
     """A file that is not an MCAP recording (or cannot be read at all)."""
 
 
+def _no_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a JSON number")
+
+
 @dataclass
 class Recording:
-    """A recording read back: decoded messages per topic, ``(log_time_s, message)`` each."""
+    """A recording read back: decoded messages per topic, ``(t_s, message)`` each, ``t_s``
+    the trial time of the message (its log time less :attr:`start_ns`); ``schemas`` names
+    each topic's schema."""
 
     path: str
     topics: dict[str, list[tuple[float, Any]]] = field(default_factory=dict)
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)
     truncated: bool = False
+    start_ns: int = 0
+    schemas: dict[str, str] = field(default_factory=dict)
 
     def messages(self, topic: str) -> list[tuple[float, Any]]:
         return self.topics.get(topic, [])
@@ -57,8 +79,11 @@ def read_recording(path: str | Path) -> Recording:
     except OSError as exc:
         raise RecordingError(f"{name}: cannot read: {exc}") from None
     rec = Recording(name)
-    schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
+    schemas: dict[int, Schema] = {}
+    decoders: dict[int, Any] = {}
+    protobuf = DecoderFactory()
+    raw: dict[str, list[tuple[int, Any]]] = {}
     footer_seen = False
     with f:
         reader = StreamReader(f, record_size_limit=1 << 30)
@@ -68,23 +93,35 @@ def read_recording(path: str | Path) -> Recording:
                     schemas[record.id] = record
                 elif isinstance(record, Channel):
                     channels[record.id] = record
-                    rec.topics.setdefault(record.topic, [])
+                    schema = schemas.get(record.schema_id)
+                    raw.setdefault(record.topic, [])
+                    rec.schemas[record.topic] = schema.name if schema is not None else ""
+                    if record.message_encoding == "protobuf":
+                        decoders[record.id] = protobuf.decoder_for("protobuf", schema)
                 elif isinstance(record, Message):
                     ch = channels.get(record.channel_id)
                     if ch is None:
                         continue
                     data: Any = record.data
                     if ch.message_encoding == "json":
-                        data = json.loads(record.data)
-                    rec.topics[ch.topic].append((record.log_time / 1e9, data))
+                        data = json.loads(record.data, parse_constant=_no_constant)
+                    elif decoders.get(ch.id) is not None:
+                        data = MessageToDict(decoders[ch.id](record.data),
+                                             preserving_proto_field_name=True)
+                    raw[ch.topic].append((record.log_time, data))
                 elif isinstance(record, Metadata):
                     rec.metadata[record.name] = dict(record.metadata)
                 elif isinstance(record, Footer):
                     footer_seen = True
         except InvalidMagic:
             raise RecordingError(f"{name}: not an MCAP file") from None
-        except Exception:
+        except Exception:  # a file cut short ends in a partial record: keep what came before
             pass
+    start = raw.get(TREE_STRUCTURE)
+    everything = [t for msgs in raw.values() for t, _ in msgs]
+    rec.start_ns = start[0][0] if start else min(everything, default=0)
+    for topic, msgs in raw.items():
+        rec.topics[topic] = [((t - rec.start_ns) / 1e9, m) for t, m in msgs]
     rec.truncated = not footer_seen
     return rec
 

@@ -11,39 +11,27 @@ from phast.interop.foxglove.messages import (
 )
 from phast.interop.foxglove.mujoco_view import MujocoView, body_frame
 from phast.interop.foxglove.output import (
-    COMMAND,
-    COMMAND_TREE,
     DEFAULT_PORT,
     JOINT_STATES,
     LOG,
-    POSE_EE,
-    POSE_OBJECT,
     SCENE,
     TF,
-    TREE_STATUS,
-    TREE_STRUCTURE,
     FoxgloveError,
     FoxgloveOutput,
 )
-from phast.interop.foxglove.world_view import Shape, WorldView, pour_shapes
+from phast.interop.foxglove.world_view import Primitive, WorldView, scene_primitives
 
 __all__ = [
-    "COMMAND",
-    "COMMAND_TREE",
     "DEFAULT_PORT",
     "JOINT_STATES",
     "LOG",
-    "POSE_EE",
-    "POSE_OBJECT",
     "SCENE",
     "TF",
-    "TREE_STATUS",
-    "TREE_STRUCTURE",
     "WORLD_FRAME",
     "FoxgloveError",
     "FoxgloveOutput",
     "MujocoView",
-    "Shape",
+    "Primitive",
     "WorldView",
     "all_finite",
     "array_finite",
@@ -53,6 +41,6 @@ __all__ = [
     "json_safe",
     "log_message",
     "pose_in_frame",
-    "pour_shapes",
+    "scene_primitives",
     "timestamp",
 ]

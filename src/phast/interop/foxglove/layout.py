@@ -2,29 +2,32 @@
 
 Built with foxglove-sdk's layout API: the 3D panel (the scene, every frame, the command
 pose) beside the active phase over time (a state-transitions panel of ``/tree/status``),
-the task's plots, and the event log. Import the JSON file in Foxglove with *Layouts → Import
-from file*.
+the task's plots (its per-tick series that its recorded state carries) and the event log.
+Import the JSON file in Foxglove with *Layouts → Import from file*.
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 
 import foxglove.layouts as fl
 
+from phast.formats.recording import COMMAND, TREE_STATUS
 from phast.interop.foxglove.messages import WORLD_FRAME
-from phast.interop.foxglove.output import COMMAND, LOG, SCENE, TREE_STATUS
-
-POUR_PLOTS: tuple[tuple[str, str], ...] = (
-    ("/liquid.poured_ml", "poured (ml)"),
-    ("/liquid.spilled_ml", "spilled (ml)"),
-    ("/liquid.tilt_deg", "bottle tilt (deg)"),
-)
-"""The pouring task's plots: message paths and labels."""
+from phast.interop.foxglove.output import LOG, SCENE
+from phast.tasks.base import Task
 
 
-def recording_layout(plots: Sequence[tuple[str, str]] = POUR_PLOTS) -> fl.Layout:
-    """The layout: 3D view | (active phase, task plots, event log)."""
+def task_plots(task: type[Task]) -> list[tuple[str, str]]:
+    """Message paths and labels of the task's series that its recorded state holds."""
+    recorded = set(task.STATE_SCHEMA.get("properties", {}))
+    return [(f"{task.CHANNEL}.{s.name}", f"{s.label} ({s.unit})" if s.unit else s.label)
+            for s in task.SERIES if task.CHANNEL and s.name in recorded]
+
+
+def recording_layout(plots: Sequence[tuple[str, str]]) -> fl.Layout:
+    """The layout: 3D view | (active phase, ``plots``, event log)."""
     three_d = fl.ThreeDeePanel(title="Scene", config=fl.ThreeDeeConfig(
         follow_tf=WORLD_FRAME, fixed_frame=WORLD_FRAME,
         camera_state=fl.ThreeDeeCameraState(distance=2.2, phi=60.0, theta_offset=35.0,
@@ -52,8 +55,6 @@ def recording_layout(plots: Sequence[tuple[str, str]] = POUR_PLOTS) -> fl.Layout
     ]))
 
 
-def layout_json(plots: Sequence[tuple[str, str]] = POUR_PLOTS) -> str:
-    """The layout as the JSON text Foxglove imports (indented, one trailing newline)."""
-    import json
-
-    return json.dumps(json.loads(recording_layout(plots).to_json()), indent=2) + "\n"
+def layout_json(task: type[Task]) -> str:
+    """The layout for ``task`` as the JSON text Foxglove imports (indented)."""
+    return json.dumps(json.loads(recording_layout(task_plots(task)).to_json()), indent=2) + "\n"

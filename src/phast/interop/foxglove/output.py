@@ -1,30 +1,18 @@
 """Where Foxglove messages go: an MCAP recording, a live websocket server, or both at once.
 
-:class:`FoxgloveOutput` owns one ``foxglove.Context``: the channels are made once, and every
-message logged on them reaches each sink of the context — the MCAP file written by
+:class:`FoxgloveOutput` owns one ``foxglove.Context``: a channel is made once, and every
+message logged on it reaches each sink of the context — the MCAP file written by
 foxglove-sdk's writer and the websocket server Foxglove connects to (``ws://HOST:PORT``,
-loopback unless told otherwise). Log times are wall-clock nanoseconds since the epoch.
+loopback unless told otherwise). Times are nanoseconds since the epoch.
 
-Channels (``foxglove.*`` are Foxglove's typed schemas, protobuf-encoded by foxglove-sdk; the
-others are JSON with a JSON schema):
-
-====================  ========================  ===============================================
-``/tf``               foxglove.FrameTransforms  every body's and every object's frame
-``/scene``            foxglove.SceneUpdate      the scene's entities, frame-locked to frames
-``/log``              foxglove.Log              events: phase changes, rejected input, holds
-``/command``          foxglove.PoseInFrame      the pose sent to the robot
-``/command/tree``     foxglove.PoseInFrame      the pose the tree asked for
-``/pose/ee``          foxglove.PoseInFrame      the end effector after the tick
-``/pose/object``      foxglove.PoseInFrame      the controlled object after the tick
-``/joint_states``     foxglove.JointStates      the arm's joints (a simulated or real arm)
-``/tree/structure``   phast.TreeStructure       the tree's phases and nodes (once)
-``/tree/status``      phast.TreeStatus (JSON)   the active phase and every node's status
-====================  ========================  ===============================================
-
-Further JSON channels (task plots, input) are added with :meth:`FoxgloveOutput.json_channel`.
-A message whose numbers are not all finite is never logged (:mod:`.finite`): typed builders
-return ``None`` and :attr:`FoxgloveOutput.dropped` counts it per topic; JSON messages carry
-``null`` in place of the number.
+Typed channels carry Foxglove's schemas (protobuf-encoded by foxglove-sdk): ``/tf``
+(``foxglove.FrameTransforms``), ``/scene`` (``foxglove.SceneUpdate``, sent again to every
+live client that subscribes later), ``/log`` (``foxglove.Log``), ``/joint_states``
+(``foxglove.JointStates``) and any number of ``foxglove.PoseInFrame`` topics
+(:meth:`FoxgloveOutput.log_pose`). Other data goes on JSON channels with a JSON schema
+(:meth:`FoxgloveOutput.json_channel`). No message ever holds a non-finite number
+(:mod:`.finite`): typed builders return ``None`` for one, and :attr:`FoxgloveOutput.dropped`
+counts the messages not sent per topic; JSON messages carry ``null`` in its place.
 """
 
 from __future__ import annotations
@@ -32,7 +20,7 @@ from __future__ import annotations
 import json
 import time
 from collections import Counter
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -57,52 +45,7 @@ DEFAULT_PORT = 8765
 TF = "/tf"
 SCENE = "/scene"
 LOG = "/log"
-COMMAND = "/command"
-COMMAND_TREE = "/command/tree"
-POSE_EE = "/pose/ee"
-POSE_OBJECT = "/pose/object"
 JOINT_STATES = "/joint_states"
-TREE_STATUS = "/tree/status"
-TREE_STRUCTURE = "/tree/structure"
-POSE_TOPICS = (COMMAND, COMMAND_TREE, POSE_EE, POSE_OBJECT)
-
-TREE_STATUS_SCHEMA: dict[str, Any] = {
-    "title": "phast.TreeStatus",
-    "description": "One tick of a PHAST tree: the active phase and the status of every node "
-                   "(0 not ticked, 1 success, 2 failure, 3 running), in the order of the nodes of "
-                   "/tree/structure.",
-    "type": "object",
-    "properties": {
-        "t_s": {"type": "number", "description": "trial time at the end of the tick, s"},
-        "active": {"type": "integer", "description": "index of the active phase, -1 none"},
-        "phase": {"type": ["string", "null"], "description": "name of the active phase"},
-        "statuses": {"type": "array", "items": {"type": "integer", "minimum": 0,
-                                                "maximum": 3}},
-    },
-    "required": ["t_s", "active", "phase", "statuses"],
-    "additionalProperties": False,
-}
-
-
-TREE_STRUCTURE_SCHEMA: dict[str, Any] = {
-    "title": "phast.TreeStructure",
-    "description": "A PHAST tree: its phases in priority order and its nodes in status order.",
-    "type": "object",
-    "properties": {
-        "tree": {"type": "string"},
-        "phases": {"type": "array", "items": {"type": "string"}},
-        "nodes": {"type": "array", "items": {
-            "type": "object",
-            "properties": {"name": {"type": "string"},
-                           "kind": {"enum": ["root", "phase", "condition", "scan"]},
-                           "phase": {"type": "integer", "description": "-1 for the root"}},
-            "required": ["name", "kind", "phase"], "additionalProperties": False}},
-        "statuses": {"type": "object", "description": "status code → name",
-                     "additionalProperties": {"type": "string"}},
-    },
-    "required": ["tree", "phases", "nodes"],
-    "additionalProperties": False,
-}
 
 
 class FoxgloveError(RuntimeError):
@@ -146,10 +89,8 @@ class FoxgloveOutput:
         self.scene = SceneUpdateChannel(SCENE, context=ctx)
         self.log = LogChannel(LOG, context=ctx)
         self.joints = JointStatesChannel(JOINT_STATES, context=ctx)
-        self.poses = {topic: PoseInFrameChannel(topic, context=ctx) for topic in POSE_TOPICS}
+        self.poses: dict[str, PoseInFrameChannel] = {}
         self.json: dict[str, foxglove.Channel] = {}
-        self.json_channel(TREE_STRUCTURE, TREE_STRUCTURE_SCHEMA)
-        self.json_channel(TREE_STATUS, TREE_STATUS_SCHEMA)
         if serve is not None:
             try:
                 self.server = foxglove.start_server(name=name, host=host, port=serve,
@@ -197,12 +138,21 @@ class FoxgloveOutput:
             self._listener.pending = False
             self.scene.log(self._scene, log_time=t_ns)
 
+    def pose_channel(self, topic: str) -> PoseInFrameChannel:
+        """The ``foxglove.PoseInFrame`` channel of ``topic`` (made on first use)."""
+        channel = self.poses.get(topic)
+        if channel is None:
+            channel = self.poses[topic] = PoseInFrameChannel(topic, context=self.context)
+        return channel
+
     def log_pose(self, topic: str, pose: Pose, t_ns: int, frame_id: str = WORLD_FRAME) -> None:
+        """``pose`` on the PoseInFrame channel ``topic`` (not sent if not finite)."""
         msg = pose_in_frame(pose, t_ns, frame_id)
         if msg is None:
             self.dropped[topic] += 1
             return
-        self.poses[topic].log(msg, log_time=t_ns)
+        channel = self.poses.get(topic) or self.pose_channel(topic)
+        channel.log(msg, log_time=t_ns)
         self.messages += 1
 
     def log_joint_states(self, states: JointStates | None, t_ns: int) -> None:
@@ -217,25 +167,20 @@ class FoxgloveOutput:
         self.log.log(log_message(message, t_ns, level=level, name=name), log_time=t_ns)
         self.messages += 1
 
-    def log_tree_structure(self, tree: str, phases: Sequence[str],
-                           nodes: Sequence[tuple[str, str, int]], t_ns: int) -> None:
-        """The tree's phases and its nodes as ``(name, kind, phase index)``, in status order."""
-        self.log_json(TREE_STRUCTURE, {
-            "tree": tree, "phases": list(phases),
-            "nodes": [{"name": n, "kind": k, "phase": p} for n, k, p in nodes],
-            "statuses": {"0": "NOT_TICKED", "1": "SUCCESS", "2": "FAILURE", "3": "RUNNING"}},
-            t_ns)
-
-    def log_tree_status(self, t_s: float, active: int, phase: str | None,
-                        statuses: Sequence[int], t_ns: int) -> None:
-        self.log_json(TREE_STATUS, {"t_s": t_s, "active": active, "phase": phase,
-                                    "statuses": list(statuses)}, t_ns)
-
     def log_json(self, topic: str, message: Mapping[str, Any], t_ns: int) -> None:
         """A JSON message; non-finite numbers are written as ``null``."""
-        data = json.dumps(json_safe(message), separators=(",", ":"), allow_nan=False)
+        try:
+            data = json.dumps(message, separators=(",", ":"), allow_nan=False)
+        except (ValueError, TypeError):  # a non-finite number, or a value JSON does not know
+            data = json.dumps(json_safe(message), separators=(",", ":"), allow_nan=False)
         self.json[topic].log(data.encode(), log_time=t_ns)
         self.messages += 1
+
+    def flush(self) -> None:
+        """Write what is buffered to the recording now."""
+        if self._writer is not None:
+            self._writer.flush()
+            self._last_flush = time.monotonic()
 
     def maybe_flush(self) -> None:
         """Flush the recording if ``flush_s`` has passed since the last flush."""

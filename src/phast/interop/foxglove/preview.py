@@ -4,8 +4,8 @@ What Foxglove's 3D panel does, in small: every entity is placed in its frame (a 
 entity moves with the frame's latest transform at the chosen time), every primitive at its
 pose in the entity, and the faces are drawn with matplotlib's 3D axes (painter's order per
 face, flat shading by the face's angle to a light). It reads the decoded messages of
-:func:`~phast.interop.foxglove.reader.read_foxglove`, so the picture shows what the file
-holds, not what the simulation had.
+:func:`~phast.formats.recording.read_recording`, so the picture shows what the file holds,
+not what the simulation had.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import numpy as np
 
 from phast.interop.foxglove.messages import WORLD_FRAME
 from phast.interop.foxglove.output import SCENE, TF
-from phast.interop.foxglove.reader import FoxgloveRecording
+from phast.formats.recording import Recording
 
 _CYL_SEGMENTS = 24
 _SPHERE_SEGMENTS = 10
@@ -116,14 +116,14 @@ def _subdivide(face: np.ndarray, max_edge_m: float) -> list[np.ndarray]:
             for i in range(nu) for j in range(nv)]
 
 
-def scene_faces(rec: FoxgloveRecording, at_ns: int | None = None
+def scene_faces(rec: Recording, at_s: float | None = None
                 ) -> list[tuple[np.ndarray, tuple[float, float, float, float]]]:
-    """Every face of the scene in the world frame, with its colour, at log time ``at_ns``
+    """Every face of the scene in the world frame, with its colour, at trial time ``at_s``
     (default: the end of the recording)."""
     scenes = rec.messages(SCENE)
     if not scenes:
         raise PreviewError(f"{rec.path}: no {SCENE} message (no scene to draw)")
-    at = at_ns if at_ns is not None else max(t for _, t, _ in rec.all_messages())
+    at = at_s if at_s is not None else rec.end_s
     frames: dict[str, tuple[np.ndarray, np.ndarray]] = {WORLD_FRAME: (np.eye(3), np.zeros(3))}
     for t, msg in rec.messages(TF):
         if t > at:
@@ -165,19 +165,20 @@ def scene_faces(rec: FoxgloveRecording, at_ns: int | None = None
     return out
 
 
-def render_png(rec: FoxgloveRecording, path: str | Path, *, at_ns: int | None = None,
+def render_png(rec: Recording, path: str | Path, *, at_s: float | None = None,
                size_px: tuple[int, int] = (1000, 750), elev_deg: float = 22.0,
                azim_deg: float = 35.0, limits_m: Sequence[tuple[float, float]] = (
                    (-0.15, 0.85), (-0.45, 0.45), (-0.05, 0.65)),
                title: str = "") -> Path:
-    """Draw the scene at ``at_ns`` as a PNG of ``size_px`` pixels; returns the path."""
+    """Draw the scene at trial time ``at_s`` as a PNG of ``size_px`` pixels; returns the
+    path."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    faces = scene_faces(rec, at_ns)
+    faces = scene_faces(rec, at_s)
     light = np.array([0.4, 0.3, 0.85])
     light /= np.linalg.norm(light)
     polys, colors = [], []

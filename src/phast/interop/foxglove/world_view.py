@@ -1,16 +1,18 @@
-"""A PHAST world as Foxglove sees it: a frame per world object, shapes as scene entities.
+"""A PHAST world as Foxglove sees it: a frame per world object, the scene's shapes as entities.
 
-Every object of the :class:`~phast.world.World` (``ee``, ``bottle``, ``cup``, ...) is a frame
-of that name whose parent is ``world``; :meth:`WorldView.transforms` gives their poses.
-Objects are drawn from :class:`Shape` s given per object — a box or a cylinder, placed in
-the object's frame — so any simulation, also one without a physics model of its own (the
-kinematic world), shows its scene in Foxglove's 3D panel. :func:`pour_shapes` gives the
-shapes of the pouring scene (table, cup, bottle, end effector).
+Every object of the :class:`~phast.world.World` (``ee`` and the scene's objects) is a frame of
+that name whose parent is ``world``; :meth:`WorldView.transforms` gives their poses. The
+entities are drawn from the scene model (docs/design.md §7): the table top as a box in
+``world``, each object's :class:`~phast.scene.Cylinder` or :class:`~phast.scene.Cuboid` in its
+own frame, frame-locked, and a small sphere at the end effector. So any robot — also one
+without a physics model of its own, like the kinematic arm — shows its scene in Foxglove's 3D
+panel. Vessels (cylinders open at the top) are drawn white, other cylinders translucent green,
+boxes grey.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -30,41 +32,51 @@ from foxglove.messages import (
 from phast.geometry import IDENTITY_POSE, Pose
 from phast.interop.foxglove.finite import all_finite
 from phast.interop.foxglove.messages import WORLD_FRAME, foxglove_pose, timestamp
-from phast.scene import Scene
-from phast.world import World
+from phast.scene import Cuboid, Cylinder, Scene
+from phast.world import EE, World
 
-ShapeKind = Literal["box", "cylinder", "sphere"]
+PrimitiveKind = Literal["box", "cylinder", "sphere"]
+
+TABLE_THICKNESS_M = 0.03
+TABLE_ENTITY = "table"
+WOOD = (0.62, 0.45, 0.30, 1.0)
+VESSEL = (0.93, 0.93, 0.90, 0.9)
+GLASS = (0.55, 0.80, 0.55, 0.7)
+GREY = (0.6, 0.6, 0.62, 1.0)
+EE_BLUE = (0.15, 0.35, 0.80, 1.0)
 
 
 @dataclass(frozen=True, slots=True)
-class Shape:
-    """A primitive in an object's frame: ``size_m`` is the box's edges, the cylinder's
-    (diameter, diameter, height) along its z axis, or the sphere's diameters; ``pose`` places
-    its centre; ``rgba`` in [0, 1]."""
+class Primitive:
+    """A primitive in a frame: ``size_m`` is the box's edges, the cylinder's (diameter,
+    diameter, height) along its z axis, or the sphere's diameters; ``pose`` places its centre
+    in the frame; ``rgba`` in [0, 1]."""
 
-    kind: ShapeKind
+    kind: PrimitiveKind
     size_m: tuple[float, float, float]
     pose: Pose = IDENTITY_POSE
-    rgba: tuple[float, float, float, float] = (0.7, 0.7, 0.7, 1.0)
+    rgba: tuple[float, float, float, float] = GREY
 
 
-def pour_shapes(scene: Scene) -> dict[str, tuple[Shape, ...]]:
-    """The pouring scene: the table (in ``world``), the cup (origin at the centre of its
-    opening), the bottle (origin at its centre) and a small marker for the end effector."""
+def scene_primitives(scene: Scene) -> dict[str, tuple[Primitive, ...]]:
+    """What to draw in each frame (``world``, the objects' names, ``ee``) for ``scene``."""
     t = scene.table
-    thick = 0.03
-    table = Shape("box", (t.size_m[0], t.size_m[1], thick),
-                  Pose((t.center_m[0], t.center_m[1], t.top_z_m - 0.5 * thick),
-                       (1.0, 0.0, 0.0, 0.0)), (0.62, 0.45, 0.30, 1.0))
-    c = scene.cup
-    cup = Shape("cylinder", (2 * c.radius_m, 2 * c.radius_m, c.height_m),
-                Pose((0.0, 0.0, -0.5 * c.height_m), (1.0, 0.0, 0.0, 0.0)),
-                (0.93, 0.93, 0.90, 0.9))
-    b = scene.bottle
-    bottle = Shape("cylinder", (2 * b.radius_m, 2 * b.radius_m, b.height_m),
-                   rgba=(0.55, 0.8, 0.55, 0.7))
-    ee = Shape("sphere", (0.03, 0.03, 0.03), rgba=(0.15, 0.35, 0.8, 1.0))
-    return {WORLD_FRAME: (table,), "cup": (cup,), "bottle": (bottle,), "ee": (ee,)}
+    out: dict[str, tuple[Primitive, ...]] = {WORLD_FRAME: (Primitive(
+        "box", (t.size_m[0], t.size_m[1], TABLE_THICKNESS_M),
+        Pose((t.center_m[0], t.center_m[1], t.top_z_m - 0.5 * TABLE_THICKNESS_M),
+             (1.0, 0.0, 0.0, 0.0)), WOOD),)}
+    for obj in scene.objects:
+        shape = obj.shape
+        if isinstance(shape, Cylinder):
+            d = 2.0 * shape.radius_m
+            centre = Pose((0.0, 0.0, shape.bottom_z_m + 0.5 * shape.height_m),
+                          (1.0, 0.0, 0.0, 0.0))
+            out[obj.name] = (Primitive("cylinder", (d, d, shape.height_m), centre,
+                                       VESSEL if shape.open_top else GLASS),)
+        elif isinstance(shape, Cuboid):
+            out[obj.name] = (Primitive("box", shape.size_m),)
+    out[EE] = (Primitive("sphere", (0.03, 0.03, 0.03), rgba=EE_BLUE),)
+    return out
 
 
 def _color(rgba: Sequence[float]) -> Color:
@@ -72,46 +84,49 @@ def _color(rgba: Sequence[float]) -> Color:
 
 
 class WorldView:
-    """Frames and entities of a world's objects. ``shapes``: what to draw in each frame
-    (``world`` or an object's name); entities are named by the frame (``world`` → ``table``
-    when it holds one box, as in :func:`pour_shapes`)."""
+    """Frames and entities of a world's objects. ``primitives``: what to draw in each frame
+    (``world`` or an object's name, see :func:`scene_primitives`); the entity drawn in
+    ``world`` is the ``table``, the others are named by their frames."""
 
-    def __init__(self, world: World, shapes: Mapping[str, Sequence[Shape]],
-                 entity_names: Mapping[str, str] | None = None) -> None:
-        unknown = [f for f in shapes if f != WORLD_FRAME and not world.has(f)]
+    def __init__(self, world: World, primitives: dict[str, tuple[Primitive, ...]]) -> None:
+        unknown = [f for f in primitives if f != WORLD_FRAME and not world.has(f)]
         if unknown:
-            raise ValueError(f"shapes for frames the world does not have: {', '.join(unknown)}")
+            raise ValueError(f"primitives for frames the world does not have: "
+                             f"{', '.join(unknown)}")
         self.world = world
-        self.shapes = {f: tuple(s) for f, s in shapes.items()}
-        names = {WORLD_FRAME: "table"} if entity_names is None else dict(entity_names)
-        self.entity_names = {f: names.get(f, f) for f in self.shapes}
+        self.primitives = primitives
         self.objects = tuple(world.names())
+
+    @classmethod
+    def of_scene(cls, world: World, scene: Scene) -> WorldView:
+        return cls(world, scene_primitives(scene))
 
     @property
     def entity_ids(self) -> tuple[str, ...]:
-        return tuple(self.entity_names.values())
+        return tuple(TABLE_ENTITY if f == WORLD_FRAME else f for f in self.primitives)
 
     def scene_update(self, t_ns: int) -> SceneUpdate:
+        """Every entity (static geometry, frame-locked to the objects' frames)."""
         entities = []
         ts = timestamp(t_ns)
-        for frame, shapes in self.shapes.items():
+        for frame, prims in self.primitives.items():
             cubes, cylinders, spheres = [], [], []
-            for s in shapes:
-                pose = foxglove_pose(s.pose)
-                if pose is None or not all_finite(s.size_m):
+            for p in prims:
+                pose = foxglove_pose(p.pose)
+                if pose is None or not all_finite(p.size_m):
                     continue
-                size = Vector3(x=s.size_m[0], y=s.size_m[1], z=s.size_m[2])
-                color = _color(s.rgba)
-                if s.kind == "box":
+                size = Vector3(x=p.size_m[0], y=p.size_m[1], z=p.size_m[2])
+                color = _color(p.rgba)
+                if p.kind == "box":
                     cubes.append(CubePrimitive(pose=pose, size=size, color=color))
-                elif s.kind == "cylinder":
+                elif p.kind == "cylinder":
                     cylinders.append(CylinderPrimitive(pose=pose, size=size, bottom_scale=1.0,
                                                        top_scale=1.0, color=color))
                 else:
                     spheres.append(SpherePrimitive(pose=pose, size=size, color=color))
-            entities.append(SceneEntity(timestamp=ts, frame_id=frame, id=self.entity_names[frame],
-                                        frame_locked=True, cubes=cubes, cylinders=cylinders,
-                                        spheres=spheres))
+            entities.append(SceneEntity(
+                timestamp=ts, frame_id=frame, id=TABLE_ENTITY if frame == WORLD_FRAME else frame,
+                frame_locked=True, cubes=cubes, cylinders=cylinders, spheres=spheres))
         return SceneUpdate(entities=entities)
 
     def transforms(self, t_ns: int) -> FrameTransforms | None:

@@ -75,28 +75,32 @@ class Groot2Server:
 
     ``port`` 0 picks a free pair of consecutive ports (see :attr:`port`). ``blackboard``
     supplies the blackboard; it is called on the server thread and must only read state
-    (values that are replaced, not mutated, per tick, like the world's poses).
+    (values that are replaced, not mutated, per tick, like the world's poses). The tree may
+    be given later (:meth:`set_tree`): until then a client is told that no tree runs yet.
     """
 
-    def __init__(self, tree: MonitoredTree, port: int = DEFAULT_PORT, host: str = "127.0.0.1",
-                 *, blackboard: BlackboardSource | None = None, poll_ms: int = 50) -> None:
+    def __init__(self, tree: MonitoredTree | None = None, port: int = DEFAULT_PORT,
+                 host: str = "127.0.0.1", *, blackboard: BlackboardSource | None = None,
+                 poll_ms: int = 50) -> None:
         if not 0 <= port <= 65534:
             raise Groot2Error(f"port {port} is not a valid TCP port (0 for any free one)")
-        self.tree = tree
         self.host = host
         self._requested_port = port
         self.port = port
-        self._blackboard = blackboard
         self._poll_ms = poll_ms
-        self._buffer = status_buffer(tree.uids)
-        self._n = len(tree.uids)
-        self._uuid = uuid.uuid4().bytes  # identifies this tree instance, as BT.CPP's
-        self._latest: Sequence[int] | None = None
         self._recording = False
         self._record_t0_ns = 0
         self._snapshots: deque[tuple[int, Sequence[int]]] = deque(maxlen=MAX_SNAPSHOTS)
-        self._last_recorded: list[int] = [0] * self._n
         self._transitions: deque[bytes] = deque(maxlen=MAX_TRANSITIONS)
+        self.tree: MonitoredTree | None = None
+        self._latest: Sequence[int] | None = None
+        self._buffer = bytearray()
+        self._n = 0
+        self._last_recorded: list[int] = []
+        self._uuid = bytes(16)
+        self._blackboard: BlackboardSource | None = None
+        if tree is not None:
+            self.set_tree(tree, blackboard)
         self._ctx: zmq.Context[zmq.Socket[bytes]] | None = None
         self._rep: zmq.Socket[bytes] | None = None
         self._pub: zmq.Socket[bytes] | None = None
@@ -104,6 +108,19 @@ class Groot2Server:
         self._stop = threading.Event()
         self.requests = 0
         self.errors = 0
+
+    def set_tree(self, tree: MonitoredTree, blackboard: BlackboardSource | None = None) -> None:
+        """Serve ``tree`` from now on (a new tree UUID, every node IDLE until an update)."""
+        self._latest = None
+        self._recording = False
+        self._snapshots.clear()
+        self._transitions.clear()
+        self._buffer = status_buffer(tree.uids)
+        self._n = len(tree.uids)
+        self._last_recorded = [0] * self._n
+        self._blackboard = blackboard
+        self._uuid = uuid.uuid4().bytes  # identifies this tree instance, as BT.CPP's
+        self.tree = tree
 
     # --- lifecycle -----------------------------------------------------------------------
     def start(self) -> Groot2Server:
@@ -216,10 +233,13 @@ class Groot2Server:
             head = None
         if head is None:
             return self._error("wrong request header")
+        tree = self.tree
         reply = [ReplyHeader(head, self._uuid).encode()]
         kind = head.type
         if kind == RequestType.FULLTREE:
-            reply.append(self.tree.xml.encode())
+            if tree is None:
+                return self._error("no tree is running yet")
+            reply.append(tree.xml.encode())
         elif kind == RequestType.STATUS:
             reply.append(self._status_bytes())
         elif kind == RequestType.BLACKBOARD:
@@ -258,18 +278,19 @@ class Groot2Server:
 
     def _status_bytes(self) -> bytes:
         statuses = self._latest
-        buf = self._buffer
+        buf = self._buffer  # replaced, never resized, by set_tree: its own length counts
         if statuses is not None:
             to = _TO_BTCPP
-            for i in range(min(self._n, len(statuses))):
+            for i in range(min(len(buf) // 3, len(statuses))):
                 s = statuses[i]
                 buf[3 * i + 2] = to[s] if 0 <= s < 4 else 0
         return bytes(buf)
 
     def _blackboard_bytes(self, names: str) -> bytes:
         out: dict[str, Any] = {}
+        tree = self.tree
         for name in names.split(";"):
-            if name == self.tree.tree_id:
+            if tree is not None and name == tree.tree_id:
                 values = self._blackboard() if self._blackboard is not None else {}
                 out[name] = _plain(values)
         return msgpack.packb(out, use_bin_type=True)
@@ -286,10 +307,10 @@ class Groot2Server:
     def _transition_bytes(self) -> bytes:
         snaps = self._snapshots
         prev = self._last_recorded
-        uids = self.tree.uids
+        uids = self.tree.uids if self.tree is not None else ()
         to = _TO_BTCPP
         t0 = self._record_t0_ns
-        n = self._n
+        n = min(len(uids), len(prev))
         while snaps:
             t_ns, statuses = snaps.popleft()
             ts_us = max(0, (t_ns - t0) // 1000)
@@ -306,5 +327,6 @@ class Groot2Server:
     def describe(self) -> dict[str, Any]:
         """Address and counters, for a CLI line or a test."""
         return {"address": self.address, "publisher": f"tcp://{self.host}:{self.port + 1}",
-                "tree": self.tree.tree_id, "nodes": self._n, "requests": self.requests,
+                "tree": self.tree.tree_id if self.tree is not None else None, "nodes": self._n,
+                "requests": self.requests,
                 "errors": self.errors}

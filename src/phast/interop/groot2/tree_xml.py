@@ -16,7 +16,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from phast.formats.btcpp import tree_nodes_model
+from phast.formats.btcpp import format_number, tree_nodes_model
 from phast.palette.base import Node
 from phast.palette.registry import PALETTE, Registry
 from phast.tree import NodeInfo, PhastTree
@@ -44,13 +44,6 @@ class MonitoredTree:
     names: tuple[str, ...]
 
 
-def _num(value: object) -> str:
-    if isinstance(value, float):
-        text = repr(value)
-        return text[:-2] if text.endswith(".0") else text
-    return str(value)
-
-
 def _leaf(parent: ET.Element, info: NodeInfo, node: Node | None) -> None:
     if node is None:
         tag = GENERIC_CONDITION if info.kind == "condition" else GENERIC_SCAN
@@ -58,7 +51,7 @@ def _leaf(parent: ET.Element, info: NodeInfo, node: Node | None) -> None:
         return
     attrs = {"name": node.name, "_uid": str(info.slot + 1)}
     for port in node.PORTS:
-        attrs[port.name] = _num(node.params[port.name])
+        attrs[port.name] = format_number(node.params[port.name])
     ET.SubElement(parent, node.ID, attrs)
 
 

@@ -143,3 +143,76 @@ def test_line_numbers_point_at_the_node():
     r = load_tree_string(xml, file="t.xml")
     (err,) = r.errors
     assert err.rule == "rule-4" and err.line == 7 and err.node == "Tilt"
+
+
+# --- BT.CPP fidelity: metadata, the root's attributes, --main --------------------------------
+
+FIXTURES = __import__("pathlib").Path(__file__).resolve().parent / "fixtures" / "btcpp"
+
+
+@pytest.mark.parametrize("attrs", [
+    '_uid="4"', '_fullpath="Sub::4"', '_description="a sub tree"', '_autoremap="true"',
+    '_uid="4" _fullpath="Sub::4" _description="x" _autoremap="false"'])
+def test_subtree_accepts_what_btcpp_writes_on_it(attrs):
+    body = (f'<Fallback name="root"><SubTree ID="Sub" {attrs}/></Fallback></BehaviorTree>'
+            f'<BehaviorTree ID="Sub">{PHASE}')
+    result = load_tree_string(tree_xml(body, ' main_tree_to_execute="T"'))
+    assert result.valid, [d.format() for d in result.diagnostics]
+    assert [p.name for p in result.tree.phases] == ["go"]
+
+
+def test_subtree_remapping_and_scripts_are_located_errors():
+    body = ('<Fallback name="root">\n<SubTree ID="Sub" target="{goal}" _skipIf="true"/>\n'
+            f'</Fallback></BehaviorTree><BehaviorTree ID="Sub">{PHASE}')
+    result = load_tree_string(tree_xml(body, ' main_tree_to_execute="T"'))
+    messages = {d.message for d in result.errors}
+    assert any("remapping (target)" in m for m in messages)
+    assert any("'_skipIf'" in m and "SubTree" in m for m in messages)
+    assert all(d.line == 5 for d in result.errors)
+
+
+@pytest.mark.parametrize("attr,words", [
+    ('_skipIf="true"', "scripting attribute '_skipIf' on the root Fallback"),
+    ('_while="x &lt; 1"', "scripting attribute '_while'"),
+    ('speed="0.1"', "the root Fallback has no attribute 'speed'"),
+])
+def test_root_fallback_attributes_are_checked_like_phases(attr, words):
+    result = load_tree_string(tree_xml(f'<Fallback name="root"\n {attr}>{PHASE}</Fallback>'))
+    assert not result.valid
+    [error] = result.errors
+    assert words in error.message
+    assert (error.line, error.node, error.rule) == (4, "root", "rule-6")
+
+
+def test_root_and_phase_metadata_is_accepted():
+    phase = PHASE.replace('name="go"', 'name="go" _uid="2" _description="the only phase"')
+    xml = tree_xml(f'<Fallback name="root" _uid="1" _description="d">{phase}</Fallback>')
+    assert load_tree_string(xml).valid
+
+
+def test_a_subtree_fallback_is_checked_like_the_root():
+    body = ('<Fallback name="root"><SubTree ID="Sub"/></Fallback></BehaviorTree>'
+            f'<BehaviorTree ID="Sub"><Fallback _skipIf="true">{PHASE}</Fallback>')
+    result = load_tree_string(tree_xml(body, ' main_tree_to_execute="T"'))
+    assert any("Fallback of SubTree 'Sub'" in d.message for d in result.errors)
+
+
+def test_main_picks_one_of_several_trees():
+    path = FIXTURES / "two_trees.xml"
+    without = load_tree(path)
+    assert not without.valid and "--main Free" in without.errors[0].hint
+    careful = load_tree(path, main="Careful")
+    assert careful.valid and careful.tree.name == "Careful"
+    assert careful.tree.phases[0].scans[0].params["speed"] == 0.05
+    wrong = load_tree(path, main="Carefull")
+    assert not wrong.valid and "did you mean 'Careful'" in wrong.errors[0].hint
+    # --main overrides main_tree_to_execute
+    approach = load_tree(FIXTURES / "groot2_style.xml", main="Approach")  # from its include
+    assert approach.valid and [p.name for p in approach.tree.phases] == ["approach", "tip"]
+
+
+def test_editor_saved_file_with_subtree_metadata_comments_and_model():
+    result = load_tree(FIXTURES / "groot2_style.xml")
+    assert result.valid, [d.format() for d in result.diagnostics]
+    assert [p.name for p in result.tree.phases] == ["free_motion", "pour", "approach", "tip"]
+    assert result.warnings == []

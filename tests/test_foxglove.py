@@ -16,8 +16,8 @@ import jsonschema
 import pytest
 from mcap.reader import make_reader
 
-from phast.geometry import Pose
 from phast.formats.recording import read_recording
+from phast.geometry import Pose
 from phast.interop.foxglove import (
     JOINT_STATES,
     LOG,

@@ -9,8 +9,8 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
-from phast.geometry import Pose
 from phast.formats.recording import read_recording
+from phast.geometry import Pose
 from phast.interop.foxglove import FoxgloveOutput, WorldView
 from phast.interop.foxglove.preview import PreviewError, render_png, scene_faces
 from phast.scene import load_scene

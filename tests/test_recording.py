@@ -63,7 +63,7 @@ def test_every_tick_is_recorded_on_foxglove_and_json_schema_channels(recorded):
 
 
 def test_log_times_are_wall_clock_and_trial_times_are_kept(recorded):
-    path, result = recorded
+    path, _ = recorded
     with open(path, "rb") as f:
         times = [m.log_time for _, _, m in make_reader(f).iter_messages()]
     now = time.time_ns()
@@ -186,3 +186,41 @@ def test_a_run_killed_with_sigkill_leaves_a_readable_file(tmp_path):
     assert ticks == pytest.approx([0.01 * (k + 1) for k in range(len(ticks))])
     summary = summarize_recording(rec)
     assert summary["truncated"] and summary["ticks"] == len(status)
+
+
+@pytest.mark.mujoco
+def test_a_mujoco_trial_recorded_for_foxglove(tmp_path):
+    """The arm, the table, the cup and the bottle in Foxglove's 3D panel: every body's frame,
+    the scene's entities, joint states, the phase changes in the log; every message valid
+    against its channel's schema; dated now."""
+    from test_foxglove import check_every_message
+
+    path = tmp_path / "mujoco.mcap"
+    result = run_trial(TrialConfig(load_controller(POUR), operator="ideal", sim="mujoco",
+                                   rate_hz=50.0), observers=[Recorder(path)])
+    assert result.success
+    topics = check_every_message(path)
+    now = time.time_ns()
+    assert all(abs(now - t) < 60e9 for msgs in topics.values() for t, _ in msgs)
+
+    from phast.scene import load_scene
+    from phast.sim.mujoco_scene import build_scene_model
+
+    model = build_scene_model(load_scene()).model
+    bodies = {f"body/{model.body(b).name}" for b in range(1, model.nbody)}
+    arm = {b for b in bodies if "/b_" in b or b.startswith("body/hand/")}
+    assert {"body/b_1", "body/b_6", "body/hand/hand"} <= arm
+    for _, msg in topics["/tf"]:
+        frames = {x["child_frame_id"] for x in msg["transforms"]}
+        assert frames in (bodies, {"ee", "bottle", "cup"})
+    assert sum(1 for _, m in topics["/tf"]
+               if {x["child_frame_id"] for x in m["transforms"]} == bodies) == result.ticks + 1
+    [(_, scene)] = topics["/scene"]
+    entities = {e["id"] for e in scene["entities"]}
+    assert {"cup", "bottle", "table", "b_1", "hand/hand"} <= entities
+    assert len(topics["/joint_states"]) == result.ticks + 1
+    lines = [m["message"] for _, m in topics["/log"]]
+    phase_lines = [x for x in lines if x.startswith("phase: ")]
+    assert phase_lines[0] == "phase: free_motion"
+    assert {"phase: approach", "phase: tip", "phase: pour"} <= set(phase_lines)
+    assert lines[-1].startswith("end: target reached")

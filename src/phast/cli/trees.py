@@ -16,7 +16,6 @@ from phast.formats.text import tree_renderable
 from phast.palette.registry import PALETTE
 from phast.scene import SceneError, load_scene
 
-
 MAIN_HELP = ("the tree to use, by its ID, when a file has several (default: "
              "main_tree_to_execute, else the only one)")
 

@@ -34,10 +34,10 @@ from __future__ import annotations
 
 import difflib
 import os
-from decimal import Decimal
 import xml.etree.ElementTree as ET
 import xml.sax
 from dataclasses import dataclass, field
+from decimal import Decimal
 from pathlib import Path
 from xml.sax.handler import ContentHandler
 

@@ -15,8 +15,8 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from typing import Any
 
-import defusedxml.ElementTree as DET
 from defusedxml.common import DefusedXmlException
+from defusedxml.ElementTree import DefusedXMLParser
 
 
 class DocumentError(ValueError):
@@ -70,7 +70,7 @@ def read_document(data: bytes) -> Document:
     """Parse ``data``; raises :class:`DocumentError` for XML that is not well formed or that
     declares entities or external references."""
     target = _Builder()
-    parser = DET.DefusedXMLParser(target=target, forbid_dtd=False, forbid_entities=True,
+    parser = DefusedXMLParser(target=target, forbid_dtd=False, forbid_entities=True,
                                   forbid_external=True)
     try:
         parser.feed(data)
@@ -97,7 +97,7 @@ def _comment(text: str) -> str:
     return f"<!-- {text.strip()} -->" if text.strip() else "<!---->"
 
 
-def _element(elem: ET.Element, depth: int, out: list[str]) -> None:
+def _element(elem: ET.Element[Any], depth: int, out: list[str]) -> None:
     pad = "  " * depth
     if elem.tag is ET.Comment:
         text = elem.text or ""

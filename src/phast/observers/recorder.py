@@ -58,8 +58,8 @@ from phast.formats.recording import (
     TREE_STRUCTURE,
     RecordingError,
 )
-from phast.interop.foxglove.finite import json_safe
 from phast.interop.foxglove.capabilities import MujocoBacked
+from phast.interop.foxglove.finite import json_safe
 from phast.interop.foxglove.output import FoxgloveError, FoxgloveOutput
 from phast.interop.foxglove.world_view import WorldView
 from phast.runtime.observer import Observer, RunningTrial

@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
+from phast.formats.recording import Recording
 from phast.interop.foxglove.messages import WORLD_FRAME
 from phast.interop.foxglove.output import SCENE, TF
-from phast.formats.recording import Recording
 
 _CYL_SEGMENTS = 24
 _SPHERE_SEGMENTS = 10

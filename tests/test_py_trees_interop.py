@@ -322,3 +322,20 @@ def test_benchmark_selects_engines_and_trees():
     assert set(json.loads(out.stdout)) == {"phast:pour", "behaviortreepy:pour"}
     bad = run_benchmark("--impl", "nope")
     assert bad.returncode == 2 and "nope" in bad.stderr
+
+
+def test_the_exported_tree_renders_with_graphviz(tmp_path, world):
+    """py_trees' ``render_dot_tree`` draws the exported tree (it runs Graphviz's ``dot``,
+    installed by ``.ci/run``): one box per node, phases and leaves by name."""
+    import shutil
+
+    from py_trees.display import render_dot_tree
+
+    assert shutil.which("dot"), "Graphviz's dot is needed: apt-get install graphviz"
+    tree = to_py_trees(read_tree(ACTIVITIES / "pour.xml").compile(world))
+    files = render_dot_tree(tree.root, name="pour", target_directory=str(tmp_path))
+    assert set(files) == {"dot", "png", "svg"}
+    svg = Path(files["svg"]).read_text(encoding="utf-8")
+    for name in ("pour_activity", "free_motion", "approach", "tip_about_centre"):
+        assert name in svg
+    assert Path(files["png"]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

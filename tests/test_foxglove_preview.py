@@ -62,3 +62,16 @@ def test_a_recording_without_a_scene_is_an_error(tmp_path: Path) -> None:
     _record(path, with_scene=False)
     with pytest.raises(PreviewError, match="no /scene"):
         scene_faces(read_recording(path))
+
+
+def test_phast_replay_still(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from phast.cli import run_command
+
+    rec = tmp_path / "run.mcap"
+    pour = Path(__file__).resolve().parents[1] / "activities" / "pour.xml"
+    assert run_command(["run", str(pour), "--duration", "1", "--record", str(rec)]) == 0
+    png = tmp_path / "still.png"
+    assert run_command(["replay", str(rec), "--still", str(png), "--at", "0.5"]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert run_command(["replay", str(rec), "--still", str(tmp_path / "x.jpg")]) == 2
+    assert "give a .png file" in capsys.readouterr().err

@@ -257,3 +257,32 @@ def test_update_without_clients_and_after_close(
     server.close()
     server.update(compiled.tick((0.1, 0.0, 0.0), 0.01).statuses)  # harmless once closed
     assert server.requests == 0
+
+
+def test_observer_serves_a_baseline_with_generic_nodes() -> None:
+    from phast.baselines.registry import load_controller
+    from phast.interop.groot2.observer import Groot2Observer
+    from phast.runtime import TrialConfig, run_trial
+    from phast.runtime.observer import Observer
+
+    seen: dict[str, object] = {}
+
+    class Probe(Observer):
+        def __init__(self, port: int) -> None:
+            self.port = port
+
+        def on_tick(self, trial) -> None:  # type: ignore[no-untyped-def]
+            if trial.k == 2 and not seen:
+                client = ProtocolClient(self.port)
+                try:
+                    seen["xml"] = client.request("T")[1].decode()
+                    seen["statuses"] = client.statuses()
+                finally:
+                    client.close()
+
+    groot = Groot2Observer(0)
+    run_trial(TrialConfig(load_controller("direct"), duration_s=0.1),
+              observers=[groot, Probe(groot.port)])
+    root = ET.fromstring(str(seen["xml"]))
+    assert [el.tag for el in root.iter() if el.get("_uid")] == ["Fallback", "Sequence", "PhastScan"]
+    assert seen["statuses"] == {1: SUCCESS, 2: SUCCESS, 3: SUCCESS}

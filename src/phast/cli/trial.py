@@ -194,16 +194,34 @@ def _announce(observers: list[Observer]) -> None:
 def replay(
     recording: Annotated[str, typer.Argument(help="an MCAP recording of phast run --record")],
     as_json: Annotated[bool, typer.Option("--json", help="print the summary as JSON")] = False,
+    still: Annotated[str | None, typer.Option(
+        metavar="PNG", help="also draw the recorded 3D scene (its /scene and /tf) into this "
+        "PNG file")] = None,
+    at: Annotated[float | None, typer.Option(
+        metavar="S", help="the trial time of the --still picture (default: the end)")] = None,
 ) -> None:
     """Summarise a recorded trial: duration, phases, the task, input problems, how it ended."""
     from phast.formats.recording import RecordingError, read_recording, summarize_recording
 
     if not Path(recording).is_file():
         raise usage(f"{recording}: no such file")
+    if still is not None and Path(still).suffix.lower() != ".png":
+        raise usage(f"--still {still}: give a .png file")
     try:
-        summary = summarize_recording(read_recording(recording))
+        rec = read_recording(recording)
+        summary = summarize_recording(rec)
     except RecordingError as exc:
         fail(str(exc))
+    if still is not None:
+        from phast.interop.foxglove.preview import PreviewError, render_png
+
+        try:
+            render_png(rec, still, at_s=at, title=f"{Path(recording).name}"
+                       + (f" at {at:g} s" if at is not None else ""))
+        except PreviewError as exc:
+            fail(str(exc))
+        except OSError as exc:
+            raise usage(f"--still {still}: cannot write: {exc.strerror or exc}") from None
     if as_json:
         print(json.dumps(summary, indent=2))
         return

@@ -32,6 +32,7 @@ from foxglove.channels import (
     PoseInFrameChannel,
     SceneUpdateChannel,
 )
+from foxglove.mcap import MCAPCompression, MCAPWriteOptions
 from foxglove.messages import FrameTransforms, JointStates, SceneUpdate
 from foxglove.websocket import ChannelView, Client, ServerListener, WebSocketServer
 
@@ -80,8 +81,12 @@ class FoxgloveOutput:
         self._scene: SceneUpdate | None = None
         if self.path is not None:
             try:
+                # Chunks compressed on the writing thread: no compression threads competing
+                # with the loop for the cores.
+                options = MCAPWriteOptions(compression=MCAPCompression.Zstd, chunk_size=256 * 1024,
+                                           compression_threads=0)
                 self._writer = foxglove.open_mcap(self.path, allow_overwrite=True,
-                                                  context=self.context)
+                                                  context=self.context, writer_options=options)
             except Exception as exc:  # foxglove-sdk raises its own error types
                 raise FoxgloveError(f"{self.path}: cannot write the recording: {exc}") from None
         ctx = self.context

@@ -159,31 +159,30 @@ def test_output_needs_a_sink() -> None:
 
 
 async def receive_from_server(port: int, topics: set[str], timeout_s: float) -> dict[str, int]:
+    """Connect to a Foxglove server (``foxglove.sdk.v1``), subscribe to ``topics`` once all are
+    advertised, and count the messages that arrive on each until every one has some."""
     import websockets
 
     got: dict[str, int] = {}
     async with websockets.connect(f"ws://127.0.0.1:{port}",
                                   subprotocols=["foxglove.sdk.v1"]) as ws:  # type: ignore[list-item]
-        channels: dict[int, str] = {}
+        advertised: dict[str, int] = {}
         subs: dict[int, str] = {}
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline and set(got) != topics:
             try:
                 raw = await asyncio.wait_for(ws.recv(), timeout=max(0.05, deadline - time.monotonic()))
-            except TimeoutError:
+            except (TimeoutError, websockets.ConnectionClosed):
                 break
             if isinstance(raw, str):
                 msg = json.loads(raw)
                 if msg.get("op") == "advertise":
-                    new = []
                     for ch in msg["channels"]:
-                        channels[ch["id"]] = ch["topic"]
-                        if ch["topic"] in topics:
-                            sid = len(subs) + 1
-                            subs[sid] = ch["topic"]
-                            new.append({"id": sid, "channelId": ch["id"]})
-                    if new:
-                        await ws.send(json.dumps({"op": "subscribe", "subscriptions": new}))
+                        advertised.setdefault(ch["topic"], ch["id"])
+                    if not subs and topics <= set(advertised):
+                        subs = {k + 1: t for k, t in enumerate(sorted(topics))}
+                        await ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+                            {"id": sid, "channelId": advertised[t]} for sid, t in subs.items()]}))
             elif raw[0] == 0x01:  # message data: opcode, subscription id, log time, payload
                 sid, log_time = struct.unpack_from("<IQ", raw, 1)
                 topic = subs[sid]

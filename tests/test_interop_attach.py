@@ -6,7 +6,6 @@ from __future__ import annotations
 import asyncio
 import os
 import re
-import select
 import subprocess
 import sys
 import time
@@ -24,30 +23,25 @@ POUR = ROOT / "activities" / "pour.xml"
 SUCCESS = 2  # BT.CPP NodeStatus
 
 
-def _start(*args: str) -> subprocess.Popen[bytes]:
+def _start(stderr: Path, *args: str) -> subprocess.Popen[bytes]:
+    """``phast run`` in real time, its standard error to the file ``stderr``."""
     cmd = [sys.executable, "-c", "from phast.cli import main; main()", "run", str(POUR),
            "--realtime", "--duration", "30", *args]
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    with open(stderr, "wb") as err:
+        return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err, env=env)
 
 
-def _announced(proc: subprocess.Popen[bytes], pattern: str, timeout_s: float = 30.0) -> str:
-    """The first line on the run's standard error that matches ``pattern`` (its group 1)."""
-    assert proc.stderr is not None
+def _announced(proc: subprocess.Popen[bytes], stderr: Path, pattern: str,
+               timeout_s: float = 30.0) -> str:
+    """The first match of ``pattern`` (its group 1) on the run's standard error."""
     deadline = time.monotonic() + timeout_s
-    seen = []
-    while time.monotonic() < deadline:
-        ready, _, _ = select.select([proc.stderr], [], [], 0.2)
-        if not ready:
-            if proc.poll() is not None:
-                break
-            continue
-        line = proc.stderr.readline().decode()
-        seen.append(line)
-        m = re.search(pattern, line)
+    while time.monotonic() < deadline and proc.poll() is None:
+        m = re.search(pattern, stderr.read_text(errors="replace"))
         if m:
             return m.group(1)
-    raise AssertionError(f"no line matching {pattern!r}; stderr: {''.join(seen)}")
+        time.sleep(0.05)
+    raise AssertionError(f"no line matching {pattern!r}; stderr: {stderr.read_text()}")
 
 
 def _stop(proc: subprocess.Popen[bytes]) -> None:
@@ -61,13 +55,14 @@ def _stop(proc: subprocess.Popen[bytes]) -> None:
 
 
 @pytest.mark.slow
-def test_groot2_client_follows_phast_run() -> None:
+def test_groot2_client_follows_phast_run(tmp_path: Path) -> None:
     from btview.client import ConnectionError_, Groot2Client
     from btview.protocol.groot2 import ProtocolError
 
-    proc = _start("--groot", "0")
+    err = tmp_path / "stderr.txt"
+    proc = _start(err, "--groot", "0")
     try:
-        port = int(_announced(proc, r"groot2: tcp://127\.0\.0\.1:(\d+)"))
+        port = int(_announced(proc, err, r"groot2: tcp://127\.0\.0\.1:(\d+)"))
         client = Groot2Client(port=port, timeout_ms=3000)
         try:
             xml = ""
@@ -114,16 +109,18 @@ def test_groot2_client_follows_phast_run() -> None:
 
 
 @pytest.mark.slow
-def test_foxglove_client_receives_the_3d_channels_of_phast_run() -> None:
+def test_foxglove_client_receives_the_3d_channels_of_phast_run(tmp_path: Path) -> None:
     from test_foxglove import receive_from_server
 
-    proc = _start("--foxglove", "0")
+    err = tmp_path / "stderr.txt"
+    proc = _start(err, "--foxglove", "0")
     try:
-        port = int(_announced(proc, r"foxglove: ws://127\.0\.0\.1:(\d+)"))
+        port = int(_announced(proc, err, r"foxglove: ws://127\.0\.0\.1:(\d+)"))
         got = asyncio.run(receive_from_server(port, {"/tf", "/scene", "/command"}, 20.0))
     finally:
         _stop(proc)
-    assert got.get("/tf", 0) >= 1 and got.get("/scene", 0) >= 1 and got.get("/command", 0) >= 1
+    assert got.get("/tf", 0) >= 1 and got.get("/scene", 0) >= 1 and got.get("/command", 0) >= 1, \
+        (got, err.read_text(errors="replace")[-3000:])
 
 
 def test_a_taken_port_is_a_usage_error_before_the_trial(capsys: pytest.CaptureFixture[str]) -> None:

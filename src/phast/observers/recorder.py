@@ -165,6 +165,10 @@ class Recorder(Observer):
             raise
         for topic, schema in SCHEMAS.items():
             self.output.json_channel(topic, schema)
+        # Made now, not on first use: a live client that connects before the trial starts
+        # finds them in the server's first advertisement.
+        for topic in (COMMAND_TREE, COMMAND):
+            self.output.pose_channel(topic)
         self._t0_ns = time.time_ns()
         self._task_topic = ""
         self._ee_topic = self._controlled_topic = ""

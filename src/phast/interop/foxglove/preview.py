@@ -195,22 +195,26 @@ def render_png(rec: Recording, path: str | Path, *, at_s: float | None = None,
         shade = 0.55 + 0.45 * abs(float(n @ light)) / norm if norm > 0 else 0.8
         polys.append(f)
         colors.append((min(1.0, r * shade), min(1.0, g * shade), min(1.0, b * shade), a))
-    fig = plt.figure(figsize=(size_px[0] / 100, size_px[1] / 100), dpi=100)
-    ax = fig.add_subplot(projection="3d")
-    ax.add_collection3d(Poly3DCollection(polys, facecolors=colors, edgecolors="none",
-                                         linewidths=0.0))
-    ax.set_xlim(*limits_m[0])
-    ax.set_ylim(*limits_m[1])
-    ax.set_zlim(*limits_m[2])
-    ax.set_box_aspect([top - bottom for bottom, top in limits_m])
-    ax.view_init(elev=elev_deg, azim=azim_deg)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_zlabel("z (m)")
-    if title:
-        ax.set_title(title)
-    fig.tight_layout()
-    out = Path(path)
-    fig.savefig(out)
-    plt.close(fig)
+    if not polys:
+        raise PreviewError(f"{rec.path}: nothing of the scene lies within {list(limits_m)} m "
+                           f"({len(faces)} faces in all)")
+    with plt.style.context("default"):  # whatever styles the process set elsewhere
+        fig = plt.figure(figsize=(size_px[0] / 100, size_px[1] / 100), dpi=100)
+        ax = fig.add_subplot(projection="3d")
+        ax.add_collection3d(Poly3DCollection(polys, facecolors=colors, edgecolors="none",
+                                             linewidths=0.0), autolim=False)
+        ax.set_xlim(*limits_m[0])
+        ax.set_ylim(*limits_m[1])
+        ax.set_zlim(*limits_m[2])
+        ax.set_box_aspect([top - bottom for bottom, top in limits_m])
+        ax.view_init(elev=elev_deg, azim=azim_deg)
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_zlabel("z (m)")
+        if title:
+            ax.set_title(title)
+        fig.tight_layout()
+        out = Path(path)
+        fig.savefig(out)
+        plt.close(fig)
     return out

@@ -79,10 +79,10 @@ def run(
                                                "with --sim mujoco) into this directory")] = None,
     groot: Annotated[int | None, typer.Option(
         metavar="[PORT]", help=f"serve the running tree to Groot2 (BT.CPP's monitor protocol) "
-        f"on 127.0.0.1:PORT and PORT+1 (default {GROOT_PORT})")] = None,
+        f"on 127.0.0.1:PORT and PORT+1 (default {GROOT_PORT}); the trial runs in real time")] = None,
     foxglove: Annotated[int | None, typer.Option(
         metavar="[PORT]", help=f"serve the trial live to Foxglove on ws://127.0.0.1:PORT "
-        f"(default {FOXGLOVE_PORT})")] = None,
+        f"(default {FOXGLOVE_PORT}); the trial runs in real time")] = None,
     main_tree: Annotated[str | None, typer.Option(
         "--main", help="the tree to run, when the file has several and no "
         "main_tree_to_execute")] = None,
@@ -114,6 +114,9 @@ def run(
         fail(str(exc))
     if record is not None and not Path(record).resolve().parent.is_dir():
         raise usage(f"--record {record}: the directory does not exist")
+    # A live view of a trial that ends in a fraction of a second shows nothing: the live
+    # monitors pace the loop in real time.
+    realtime = realtime or groot is not None or foxglove is not None
     config = TrialConfig(controller, the_scene, source, seed=seed, rate_hz=rate,
                          duration_s=duration, sim=sim, realtime=realtime)
     observers: list[Observer] = []

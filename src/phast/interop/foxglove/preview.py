@@ -185,7 +185,7 @@ def render_png(rec: Recording, path: str | Path, *, at_s: float | None = None,
     lo = np.array([lim[0] for lim in limits_m])
     hi = np.array([lim[1] for lim in limits_m])
     for f, (r, g, b, a) in faces:
-        if a <= 0.0 or len(f) < 3:
+        if a <= 0.0 or len(f) < 3 or not np.isfinite(f).all():
             continue
         c = f.mean(axis=0)
         if np.any(c < lo) or np.any(c > hi):
@@ -215,6 +215,10 @@ def render_png(rec: Recording, path: str | Path, *, at_s: float | None = None,
             ax.set_title(title)
         fig.tight_layout()
         out = Path(path)
-        fig.savefig(out)
+        # matplotlib's 3D projection multiplies 4x4 matrices with NumPy; after other libraries
+        # ran in the process, the BLAS kernel can leave a floating-point overflow flag raised
+        # for finite inputs, which NumPy reports as a warning. The data here is checked finite.
+        with np.errstate(over="ignore"):
+            fig.savefig(out)
         plt.close(fig)
     return out

@@ -20,7 +20,8 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     # bottom first; a module belongs to the layer of its longest listed prefix
     ("foundation", ("phast.geometry", "phast.diagnostics", "phast.catalog", "phast.colours",
-                    "phast.images", "phast.bt")),
+                    "phast.images", "phast.bt", "phast.shapes", "phast.collision",
+                    "phast.paths")),
     ("world", ("phast.world",)),
     ("scene", ("phast.scene",)),
     ("palette", ("phast.palette",)),
@@ -35,11 +36,11 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("observers", ("phast.observers", "phast.interop")),
     ("reports", ("phast.report",)),
     ("evaluation", ("phast.eval",)),
-    ("applications", ("phast.demo", "phast.studio")),
+    ("applications", ("phast.demo", "phast.teleop", "phast.studio")),
     ("command line", ("phast.cli",)),
     ("facade", ("phast", "phast.__main__")),
 )
-"""The layers, bottom first. ``phast.devices``, ``phast.interop`` and ``phast.studio`` have
+"""The layers, bottom first. ``phast.interop`` and ``phast.studio`` have
 their rooms before they exist."""
 
 

@@ -3,6 +3,7 @@ formats the result; a module per command group:
 
 * :mod:`phast.cli.trees` — ``check``, ``show``, ``fmt``, ``palette``;
 * :mod:`phast.cli.trial` — ``run``, ``replay``;
+* :mod:`phast.cli.teleop` — ``teleop``, ``devices``;
 * :mod:`phast.cli.study` — ``eval``;
 * :mod:`phast.cli.demo` — ``demo``;
 * :mod:`phast.cli.studio` — ``studio``.
@@ -16,7 +17,7 @@ from collections.abc import Sequence
 
 import typer
 
-from phast.cli import demo, studio, study, trees, trial
+from phast.cli import demo, studio, study, teleop, trees, trial
 from phast.cli.common import PhastGroup
 
 app = typer.Typer(
@@ -34,6 +35,8 @@ app.command()(trees.fmt)
 app.command()(trees.palette)
 app.command(cls=trial.RUN_COMMAND)(trial.run)
 app.command()(trial.replay)
+app.command(cls=teleop.TELEOP_COMMAND)(teleop.teleop)
+app.command()(teleop.devices)
 app.command("eval", cls=study.COMMAND)(study.eval_)
 app.command()(demo.demo)
 app.command()(studio.studio)

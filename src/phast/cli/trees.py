@@ -14,7 +14,7 @@ from phast.cli.common import EXIT_INVALID, EXIT_OK, err_console, fail, out_conso
 from phast.formats.btcpp import load_tree
 from phast.formats.text import tree_renderable
 from phast.palette.registry import PALETTE
-from phast.scene import SceneError, load_scene
+from phast.scene import Scene, SceneError, load_scene, scene_beside
 
 MAIN_HELP = ("the tree to use, by its ID, when a file has several (default: "
              "main_tree_to_execute, else the only one)")
@@ -22,8 +22,9 @@ MAIN_HELP = ("the tree to use, by its ID, when a file has several (default: "
 
 def check(
     trees: Annotated[list[str], typer.Argument(help="tree files (BT.CPP v4 XML)")],
-    scene: Annotated[str | None, typer.Option(help="check object and keypoint names against "
-                                              "this scene (TOML)")] = None,
+    scene: Annotated[str | None, typer.Option(help="check object, keypoint and path names "
+                                              "against this scene (TOML; default: each "
+                                              "tree's own, the .toml beside it)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print machine-readable results")] = False,
     strict: Annotated[bool, typer.Option(
         "--strict", help="coverage warnings (gaps, phases never active, redundant conditions, "
@@ -51,8 +52,15 @@ def check(
             the_scene = load_scene(scene)
         except SceneError as exc:
             raise usage(str(exc)) from None
-    checks = [check_tree(path, the_scene, scene_name=scene or "", strict=strict, main=main)
-              for path in trees]
+    scenes = [scene if scene is not None else _beside(path) for path in trees]
+    loaded: dict[str, Scene] = {} if the_scene is None or scene is None else {scene: the_scene}
+    for own in dict.fromkeys(s for s in scenes if s is not None and s not in loaded):
+        try:
+            loaded[own] = load_scene(own)
+        except SceneError as exc:
+            fail(str(exc))
+    checks = [check_tree(path, loaded[s] if s is not None else None, scene_name=s or "",
+                         strict=strict, main=main) for path, s in zip(trees, scenes, strict=True)]
     maps = _draw_maps(checks, map_file, features)
     if as_json:
         payload = [c.to_json(maps.get(k, "")) for k, c in enumerate(checks)]
@@ -104,6 +112,11 @@ def _draw_maps(checks: list[TreeCheck], map_file: str | None,
             raise usage(f"--map {target}: cannot write: {exc.strerror or exc}") from None
         out[k] = str(target)
     return out
+
+
+def _beside(tree: str) -> str | None:
+    beside = scene_beside(tree)
+    return None if beside is None else str(beside)
 
 
 def show(tree: Annotated[str, typer.Argument(help="tree file")],

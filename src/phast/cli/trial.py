@@ -17,12 +17,14 @@ import typer
 from phast.baselines.registry import BASELINES, load_controller
 from phast.cli.common import fail, optional_value, out_console, usage
 from phast.controller import ControllerError, TreeController
+from phast.devices.source import DeviceSource
 from phast.inputs.base import SourceError
-from phast.inputs.registry import PRESETS, SOURCES, make_source
+from phast.inputs.registry import PRESETS, SOURCES, input_kinds, make_source
 from phast.robots.registry import ROBOTS, RobotUnavailable
 from phast.runtime.observer import Observer
+from phast.runtime.result import TrialResult
 from phast.runtime.trial import TrialConfig, TrialError, check_duration_s, check_rate_hz, run_trial
-from phast.scene import SceneError, load_scene
+from phast.scene import SceneError, load_scene, scene_beside
 from phast.tasks.base import TaskError
 from phast.tasks.registry import TASKS
 
@@ -45,9 +47,10 @@ def _usage_checks(tree: str, scene: str | None, sim: str, operator: str, rate: f
         raise usage(f"--duration {duration:g}: {problem}")
     if input_spec is not None:
         kind, sep, _ = input_spec.partition(":")
-        if not sep or kind not in SOURCES:
+        kinds = input_kinds()
+        if kind not in kinds or (not sep and kind in SOURCES):
             raise usage(f"--input {input_spec}: expected KIND:ARGUMENT, e.g. replay:FILE.csv "
-                        f"(kinds: {SOURCES.listing()})")
+                        f"or gamepad:0 (kinds: {', '.join(kinds)})")
 
 
 GROOT_PORT = "1667"
@@ -56,10 +59,26 @@ RUN_COMMAND = optional_value(groot=GROOT_PORT, foxglove=FOXGLOVE_PORT)
 """``phast run``'s command class: ``--groot`` and ``--foxglove`` take an optional port."""
 
 
+def monitor_usage(exc: Exception) -> Exception:
+    """The usage error of a live monitor that cannot listen or a recording that cannot be
+    written (``exc``)."""
+    from phast.interop.groot2 import Groot2Error
+
+    return usage(f"{exc} with --groot PORT" if isinstance(exc, Groot2Error) else str(exc))
+
+
+def check_ports(groot: int | None, foxglove: int | None) -> None:
+    """A usage error unless the ``--groot`` and ``--foxglove`` ports are TCP ports."""
+    for flag, port in (("--groot", groot), ("--foxglove", foxglove)):
+        if port is not None and not 0 <= port <= 65534:
+            raise usage(f"{flag} {port}: not a TCP port (1-65534, 0 for any free one)")
+
+
 def run(
     tree: Annotated[str, typer.Argument(
         help=f"tree file (BT.CPP v4 XML), or a baseline: {BASELINES.listing()}")],
-    scene: Annotated[str | None, typer.Option(help="scene file (TOML); default: the packaged "
+    scene: Annotated[str | None, typer.Option(help="scene file (TOML); default: the tree's own "
+                                              "(the .toml beside it), else the packaged "
                                               "scene")] = None,
     sim: Annotated[str, typer.Option(help=f"simulation: {ROBOTS.listing()}")] = "kinematic",
     operator: Annotated[str, typer.Option(
@@ -69,8 +88,8 @@ def run(
     duration: Annotated[float | None, typer.Option(help="trial duration, s (default: the "
                                                    "scene's time limit)")] = None,
     input_spec: Annotated[str | None, typer.Option(
-        "--input", help=f"KIND:ARGUMENT, recorded input instead of an operator "
-        f"(kinds: {SOURCES.listing()}; replay:FILE.csv)")] = None,
+        "--input", help=f"KIND:ARGUMENT, recorded input or a device instead of an operator "
+        f"(kinds: {', '.join(input_kinds())}; replay:FILE.csv, replay:FILE.mcap, gamepad:0)")] = None,
     record: Annotated[str | None, typer.Option(help="record the trial to this MCAP file")] = None,
     realtime: Annotated[bool, typer.Option(help="pace the loop in real time (default: as fast "
                                            "as possible)")] = False,
@@ -95,9 +114,10 @@ def run(
     from phast.interop.groot2 import Groot2Error
 
     _usage_checks(tree, scene, sim, operator, rate, duration, input_spec)
-    for flag, port in (("--groot", groot), ("--foxglove", foxglove)):
-        if port is not None and not 0 <= port <= 65534:
-            raise usage(f"{flag} {port}: not a TCP port (1-65534, 0 for any free one)")
+    check_ports(groot, foxglove)
+    if scene is None and Path(tree).is_file():
+        beside = scene_beside(tree)
+        scene = str(beside) if beside is not None else None
     try:
         controller = load_controller(tree, main=main_tree)
     except ControllerError as exc:
@@ -106,17 +126,19 @@ def run(
         the_scene = load_scene(scene)
     except SceneError as exc:
         fail(str(exc))
+    if record is not None and not Path(record).resolve().parent.is_dir():
+        raise usage(f"--record {record}: the directory does not exist")
     try:
         source = make_source(input_spec if input_spec is not None else operator)
     except SourceError as exc:
         raise usage(f"--input {input_spec}: {exc}") from None
     except ReplayError as exc:
         fail(str(exc))
-    if record is not None and not Path(record).resolve().parent.is_dir():
-        raise usage(f"--record {record}: the directory does not exist")
     # A live view of a trial that ends in a fraction of a second shows nothing: the live
     # monitors pace the loop in real time.
     realtime = realtime or groot is not None or foxglove is not None
+    if isinstance(source, DeviceSource):
+        realtime = True  # a person's device is read in real time, never faster
     config = TrialConfig(controller, the_scene, source, seed=seed, rate_hz=rate,
                          duration_s=duration, sim=sim, realtime=realtime)
     observers: list[Observer] = []
@@ -130,27 +152,24 @@ def run(
     try:
         live = live_observers(groot=groot, foxglove=foxglove, record=record)
     except (RecordingError, FoxgloveError, Groot2Error) as exc:
-        raise usage(str(exc)) from None
+        if isinstance(source, DeviceSource):
+            source.close()
+        raise monitor_usage(exc) from None
     observers.extend(live)
     if not as_json:
-        _announce(live)
+        announce(live)
     try:
         result = run_trial(config, observers=observers)
     except (RobotUnavailable, TrialError) as exc:
         raise usage(str(exc)) from None
     except TaskError as exc:
         fail(str(exc))
+    finally:
+        if isinstance(source, DeviceSource):
+            source.close()
     page = None
     if report is not None and trace is not None and frames is not None:
-        from phast.report.page import write_trial_report
-
-        notes = [f"No rendered frames: {frames.error}"] if frames.error else []
-        tree_obj = controller.tree if isinstance(controller, TreeController) else None
-        try:
-            page = write_trial_report(report, result, trace.trace, the_scene, frames.frames,
-                                      tree=tree_obj, tree_source=tree, notes=notes)
-        except OSError as exc:
-            raise usage(f"--report {report}: {exc.strerror or exc}") from None
+        page = write_report(report, result, trace, frames, the_scene, controller, tree)
     if as_json:
         data = result.to_json()
         if record is not None:
@@ -160,6 +179,26 @@ def run(
     out = out_console()
     if page is not None:
         out.print(f"report: {page}", markup=False)
+    print_summary(out, result, record)
+
+
+def write_report(report: str, result: TrialResult, trace: Any, frames: Any, scene: Any,
+                 controller: Any, tree: str) -> Path:
+    """The trial's report page in ``report`` (``--report DIR``); a usage error if it cannot be
+    written."""
+    from phast.report.page import write_trial_report
+
+    notes = [f"No rendered frames: {frames.error}"] if frames.error else []
+    tree_obj = controller.tree if isinstance(controller, TreeController) else None
+    try:
+        return write_trial_report(report, result, trace.trace, scene, frames.frames,
+                                  tree=tree_obj, tree_source=tree, notes=notes)
+    except OSError as exc:
+        raise usage(f"--report {report}: {exc.strerror or exc}") from None
+
+
+def print_summary(out: Any, result: TrialResult, record: str | None = None) -> None:
+    """The lines ``phast run`` prints at the end of a trial (``phast teleop`` too)."""
     task = TASKS.get(result.task)
     verdict = "success" if result.success else "failure"
     out.print(f"{result.controller} with {result.operator} (seed {result.seed}, {result.sim} at "
@@ -181,7 +220,7 @@ def run(
         out.print(f"  recorded to {record}", markup=False)
 
 
-def _announce(observers: list[Observer]) -> None:
+def announce(observers: list[Observer]) -> None:
     """Say where the live servers listen (on standard error: the output stays the result)."""
     from phast.interop.groot2.observer import Groot2Observer
     from phast.observers.recorder import Recorder

@@ -18,6 +18,7 @@ start (:attr:`Recording.start_ns`).
 from __future__ import annotations
 
 import json
+import math
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,7 +33,7 @@ from mcap_protobuf.decoder import DecoderFactory
 TREE_STATUS = "/tree/status"
 TREE_STRUCTURE = "/tree/structure"
 EVENTS = "/events"
-INPUT = "/input"
+RAW_INPUT = "/input"
 FILTERED_INPUT = "/input/filtered"
 COMMAND = "/command"
 COMMAND_TREE = "/command/tree"
@@ -124,6 +125,37 @@ def read_recording(path: str | Path) -> Recording:
         rec.topics[topic] = [((t - rec.start_ns) / 1e9, m) for t, m in msgs]
     rec.truncated = not footer_seen
     return rec
+
+
+def _component(value: Any) -> float:
+    """One recorded input component: a number, or ``null`` for one that was not finite."""
+    if value is None:
+        return math.nan
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise TypeError(f"not a number: {value!r}")
+    return float(value)
+
+
+def recorded_input(rec: Recording) -> list[tuple[float, tuple[float, ...]]]:
+    """The input samples a recording holds, as they arrived: ``(t_s, values)`` in time order.
+
+    A component that was not a finite number (recorded as ``null``) comes back as ``nan`` and
+    a sample without values (a source's *hold now*) as an empty tuple, so a replay meets the
+    same bad input and holds (the input stage rejects any non-finite sample alike). Raises
+    :class:`RecordingError` if the file has no input channel or a sample is malformed.
+    """
+    if RAW_INPUT not in rec.topics:
+        raise RecordingError(f"{rec.path}: no {RAW_INPUT} channel (not a phast recording?)")
+    rows: list[tuple[float, tuple[float, ...]]] = []
+    for log_t, msg in rec.messages(RAW_INPUT):
+        try:
+            for sample in msg.get("samples", []):
+                rows.append((float(sample["t"]), tuple(_component(v) for v in sample["u"])))
+        except (AttributeError, KeyError, TypeError, ValueError):
+            raise RecordingError(f"{rec.path}: a malformed {RAW_INPUT} message at "
+                                 f"{log_t:.3f} s") from None
+    rows.sort(key=lambda row: row[0])
+    return rows
 
 
 def summarize_recording(rec: Recording) -> dict[str, Any]:

@@ -21,7 +21,9 @@ for the file, its websocket server for a live Foxglove. Channels (docs/design.md
 ``/events``            phast.Event (JSON)         the events as data: phase changes, rejected
                                                   input, watchdog holds, mode switches, end
 ``/input``             phast.InputSamples (JSON)  the raw samples that arrived (a value that is
-                                                  not a finite number is ``null``)
+                                                  not a finite number is ``null``; a sample with
+                                                  no values is a source's hold): what
+                                                  ``--input replay:FILE.mcap`` plays back
 ``/input/filtered``    phast.FilteredInput        the input stage's output and whether it held
 ``/tree/structure``    phast.TreeStructure        the nodes (name, kind, phase), at the start
 ``/tree/status``       phast.TreeStatus           the active phase and every node's status
@@ -52,8 +54,8 @@ from phast.formats.recording import (
     COMMAND_TREE,
     EVENTS,
     FILTERED_INPUT,
-    INPUT,
     POSE_PREFIX,
+    RAW_INPUT,
     TREE_STATUS,
     TREE_STRUCTURE,
     RecordingError,
@@ -70,10 +72,11 @@ if TYPE_CHECKING:
 _NUM = {"type": "number"}
 _NUM_OR_NULL = {"type": ["number", "null"]}
 SCHEMAS: dict[str, dict[str, Any]] = {
-    INPUT: {
+    RAW_INPUT: {
         "title": "phast.InputSamples",
         "description": "The input samples that arrived in a tick; a component that was not a "
-                       "finite number is null (the input stage rejected the sample).",
+                       "finite number is null (the input stage rejected the sample). A sample "
+                       "without values is a source's hold.",
         "type": "object",
         "properties": {"t": _NUM, "samples": {"type": "array", "items": {
             "type": "object",
@@ -248,7 +251,7 @@ class Recorder(Observer):
         t_ns = self._t0_ns + round(t * 1e9)
         tick = trial.tick
         assert tick is not None and trial.command is not None
-        out.log_json(INPUT, {"t": t, "samples": [
+        out.log_json(RAW_INPUT, {"t": t, "samples": [
             {"t": ts, "u": list(values)} for ts, values in trial.samples]}, t_ns)
         out.log_json(FILTERED_INPUT, {"t": t, "u": list(trial.u), "ok": trial.ok,
                                       "stale": trial.inputs.stale}, t_ns)

@@ -110,7 +110,7 @@ def run_trial(config: TrialConfig, observers: Sequence[Observer] = ()) -> TrialR
             robot.connect(world)
         except RobotFault as exc:
             failed = f"robot fault: {exc}"
-        task.start()
+        task.start(config.seed)
         try:
             source.start(TrialView(world, task, dt, n_ticks, config.controller.interface),
                          config.seed)
@@ -180,6 +180,7 @@ def _result(config: TrialConfig, trial: RunningTrial, end: LoopEnd, success: boo
         no_phase_s=phase_s["none"],
         rejected_inputs=inputs.rejected,
         stale_ticks=inputs.stale_ticks,
+        source_holds=inputs.source_holds,
         held_ticks=end.held_ticks,
         limited_commands=safety.limited,
         rejected_commands=safety.rejected,

@@ -170,7 +170,7 @@ class Groot2Server:
                 continue
             return port
         raise Groot2Error(f"the Groot2 server cannot listen on {host} ({last}); it needs two "
-                          "consecutive free ports: pick another with --groot PORT")
+                          "consecutive free ports: pick another")
 
     def close(self) -> None:
         """Stop answering and release the ports (idempotent)."""

@@ -158,3 +158,124 @@ def test_a_session_with_a_report(tmp_path):
     assert res.exit_code == 0, res.output
     assert (tmp_path / "report" / "report.html").is_file()
     assert "report: " in res.stdout
+
+
+# --- monitors for other tools: --groot, --foxglove, --main ------------------------------------
+
+def _free_ports(n: int) -> int:
+    """A port ``p`` such that ``p .. p + n - 1`` were free just now."""
+    import socket
+
+    for _ in range(50):
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            base = s.getsockname()[1]
+        if base + n > 65535:
+            continue
+        try:
+            socks = []
+            for k in range(n):
+                s = socket.socket()
+                socks.append(s)
+                s.bind(("127.0.0.1", base + k))
+        except OSError:
+            continue
+        finally:
+            for s in socks:
+                s.close()
+        return base
+    raise AssertionError("no free ports")
+
+
+@pytest.mark.slow
+def test_a_session_is_watched_in_groot2_and_foxglove_and_recorded_once(tmp_path):
+    """``phast teleop --groot --foxglove --record``: a Groot2 client sees the tree and the
+    active phase, a Foxglove client the 3D channels, while the person drives; the recording
+    written by the same recorder replays through another controller."""
+    import asyncio
+    import xml.etree.ElementTree as ET
+
+    from btview.client import ConnectionError_, Groot2Client
+    from btview.protocol.groot2 import ProtocolError
+
+    from phast.formats.recording import read_recording, recorded_input
+    from test_foxglove import receive_from_server
+
+    record = tmp_path / "watched.mcap"
+    groot, fox = _free_ports(2), _free_ports(1)
+    out: dict[str, object] = {}
+    with VirtualGamepad() as pad:
+        pad.set_axis("lefty", -1.0)
+        session = threading.Thread(target=lambda: out.update(res=run(
+            "teleop", POUR, "--device", "gamepad", "--duration", "8", "--json",
+            "--groot", str(groot), "--foxglove", str(fox), "--record", str(record))))
+        session.start()
+        try:
+            client = Groot2Client(port=groot, timeout_ms=2000)
+            try:
+                xml, deadline = "", time.monotonic() + 6.0
+                while not xml and time.monotonic() < deadline:
+                    try:
+                        xml = client.fetch_tree_xml()
+                    except (ProtocolError, ConnectionError_):
+                        time.sleep(0.05)
+                phases = {int(el.get("_uid", "0")): el.get("name")
+                          for el in ET.fromstring(xml).iter("Sequence")}
+                assert set(phases.values()) == {"free_motion", "pour", "approach", "tip"}
+                active: list[str] = []
+                while not active and time.monotonic() < deadline:
+                    try:
+                        poll = client.poll()
+                    except ConnectionError_:
+                        continue
+                    assert poll is not None
+                    active = [name for uid, name in phases.items()
+                              if poll.statuses[uid].raw == 2]  # BT.CPP's SUCCESS
+                    time.sleep(0.05)
+                assert len(active) == 1
+            finally:
+                client.close()
+            got = asyncio.run(receive_from_server(fox, {"/tf", "/scene", "/input"}, 5.0))
+        finally:
+            session.join()
+    res = out["res"]
+    assert res.exit_code == 0, res.output  # type: ignore[attr-defined]
+    assert got.get("/tf", 0) >= 1 and got.get("/scene", 0) >= 1 and got.get("/input", 0) >= 1
+    data = json.loads(res.stdout)  # type: ignore[attr-defined]
+    rec = read_recording(record)
+    assert not rec.truncated and {"/tf", "/scene", "/input", "/tree/status"} <= set(rec.topics)
+    assert len(rec.messages("/tree/status")) == data["ticks"]
+    rows = recorded_input(rec)
+    assert len(rows) == data["ticks"] and {u for _, u in rows} == {(1.0, 0.0, 0.0)}  # forward
+    again = run("run", "direct", "--input", f"replay:{record}", "--duration", "8", "--json")
+    assert again.exit_code == 0, again.output
+    assert json.loads(again.stdout)["ticks"] == data["ticks"]
+
+
+def test_a_taken_monitor_port_is_a_usage_error_before_the_device_opens():
+    from phast.interop.attach import live_observers
+
+    [taken] = live_observers(groot=0)
+    try:
+        port = taken.port  # type: ignore[attr-defined]
+        # No gamepad is connected: the port is what is reported, before the device is looked for.
+        res = run("teleop", POUR, "--device", "gamepad", "--groot", str(port))
+        assert res.exit_code == 2, res.output
+        assert "--groot PORT" in res.stderr and "Traceback" not in res.output
+        res = run("teleop", POUR, "--device", "gamepad", "--foxglove", "70000")
+        assert res.exit_code == 2 and "not a TCP port" in res.stderr
+    finally:
+        taken.close()
+
+
+def test_main_picks_the_tree_of_a_file_with_several(tmp_path):
+    two = str(ROOT / "tests" / "fixtures" / "btcpp" / "two_trees.xml")
+    with VirtualGamepad() as pad:
+        pad.set_axis("lefty", -1.0)
+        res = run("teleop", two, "--device", "gamepad", "--duration", "0.2")
+        assert res.exit_code == 1 and "--main" in res.stderr
+        res = run("teleop", two, "--device", "gamepad", "--duration", "0.3", "--json",
+                  "--main", "Careful")
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.stdout)
+    assert set(data["phase_time_s"]) == {"slow", "none"}  # the tree Careful, not Free

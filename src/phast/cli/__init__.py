@@ -1,7 +1,7 @@
 """The ``phast`` command (docs/design.md §6). Thin: it parses arguments, calls the library and
 formats the result; a module per command group:
 
-* :mod:`phast.cli.trees` — ``check``, ``show``, ``palette``;
+* :mod:`phast.cli.trees` — ``check``, ``show``, ``fmt``, ``palette``;
 * :mod:`phast.cli.trial` — ``run``, ``replay``;
 * :mod:`phast.cli.teleop` — ``teleop``, ``devices``;
 * :mod:`phast.cli.study` — ``eval``;
@@ -32,10 +32,11 @@ app = typer.Typer(
 )
 app.command()(trees.check)
 app.command()(trees.show)
+app.command()(trees.fmt)
 app.command()(trees.palette)
-app.command()(trial.run)
+app.command(cls=trial.RUN_COMMAND)(trial.run)
 app.command()(trial.replay)
-app.command()(teleop.teleop)
+app.command(cls=teleop.TELEOP_COMMAND)(teleop.teleop)
 app.command()(teleop.devices)
 app.command("eval", cls=study.COMMAND)(study.eval_)
 app.command()(demo.demo)

@@ -8,13 +8,14 @@ operator presets and input kinds (:data:`phast.inputs.PRESETS`, :data:`phast.inp
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 
 from phast.baselines.registry import BASELINES, load_controller
-from phast.cli.common import fail, out_console, usage
+from phast.cli.common import fail, optional_value, out_console, usage
 from phast.controller import ControllerError, TreeController
 from phast.devices.source import DeviceSource
 from phast.inputs.base import SourceError
@@ -54,6 +55,27 @@ def _usage_checks(tree: str, scene: str | None, sim: str, robot: str | None, ope
                         f"or gamepad:0 (kinds: {', '.join(kinds)})")
 
 
+GROOT_PORT = "1667"
+FOXGLOVE_PORT = "8765"
+RUN_COMMAND = optional_value(groot=GROOT_PORT, foxglove=FOXGLOVE_PORT)
+"""``phast run``'s command class: ``--groot`` and ``--foxglove`` take an optional port."""
+
+
+def monitor_usage(exc: Exception) -> Exception:
+    """The usage error of a live monitor that cannot listen or a recording that cannot be
+    written (``exc``)."""
+    from phast.interop.groot2 import Groot2Error
+
+    return usage(f"{exc} with --groot PORT" if isinstance(exc, Groot2Error) else str(exc))
+
+
+def check_ports(groot: int | None, foxglove: int | None) -> None:
+    """A usage error unless the ``--groot`` and ``--foxglove`` ports are TCP ports."""
+    for flag, port in (("--groot", groot), ("--foxglove", foxglove)):
+        if port is not None and not 0 <= port <= 65534:
+            raise usage(f"{flag} {port}: not a TCP port (1-65534, 0 for any free one)")
+
+
 def run(
     tree: Annotated[str, typer.Argument(
         help=f"tree file (BT.CPP v4 XML), or a baseline: {BASELINES.listing()}")],
@@ -82,31 +104,49 @@ def run(
     as_json: Annotated[bool, typer.Option("--json", help="print the metrics as JSON")] = False,
     report: Annotated[str | None, typer.Option(help="write a report (metrics, figures, frames "
                                                "with --sim mujoco) into this directory")] = None,
+    groot: Annotated[int | None, typer.Option(
+        metavar="[PORT]", help=f"serve the running tree to Groot2 (BT.CPP's monitor protocol) "
+        f"on 127.0.0.1:PORT and PORT+1 (default {GROOT_PORT}); the trial runs in real time")] = None,
+    foxglove: Annotated[int | None, typer.Option(
+        metavar="[PORT]", help=f"serve the trial live to Foxglove on ws://127.0.0.1:PORT "
+        f"(default {FOXGLOVE_PORT}); the trial runs in real time")] = None,
+    main_tree: Annotated[str | None, typer.Option(
+        "--main", help="the tree to run, when the file has several and no "
+        "main_tree_to_execute")] = None,
 ) -> None:
     """Run one closed-loop trial: a tree (or baseline) with a simulated operator (or recorded
     input, or a ROS 2 joystick) on a simulated robot (or a ROS 2 arm)."""
+    from phast.formats.recording import RecordingError
     from phast.inputs.replay import ReplayError
-    from phast.observers.recorder import Recorder, RecordingError
+    from phast.interop.attach import live_observers
+    from phast.interop.foxglove import FoxgloveError
+    from phast.interop.groot2 import Groot2Error
 
     _usage_checks(tree, scene, sim, robot, operator, rate, duration, input_spec)
+    check_ports(groot, foxglove)
     robot_name = robot or sim
     if scene is None and Path(tree).is_file():
         beside = scene_beside(tree)
         scene = str(beside) if beside is not None else None
     try:
-        controller = load_controller(tree)
+        controller = load_controller(tree, main=main_tree)
     except ControllerError as exc:
         fail(str(exc))
     try:
         the_scene = load_scene(scene)
     except SceneError as exc:
         fail(str(exc))
+    if record is not None and not Path(record).resolve().parent.is_dir():
+        raise usage(f"--record {record}: the directory does not exist")
     try:
         source = make_source(input_spec if input_spec is not None else operator)
     except SourceError as exc:
         raise usage(f"--input {input_spec}: {exc}") from None
     except ReplayError as exc:
         fail(str(exc))
+    # A live view of a trial that ends in a fraction of a second shows nothing: the live
+    # monitors pace the loop in real time.
+    realtime = realtime or groot is not None or foxglove is not None
     the_robot = None
     links: list[Any] = []  # ROS 2 sessions this command opened for its input, closed at the end
     if zenoh is not None or robot_name == "ros2" or (input_spec or "").startswith("ros2-joy"):
@@ -145,11 +185,17 @@ def run(
 
         trace, frames = TraceObserver(), FrameObserver()
         observers = [trace, frames]
-    if record is not None:
-        try:
-            observers.append(Recorder(record))
-        except RecordingError as exc:
-            raise usage(str(exc)) from None
+    try:
+        live = live_observers(groot=groot, foxglove=foxglove, record=record)
+    except (RecordingError, FoxgloveError, Groot2Error) as exc:
+        if isinstance(source, DeviceSource):
+            source.close()
+        for link in links:
+            link.close()
+        raise monitor_usage(exc) from None
+    observers.extend(live)
+    if not as_json:
+        announce(live)
     try:
         result = run_trial(config, observers=observers)
     except (RobotUnavailable, TrialError) as exc:
@@ -220,19 +266,50 @@ def print_summary(out: Any, result: TrialResult, record: str | None = None) -> N
         out.print(f"  recorded to {record}", markup=False)
 
 
+def announce(observers: list[Observer]) -> None:
+    """Say where the live servers listen (on standard error: the output stays the result)."""
+    from phast.interop.groot2.observer import Groot2Observer
+    from phast.observers.recorder import Recorder
+
+    for obs in observers:
+        if isinstance(obs, Groot2Observer):
+            print(f"groot2: tcp://127.0.0.1:{obs.port} (publisher {obs.port + 1})",
+                  file=sys.stderr, flush=True)
+        elif isinstance(obs, Recorder) and obs.port is not None:
+            print(f"foxglove: ws://127.0.0.1:{obs.port}", file=sys.stderr, flush=True)
+
+
 def replay(
     recording: Annotated[str, typer.Argument(help="an MCAP recording of phast run --record")],
     as_json: Annotated[bool, typer.Option("--json", help="print the summary as JSON")] = False,
+    still: Annotated[str | None, typer.Option(
+        metavar="PNG", help="also draw the recorded 3D scene (its /scene and /tf) into this "
+        "PNG file")] = None,
+    at: Annotated[float | None, typer.Option(
+        metavar="S", help="the trial time of the --still picture (default: the end)")] = None,
 ) -> None:
     """Summarise a recorded trial: duration, phases, the task, input problems, how it ended."""
     from phast.formats.recording import RecordingError, read_recording, summarize_recording
 
     if not Path(recording).is_file():
         raise usage(f"{recording}: no such file")
+    if still is not None and Path(still).suffix.lower() != ".png":
+        raise usage(f"--still {still}: give a .png file")
     try:
-        summary = summarize_recording(read_recording(recording))
+        rec = read_recording(recording)
+        summary = summarize_recording(rec)
     except RecordingError as exc:
         fail(str(exc))
+    if still is not None:
+        from phast.interop.foxglove.preview import PreviewError, render_png
+
+        try:
+            render_png(rec, still, at_s=at, title=f"{Path(recording).name}"
+                       + (f" at {at:g} s" if at is not None else ""))
+        except PreviewError as exc:
+            fail(str(exc))
+        except OSError as exc:
+            raise usage(f"--still {still}: cannot write: {exc.strerror or exc}") from None
     if as_json:
         print(json.dumps(summary, indent=2))
         return

@@ -21,8 +21,12 @@ from phast.runtime.observer import Observer
 
 ROOT = Path(__file__).resolve().parents[1]
 POUR = ROOT / "activities" / "pour.xml"
-TOPICS = {"/input", "/input/filtered", "/command/tree", "/command", "/pose/ee", "/pose/bottle",
-          "/pose/cup", "/tree/structure", "/tree/status", "/liquid", "/events"}
+JSON_TOPICS = {"/input", "/input/filtered", "/tree/structure", "/tree/status", "/liquid",
+               "/events"}
+FOXGLOVE_TOPICS = {"/command/tree": "foxglove.PoseInFrame", "/command": "foxglove.PoseInFrame",
+                   "/pose/ee": "foxglove.PoseInFrame", "/pose/bottle": "foxglove.PoseInFrame",
+                   "/pose/cup": "foxglove.PoseInFrame", "/tf": "foxglove.FrameTransforms",
+                   "/scene": "foxglove.SceneUpdate", "/log": "foxglove.Log"}
 
 
 @pytest.fixture(scope="module")
@@ -33,23 +37,42 @@ def recorded(tmp_path_factory):
     return path, result
 
 
-def test_every_tick_is_recorded_on_json_schema_channels(recorded):
+def test_every_tick_is_recorded_on_foxglove_and_json_schema_channels(recorded):
     path, result = recorded
     with open(path, "rb") as f:
         reader = make_reader(f)
         summary = reader.get_summary()
         assert summary is not None
         topics = {ch.topic: ch for ch in summary.channels.values()}
-        assert set(topics) == TOPICS
-        for ch in topics.values():
+        assert set(topics) == JSON_TOPICS | set(FOXGLOVE_TOPICS)
+        for topic in JSON_TOPICS:
+            ch = topics[topic]
             assert ch.message_encoding == "json"
             schema = summary.schemas[ch.schema_id]
             assert schema.encoding == "jsonschema"
             json.loads(schema.data)
-        assert summary.schemas[topics["/pose/bottle"].schema_id].name == "foxglove.PoseInFrame"
+        for topic, name in FOXGLOVE_TOPICS.items():
+            ch = topics[topic]
+            assert ch.message_encoding == "protobuf"
+            assert summary.schemas[ch.schema_id].name == name
         counts = summary.statistics.channel_message_counts
         for topic in ("/tree/status", "/liquid", "/command", "/input/filtered"):
             assert counts[topics[topic].id] == result.ticks
+        assert counts[topics["/tf"].id] == result.ticks + 1  # and once at the start
+        assert counts[topics["/scene"].id] == 1
+
+
+def test_log_times_are_wall_clock_and_trial_times_are_kept(recorded):
+    path, _ = recorded
+    with open(path, "rb") as f:
+        times = [m.log_time for _, _, m in make_reader(f).iter_messages()]
+    now = time.time_ns()
+    # The trial's start plus its time: dated now (not 1970), within the trial's length of it.
+    assert all(abs(now - t) < 60e9 for t in times)
+    rec = read_recording(path)
+    status = rec.messages("/tree/status")
+    assert [t for t, _ in status] == pytest.approx([m["t"] for _, m in status], abs=1e-6)
+    assert rec.metadata["trial"]["start_ns"] == str(rec.start_ns)
 
 
 def test_reading_back_matches_the_result(recorded):
@@ -83,7 +106,10 @@ def test_bad_input_is_recorded_readably(tmp_path):
               observers=[Recorder(path)])
     rec = read_recording(path)
     raw = [s["u"][0] for _, m in rec.messages("/input") for s in m["samples"]]
-    assert raw == [0.1, "nan", "inf"]
+    assert raw == [0.1, None, None]  # JSON has no NaN: a value that was not finite is null
+    assert b"NaN" not in path.read_bytes() and b"Infinity" not in path.read_bytes()
+    warnings = [m["message"] for _, m in rec.messages("/log") if m.get("level") == "WARNING"]
+    assert any("input rejected" in w for w in warnings)
     assert summarize_recording(rec)["rejected_inputs"] == 2
 
 
@@ -160,3 +186,41 @@ def test_a_run_killed_with_sigkill_leaves_a_readable_file(tmp_path):
     assert ticks == pytest.approx([0.01 * (k + 1) for k in range(len(ticks))])
     summary = summarize_recording(rec)
     assert summary["truncated"] and summary["ticks"] == len(status)
+
+
+@pytest.mark.mujoco
+def test_a_mujoco_trial_recorded_for_foxglove(tmp_path):
+    """The arm, the table, the cup and the bottle in Foxglove's 3D panel: every body's frame,
+    the scene's entities, joint states, the phase changes in the log; every message valid
+    against its channel's schema; dated now."""
+    from test_foxglove import check_every_message
+
+    path = tmp_path / "mujoco.mcap"
+    result = run_trial(TrialConfig(load_controller(POUR), operator="ideal", sim="mujoco",
+                                   rate_hz=50.0), observers=[Recorder(path)])
+    assert result.success
+    topics = check_every_message(path)
+    now = time.time_ns()
+    assert all(abs(now - t) < 60e9 for msgs in topics.values() for t, _ in msgs)
+
+    from phast.scene import load_scene
+    from phast.sim.mujoco_scene import build_scene_model
+
+    model = build_scene_model(load_scene()).model
+    bodies = {f"body/{model.body(b).name}" for b in range(1, model.nbody)}
+    arm = {b for b in bodies if "/b_" in b or b.startswith("body/hand/")}
+    assert {"body/b_1", "body/b_6", "body/hand/hand"} <= arm
+    for _, msg in topics["/tf"]:
+        frames = {x["child_frame_id"] for x in msg["transforms"]}
+        assert frames in (bodies, {"ee", "bottle", "cup"})
+    assert sum(1 for _, m in topics["/tf"]
+               if {x["child_frame_id"] for x in m["transforms"]} == bodies) == result.ticks + 1
+    [(_, scene)] = topics["/scene"]
+    entities = {e["id"] for e in scene["entities"]}
+    assert {"cup", "bottle", "table", "b_1", "hand/hand"} <= entities
+    assert len(topics["/joint_states"]) == result.ticks + 1
+    lines = [m["message"] for _, m in topics["/log"]]
+    phase_lines = [x for x in lines if x.startswith("phase: ")]
+    assert phase_lines[0] == "phase: free_motion"
+    assert {"phase: approach", "phase: tip", "phase: pour"} <= set(phase_lines)
+    assert lines[-1].startswith("end: target reached")

@@ -44,3 +44,17 @@ def test_a_fitted_tree_pours_in_a_one_cup_scene():
     r = run_trial(TrialConfig(FittedTree(tree, "pour_any"), scene=scene, operator="ideal"))
     assert r.metrics["collision"] == 0
     assert r.phase_time_s["approach"] + r.phase_time_s["tip"] + r.phase_time_s["pour"] > 0.0
+
+
+def test_a_tree_for_other_scenes_is_refused_by_the_study(tmp_path):
+    from typer.testing import CliRunner
+
+    from phast.cli import app
+
+    result = CliRunner().invoke(app, [
+        "eval", "--scenes", "random:2", "--trials", "1", "--operators", "ideal",
+        "--trees", str(ROOT / "activities" / "pour.xml"), "--baselines", "",
+        "--out", str(tmp_path / "out"), "--no-figures"])
+    assert result.exit_code == 1
+    assert "does not name 'cup_a'" in result.output
+    assert not (tmp_path / "out" / "trials.csv").exists()

@@ -20,8 +20,8 @@ import typer
 from phast.baselines.registry import BASELINES
 from phast.cli.common import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, fail, variadic
 from phast.eval.executors import ExecutorError, TrialFailed
-from phast.eval.outcome import DEFAULT_BASELINES, EvalOptions
-from phast.eval.sweep import DEFAULT_TREES, EvalError, run_eval
+from phast.eval.outcome import DEFAULT_BASELINES, STUDY_BASELINES, EvalOptions
+from phast.eval.sweep import DEFAULT_TREES, STUDY_TREES, EvalError, run_eval
 from phast.inputs.registry import PRESETS
 from phast.robots.registry import simulation_names
 
@@ -67,10 +67,12 @@ def _stop_on_sigterm() -> Any:
 def eval_(
     trees: Annotated[list[str] | None, typer.Option(
         "--trees", metavar="FILE...",
-        help=f"PHAST tree files (default: {' '.join(DEFAULT_TREES)})")] = None,
-    baselines: Annotated[str, typer.Option(
+        help=f"PHAST tree files (default: {' '.join(DEFAULT_TREES)}; with --scenes random:N: "
+        f"{' '.join(STUDY_TREES)})")] = None,
+    baselines: Annotated[str | None, typer.Option(
         metavar="LIST", help=f"comma-separated baselines: {BASELINES.listing()} (default: "
-        f"{','.join(DEFAULT_BASELINES)}; '' none)")] = ",".join(DEFAULT_BASELINES),
+        f"{','.join(DEFAULT_BASELINES)}; with --scenes random:N or --participants: "
+        f"{','.join(STUDY_BASELINES)}; '' none)")] = None,
     operators: Annotated[list[str] | None, typer.Option(
         "--operators", metavar="PRESET...",
         help=f"operator presets (default: all: {' '.join(PRESETS.names())})")] = None,
@@ -111,7 +113,10 @@ def eval_(
     --out runs only the trials not yet in trials.csv.
     """
     opts = EvalOptions(
-        trees=_split(trees), main=main, baselines=_split([baselines]) or [],
+        trees=_split(trees), main=main,
+        baselines=(_split([baselines]) or []) if baselines is not None else list(
+            STUDY_BASELINES if scenes != "default" or participants is not None
+            else DEFAULT_BASELINES),
         operators=_split(operators), trials=trials, sim=sim, seed=seed, workers=workers,
         dask=dask, out=out, scene=scene, rate_hz=rate, duration_s=duration,
         figures=not no_figures, scenes=scenes, participants=participants,

@@ -19,14 +19,16 @@ Blackboard entries (``{goal}``) are not names of the world and are kept.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import TypeVar
 
 from phast.controller import Interface, Policy
-from phast.palette.base import Condition, Node, Scan
+from phast.palette.base import Condition, Node, NodeError, Scan
 from phast.palette.ports import blackboard_key
-from phast.tree import Phase, PhastTree
-from phast.world import World
+from phast.scene.model import Scene
+from phast.tree import Phase, PhastTree, TreeError
+from phast.world import World, WorldError
 
 N = TypeVar("N", bound=Node)
 
@@ -87,3 +89,30 @@ class FittedTree:
 
     def bind(self, world: World) -> Policy:
         return fit_tree(self.tree, world).compile(world)
+
+
+def fit_problem(tree: PhastTree, scenes: Sequence[tuple[str, Scene]]) -> str | None:
+    """Why ``tree`` cannot run in ``scenes``: it does not name every goal a scene may mean (a
+    tree written for other scenes), or fitted to a scene it cannot be compiled; else
+    ``None``."""
+    goals = {g for _, scene in scenes for g in scene.goals}
+    named: set[str] = set()
+    for phase in tree.phases:
+        for node in (*phase.conditions, *phase.scans):
+            for port in node.PORTS:
+                value = node.params.get(port.name)
+                if port.kind == "object" and blackboard_key(value) is None:
+                    named.add(str(value))
+                elif port.kind == "objects":
+                    named.update(str(v) for v in value or ())
+    missing = sorted(goals - named)
+    if missing:
+        return (f"it does not name {', '.join(map(repr, missing))}, a goal of the sweep's "
+                "scenes")
+    for sid, scene in scenes:
+        world = scene.build_world()
+        try:
+            fit_tree(tree, world).compile(world)
+        except (TreeError, NodeError, WorldError, ValueError) as exc:
+            return f"it cannot run in scene {sid}: {exc}"
+    return None

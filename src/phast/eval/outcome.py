@@ -14,6 +14,8 @@ from phast.scene.model import Scene
 from phast.tasks.base import Task
 
 DEFAULT_BASELINES = ("direct",)
+STUDY_BASELINES = ("direct", "direct6", "autoswitch", "blend", "auto")
+"""The baselines of a study (``--scenes random:N`` or ``--participants M``) by default."""
 
 
 @dataclass

@@ -30,7 +30,7 @@ from phast.controller import Controller, ControllerError, TreeController
 from phast.diagnostics import TreeFileError
 from phast.eval.design import Design, DesignError, design_tables, make_design
 from phast.eval.executors import ProgressView, execute
-from phast.eval.fitting import FittedTree
+from phast.eval.fitting import FittedTree, fit_problem
 from phast.eval.outcome import EvalOptions, EvalOutcome
 from phast.eval.stats import summarize
 from phast.eval.store import Columns, ResultStore, StoreError
@@ -46,6 +46,8 @@ from phast.tasks.registry import task_class
 
 _ROOT = Path(__file__).resolve().parents[3]
 DEFAULT_TREES = ("activities/pour.xml", "activities/pour_paper.xml")
+STUDY_TREES = ("activities/pour_any.xml", "activities/pour_choice.xml")
+"""The trees of a sweep on randomised scenes by default (written for their cups)."""
 TIMELINE_OPERATOR = "bci"
 """Preferred operator for the phase-timeline figure (the first swept one if absent)."""
 
@@ -67,11 +69,11 @@ def _default_tree(rel: str) -> Path:
     return _ROOT / rel
 
 
-def resolve_trees(paths: Sequence[str] | None,
+def resolve_trees(paths: Sequence[str] | None, defaults: Sequence[str] = DEFAULT_TREES,
                   main: str | None = None) -> list[tuple[str, TreeController, Path]]:
     """Each tree file as ``(file stem, controller, path)`` (``main``: the tree's ID in files
     with several); raises :class:`EvalError`."""
-    files = [_default_tree(p) for p in DEFAULT_TREES] if paths is None else [Path(p) for p in paths]
+    files = [_default_tree(p) for p in defaults] if paths is None else [Path(p) for p in paths]
     out: list[tuple[str, TreeController, Path]] = []
     seen: dict[str, Path] = {}
     for path in files:
@@ -239,7 +241,8 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
         task = task_class(scene)
     except TaskError as exc:
         raise EvalError(str(exc), code=1) from None
-    trees = resolve_trees(opts.trees, opts.main)
+    trees = resolve_trees(opts.trees, STUDY_TREES if opts.scenes != "default" else DEFAULT_TREES,
+                          main=opts.main)
     baselines = resolve_baselines(opts.baselines)
     operators = resolve_operators(opts.operators)
     try:
@@ -249,6 +252,12 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     if design.random_scenes:
         # Randomised scenes have one to three cups; trees are fitted to each (eval.fitting).
         task = task_class(design.scenes[0][1])
+    if design.random_scenes:
+        for _, c, path in trees:
+            problem = fit_problem(c.tree, design.scenes)
+            if problem:
+                raise EvalError(f"{path}: {problem}; trees for randomised scenes are written "
+                                "for them (e.g. activities/pour_any.xml)", code=1)
     fitted = [(n, FittedTree(c.tree, n) if design.random_scenes else c) for n, c, _ in trees]
     controllers: list[tuple[str, Controller]] = [*fitted, *baselines]
     if not controllers:

@@ -11,7 +11,10 @@ given.
 The robot's own policy for goal ``g`` (what it predicts the user wants) brings the bottle to
 the pouring stance beside ``g`` — its centre half the bottle's height plus 1 cm short of the
 cup's axis, 5 cm above the rim, on the side it comes from — at the nominal speed
-(proportionally slower within 5 cm), upright and without sideways lean.
+(proportionally slower within 5 cm), upright and without sideways lean. It knows the world's
+other objects (the other cups, an obstacle) and lifts the bottle over one in the way, by the
+rule the simulated operator uses (``avoid``): up when close and too low, then on at a height
+that clears it until past it.
 
 ``blend`` (predict-then-blend, Dragan & Srinivasa 2013): the linear command is
 ``(1 − α) u + α u_robot`` with the arbitration ``α = α_max · clip((p − p₀)/(1 − p₀), 0, 1)``
@@ -36,7 +39,7 @@ from dataclasses import dataclass
 from phast.controller import Interface, Policy
 from phast.geometry import Vec3
 from phast.palette.scans import NOMINAL_RATE_DEG_S, NOMINAL_SPEED_M_S, Direct
-from phast.shapes import Cylinder
+from phast.shapes import Cuboid, Cylinder, Sphere
 from phast.tree import NodeInfo, Phase, PhastTree, Tick
 from phast.world import World, WorldObject
 
@@ -107,9 +110,61 @@ class GoalBelief:
         return self.probs[self.best] if self.probs else 0.0
 
 
-def stance_velocity(obj: WorldObject, cup: WorldObject) -> tuple[Vec3, float]:
+Box = tuple[float, float, float, float]
+"""What stands in the way: (x, y, horizontal radius, top z), metres."""
+LIFT_MARGIN_M = 0.04
+
+
+def obstacle_boxes(world: World, skip: Sequence[str] = ()) -> list[Box]:
+    """Every object of the world with a shape but the controlled one and ``skip``."""
+    out: list[Box] = []
+    for name in world.names():
+        obj = world.get(name)
+        if name == world.controlled or name in skip or obj.shape is None:
+            continue
+        shape = obj.shape
+        z = obj.pose.position[2]
+        if isinstance(shape, Cylinder):
+            radius, top = shape.radius_m, z + shape.top_z_m
+        elif isinstance(shape, Cuboid):
+            radius, top = 0.5 * math.hypot(shape.size_m[0], shape.size_m[1]), \
+                z + 0.5 * shape.size_m[2]
+        elif isinstance(shape, Sphere):
+            radius, top = shape.radius_m, z + shape.radius_m
+        else:
+            continue
+        out.append((obj.pose.position[0], obj.pose.position[1], radius, top))
+    return out
+
+
+def _lift(obj: WorldObject, p: Vec3, g: Vec3, boxes: Sequence[Box]) -> Vec3 | None:
+    """The displacement to aim for instead of ``g − p`` while something ahead is too high to
+    pass (the operator's rule, ``PouringPlan._lift``)."""
+    dx, dy = g[0] - p[0], g[1] - p[1]
+    length = math.hypot(dx, dy)
+    if length < 1e-6:
+        return None
+    half = 0.5 * obj.height_m
+    reach = obj.radius_m + 0.03
+    for ox, oy, radius, top in boxes:
+        s = ((ox - p[0]) * dx + (oy - p[1]) * dy) / length
+        if s < -radius - reach or s > length + radius:
+            continue
+        px, py = p[0] + s * dx / length, p[1] + s * dy / length
+        if math.hypot(ox - px, oy - py) > radius + reach:
+            continue
+        need = top + half + LIFT_MARGIN_M
+        if p[2] < need - 0.005 and s - radius - reach < 0.05:
+            return (0.0, 0.0, need - p[2] + 0.01)
+        return (dx, dy, max(need - p[2], g[2] - p[2]))
+    return None
+
+
+def stance_velocity(obj: WorldObject, cup: WorldObject,
+                    boxes: Sequence[Box] = ()) -> tuple[Vec3, float]:
     """The robot's linear command (normalised: full deflection = nominal speed) towards the
-    pouring stance beside ``cup``, and the distance (m) still to go."""
+    pouring stance beside ``cup``, lifting over ``boxes`` in the way, and the distance (m)
+    still to go to the stance."""
     p = obj.pose.position
     c = cup.pose.position
     hx, hy = c[0] - p[0], c[1] - p[1]
@@ -119,6 +174,14 @@ def stance_velocity(obj: WorldObject, cup: WorldObject) -> tuple[Vec3, float]:
     g = (c[0] - back * hx, c[1] - back * hy, c[2] + STANCE_UP_M)
     e = (g[0] - p[0], g[1] - p[1], g[2] - p[2])
     err = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+    lift = _lift(obj, p, g, boxes) if boxes else None
+    if lift is not None:
+        e = lift
+        d = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+        if d < 1e-9:
+            return (0.0, 0.0, 0.0), err
+        s = min(1.0, d / SLOW_M) / d
+        return (e[0] * s, e[1] * s, e[2] * s), err
     if err < 1e-9:
         return (0.0, 0.0, 0.0), 0.0
     s = min(1.0, err / SLOW_M) / err
@@ -133,14 +196,15 @@ def _direct_tree(controlled: str) -> PhastTree:
 class BlendPolicy:
     """``blend`` bound to a world (see the module docstring)."""
 
-    __slots__ = ("_belief", "_direct", "_obj", "alpha_max", "nodes", "p0", "phase_names",
-                 "tree")
+    __slots__ = ("_belief", "_boxes", "_direct", "_obj", "alpha_max", "nodes", "p0",
+                 "phase_names", "tree")
 
     def __init__(self, world: World, candidates: Sequence[str], alpha_max: float,
-                 p0: float) -> None:
+                 p0: float, avoid: bool) -> None:
         obj = world.get(world.controlled)
         cands = [world.get(c) for c in candidates] if candidates else cup_candidates(world)
         self._obj = obj
+        self._boxes = [obstacle_boxes(world, [c.name]) if avoid else [] for c in cands]
         self._belief = GoalBelief(obj, cands)
         self._direct = _direct_tree(world.controlled).compile(world)
         self.alpha_max = alpha_max
@@ -156,7 +220,8 @@ class BlendPolicy:
             p = belief.confidence
             alpha = self.alpha_max * min(1.0, max(0.0, (p - self.p0) / (1.0 - self.p0)))
             if alpha > 0.0:
-                r, _ = stance_velocity(self._obj, belief.cands[belief.best])
+                r, _ = stance_velocity(self._obj, belief.cands[belief.best],
+                                       self._boxes[belief.best])
                 b = 1.0 - alpha
                 lin = (b * u[0] + alpha * r[0], b * u[1] + alpha * r[1], b * u[2] + alpha * r[2])
                 u = (*lin, *u[3:6]) if len(u) == 6 else lin
@@ -172,25 +237,31 @@ class BlendController:
     candidates: tuple[str, ...] = ()
     alpha_max: float = 0.7
     p0: float = 0.4
+    avoid: bool = True
 
     def bind(self, world: World) -> Policy:
-        return BlendPolicy(world, self.candidates, self.alpha_max, self.p0)
+        return BlendPolicy(world, self.candidates, self.alpha_max, self.p0, self.avoid)
 
 
 class AutoPolicy:
     """``auto`` bound to a world (see the module docstring)."""
 
-    __slots__ = ("_belief", "_direct", "_goal", "_obj", "confidence", "gate", "nodes",
-                 "phase_names", "tilt_rate", "tree")
+    __slots__ = ("_belief", "_boxes", "_direct", "_goal", "_obj", "_world", "avoid",
+                 "confidence", "gate", "nodes", "phase_names", "tilt_rate", "tree")
 
     def __init__(self, world: World, candidates: Sequence[str], confidence: float,
-                 gate: float, tilt_rate: float) -> None:
+                 gate: float, tilt_rate: float, avoid: bool) -> None:
         obj = world.get(world.controlled)
         cands = [world.get(c) for c in candidates] if candidates else cup_candidates(world)
         self._obj = obj
+        self._world = world
+        self.avoid = avoid
+        self._boxes: list[Box] = []
         self._belief = GoalBelief(obj, cands)
         self._direct = _direct_tree(world.controlled).compile(world)
         self._goal: WorldObject | None = cands[0] if len(cands) == 1 else None
+        if self._goal is not None and avoid:
+            self._boxes = obstacle_boxes(world, [self._goal.name])
         self.confidence = confidence
         self.gate = gate
         self.tilt_rate = tilt_rate
@@ -204,11 +275,13 @@ class AutoPolicy:
             belief.update(u, dt)
             if belief.confidence >= self.confidence:
                 self._goal = belief.cands[belief.best]
+                self._boxes = obstacle_boxes(self._world, [self._goal.name]) if self.avoid \
+                    else []
         goal = self._goal
         if goal is None:
             lin = (u[0], u[1], u[2])
             return self._direct.tick((*lin, 0.0, 0.0, 0.0), dt)
-        r, err = stance_velocity(self._obj, goal)
+        r, err = stance_velocity(self._obj, goal, self._boxes)
         w = (0.0, 0.0, 0.0)
         if len(u) == 6 and err < 0.02:
             p = self._obj.pose.position
@@ -233,6 +306,8 @@ class AutoController:
     confidence: float = 0.8
     gate: float = 0.2
     tilt_rate: float = 0.3
+    avoid: bool = True
 
     def bind(self, world: World) -> Policy:
-        return AutoPolicy(world, self.candidates, self.confidence, self.gate, self.tilt_rate)
+        return AutoPolicy(world, self.candidates, self.confidence, self.gate, self.tilt_rate,
+                          self.avoid)

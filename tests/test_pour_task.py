@@ -131,3 +131,26 @@ def test_summary_figures_over_trials():
     assert s["max_spill_pct"] == pytest.approx(100 * 10 / 110, abs=1e-3)
     assert s["mean_spill_pct"] == pytest.approx(50 * 10 / 110, abs=1e-3)  # two bottles poured
     assert PourTask.aggregate([])["mean_poured_ml"] is None
+
+
+def test_the_operator_judges_the_fill_once_and_then_only_watches_what_leaves():
+    """The plan's expected onset comes from the fill it judged at its first look (off by its
+    fill error) less what it saw pour out, never from the liquid's state later."""
+    _scene, _world, task = _task()
+    plan = task.operator_plan({"fill_error": 0.1, "onset_error_deg": 3.0})
+    assert plan.fill_error == 0.1 and plan.onset_error_deg == 3.0
+    obs = task.perceive()
+    plan.decide(obs, 0.0)
+    assert plan.judged_fill_ml == pytest.approx(1.1 * obs.in_bottle_ml)
+    # a later look at a bottle whose content changed unseen does not change the judgement
+    later = obs._replace(in_bottle_ml=10.0)
+    plan.decide(later, 0.1)
+    assert plan.judged_fill_ml == pytest.approx(1.1 * obs.in_bottle_ml)
+
+
+def test_a_participant_sees_the_cup_where_its_perception_puts_it():
+    _scene, world, task = _task()
+    plan = task.operator_plan({"seen_offset_x_m": 0.02, "seen_offset_y_m": -0.01})
+    cup = world.pose_of("cup").position
+    assert plan.cup_centre == pytest.approx((cup[0] + 0.02, cup[1] - 0.01, cup[2]))
+    assert plan.miss_centre == pytest.approx(cup)  # a miss is judged against the cup itself

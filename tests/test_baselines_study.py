@@ -58,7 +58,7 @@ def _three_cup_scene():
     base = load_scene()
     for i in range(60):
         scene = random_pour_scene(base, 0, i)
-        if scene_summary(scene)["cups"] == 3:
+        if scene_summary(scene)["goals"] == 3:
             return scene
     raise AssertionError("no three-cup scene")
 

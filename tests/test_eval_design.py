@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from phast.baselines.registry import make_baseline
@@ -48,3 +50,36 @@ def test_a_larger_random_study_keeps_the_smaller_ones_trials():
                   for s in plan(ctrl, ["bci"], 1, 1, design=large)}
     assert keys < keys_large
     assert small.fingerprint(base, 1) == large.fingerprint(base, 1)
+
+
+def test_a_small_study_writes_its_comparisons_and_page_with_the_hypotheses_first(tmp_path):
+    import json
+
+    from phast.eval.outcome import EvalOptions
+    from phast.eval.sweep import EvalError, run_eval
+
+    out = tmp_path / "study"
+    with pytest.raises(EvalError, match="baseline 'sct' cannot run in scene random:0"):
+        run_eval(EvalOptions(trees=[], baselines=["sct"], operators=["ideal"], trials=1,
+                             scenes="random:2", workers=1, out=tmp_path / "sct"))
+    root = Path(__file__).resolve().parents[1]
+    opts = EvalOptions(trees=[str(root / "activities" / "pour_any.xml")], baselines=["direct"],
+                       operators=["ideal", "bci"], trials=1, scenes="random:2", participants=2,
+                       workers=1, out=out, progress=False)
+    outcome = run_eval(opts)
+    assert len(outcome.rows) == 2 * 2 * 2 * 2  # scenes × participants × controllers × ops
+    comps = json.loads((out / "comparisons.json").read_text())
+    assert [(c["a"], c["b"], c["operator"]) for c in comps] == [
+        ("pour_any", "direct", "ideal"), ("pour_any", "direct", "bci")]
+    for c in comps:
+        assert set(c) >= {"a", "b", "operator", "n_pairs", "only_a", "only_b", "diff",
+                          "diff_ci95", "p", "p_holm"}
+        assert c["n_pairs"] == 4 and c["p_holm"] >= c["p"]
+    page = (out / "study.md").read_text()
+    assert page.index("## Hypotheses") < page.index("## Main table")
+    assert "H1." in page and (out / "headline.png").exists()
+    rows = (out / "trials.csv").read_text().splitlines()
+    assert rows[0].split(",")[5:7] == ["scene", "participant"]
+    # resumable: running it again runs nothing and keeps the rows
+    again = run_eval(opts)
+    assert again.ran == 0 and len(again.rows) == len(outcome.rows)

@@ -19,7 +19,7 @@ def _one_cup_scene():
     for i in range(50):
         scene = random_pour_scene(base, 0, i)
         s = scene_summary(scene)
-        if s["cups"] == 1 and not s["obstacle"]:
+        if s["goals"] == 1 and not s["obstacle"]:
             return scene
     raise AssertionError("no one-cup scene")
 

@@ -51,7 +51,7 @@ def test_every_scene_is_valid_for_its_task_and_starts_clear(scenes):
 
 def test_the_draws_cover_the_documented_ranges(scenes):
     summaries = [scene_summary(s) for s in scenes]
-    assert {s["cups"] for s in summaries} == {1, 2, 3}
+    assert {s["goals"] for s in summaries} == {1, 2, 3}
     assert all(FILL_ML[0] <= s["fill_ml"] <= FILL_ML[1] for s in summaries)
     distances = [s["start_distance_m"] for s in summaries]
     assert min(distances) < 0.15 and max(distances) > 0.30  # inside the inner shells too

@@ -53,8 +53,10 @@ def test_a_person_with_a_gamepad_pours_in_the_kinematic_world(pad, tmp_path):
     assert len(rows) == r.ticks
     replay = run_trial(TrialConfig(load_controller("direct"), load_scene(),
                                    ReplaySource.from_mcap(record), duration_s=r.time_s))
-    assert replay.ticks == r.ticks and replay.rejected_inputs == 0
-    assert not replay.success  # direct teleoperation does not tip on a push towards the cup
+    # Direct teleoperation does not tip on a push towards the cup: the bottle goes on towards
+    # it, and since collisions count (docs/design.md §7) the trial ends when it hits the cup.
+    assert replay.rejected_inputs == 0 and not replay.success
+    assert replay.ticks == r.ticks or replay.metrics["collision"] == 1
     again = run_trial(TrialConfig(load_controller(POUR), load_scene(),
                                   ReplaySource.from_mcap(record), duration_s=r.time_s + 1.0))
     assert again.success and abs(again.metrics["poured_ml"] - r.metrics["poured_ml"]) < 5.0

@@ -110,14 +110,14 @@ class GoalBelief:
         return self.probs[self.best] if self.probs else 0.0
 
 
-Box = tuple[float, float, float, float]
+ObstacleBox = tuple[float, float, float, float]
 """What stands in the way: (x, y, horizontal radius, top z), metres."""
 LIFT_MARGIN_M = 0.04
 
 
-def obstacle_boxes(world: World, skip: Sequence[str] = ()) -> list[Box]:
+def obstacle_boxes(world: World, skip: Sequence[str] = ()) -> list[ObstacleBox]:
     """Every object of the world with a shape but the controlled one and ``skip``."""
-    out: list[Box] = []
+    out: list[ObstacleBox] = []
     for name in world.names():
         obj = world.get(name)
         if name == world.controlled or name in skip or obj.shape is None:
@@ -137,7 +137,7 @@ def obstacle_boxes(world: World, skip: Sequence[str] = ()) -> list[Box]:
     return out
 
 
-def _lift(obj: WorldObject, p: Vec3, g: Vec3, boxes: Sequence[Box]) -> Vec3 | None:
+def _lift(obj: WorldObject, p: Vec3, g: Vec3, boxes: Sequence[ObstacleBox]) -> Vec3 | None:
     """The displacement to aim for instead of ``g − p`` while something ahead is too high to
     pass (the operator's rule, ``PouringPlan._lift``)."""
     dx, dy = g[0] - p[0], g[1] - p[1]
@@ -161,7 +161,7 @@ def _lift(obj: WorldObject, p: Vec3, g: Vec3, boxes: Sequence[Box]) -> Vec3 | No
 
 
 def stance_velocity(obj: WorldObject, cup: WorldObject,
-                    boxes: Sequence[Box] = ()) -> tuple[Vec3, float]:
+                    boxes: Sequence[ObstacleBox] = ()) -> tuple[Vec3, float]:
     """The robot's linear command (normalised: full deflection = nominal speed) towards the
     pouring stance beside ``cup``, lifting over ``boxes`` in the way, and the distance (m)
     still to go to the stance."""
@@ -256,7 +256,7 @@ class AutoPolicy:
         self._obj = obj
         self._world = world
         self.avoid = avoid
-        self._boxes: list[Box] = []
+        self._boxes: list[ObstacleBox] = []
         self._belief = GoalBelief(obj, cands)
         self._direct = _direct_tree(world.controlled).compile(world)
         self._goal: WorldObject | None = cands[0] if len(cands) == 1 else None

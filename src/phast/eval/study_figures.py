@@ -2,7 +2,7 @@
 
 ``headline.png``
     collision-free success against the BCI participants' decoder noise (the fraction of full
-    scale of their AR(1) decoding noise), a curve per controller, a panel per number of cups;
+    scale of their AR(1) decoding noise), a curve per controller, a panel per number of goals (pouring: cups);
     each panel's inset shows the paired differences (first tree − each baseline) in that panel
     with Newcombe's 95 % intervals. Participants are grouped in up to four bins of noise.
 ``time_to_success.png``
@@ -54,13 +54,13 @@ def headline(outcome: EvalOutcome, path: Path) -> Path | None:
     n_bins = min(4, len(ordered))
     bins = [ordered[round(i * len(ordered) / n_bins):round((i + 1) * len(ordered) / n_bins)]
             for i in range(n_bins)]
-    cups = sorted({int(s.get("cups", 1)) for s in scenes.values()}) or [1]
+    counts = sorted({int(s.get("goals", 1)) for s in scenes.values()}) or [1]
     shown = _shown(outcome)
     colours = controller_colours(outcome.controllers)
-    fig, axes = plt.subplots(1, len(cups), figsize=(4.6 * len(cups), 4.2), sharey=True,
+    fig, axes = plt.subplots(1, len(counts), figsize=(4.6 * len(counts), 4.2), sharey=True,
                              squeeze=False)
-    for ax, k in zip(axes[0], cups, strict=True):
-        mine = [r for r in rows if int(scenes.get(str(r["scene"]), {}).get("cups", 1)) == k]
+    for ax, k in zip(axes[0], counts, strict=True):
+        mine = [r for r in rows if int(scenes.get(str(r["scene"]), {}).get("goals", 1)) == k]
         for c in shown:
             xs, ys = [], []
             for b in bins:
@@ -73,7 +73,7 @@ def headline(outcome: EvalOutcome, path: Path) -> Path | None:
             ax.plot(xs, ys, style, marker="o", ms=4, color=colours[c], label=c,
                     lw=2.2 if c in outcome.trees else 1.4)
         n_scenes = len({r["scene"] for r in mine})
-        ax.set_title(f"{k} cup{'s' if k > 1 else ''} ({n_scenes} scenes)")
+        ax.set_title(f"{k} goal{'s' if k > 1 else ''} to choose from ({n_scenes} scenes)")
         ax.set_xlabel("BCI decoder noise (fraction of full scale)")
         ax.set_ylim(-0.02, 1.02)
         ax.grid(alpha=0.3)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import html
 from collections.abc import Mapping, Sequence
+from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -20,22 +21,11 @@ from phast.eval.analysis import NOT_OUTCOMES
 if TYPE_CHECKING:
     from phast.eval.outcome import EvalOptions, EvalOutcome
 
-HYPOTHESES = (
-    "H1. With the BCI participants, the PHAST tree succeeds (collision-free, within the limit) "
-    "more often than each direct baseline (direct, direct6, autoswitch): paired difference > 0, "
-    "Holm-adjusted exact McNemar p < 0.05.",
-    "H2. With the BCI participants, the PHAST tree succeeds no less often than blend (shared "
-    "autonomy with goal inference); the paired difference and its interval are reported "
-    "whatever their sign.",
-    "H3. auto (autonomy once the goal is inferred; the user says pour and stop) succeeds at "
-    "least as often as every other controller with every operator: it is the upper bound.",
-    "H4. With the joystick participants, the PHAST tree and direct differ by less than 10 "
-    "points of success.",
-    "H5. With 2.6 s of delay (space), the PHAST tree succeeds more often than direct.",
-    "H6. Validation: direct with the joystick participants spends 10-24 % of task time "
-    "switching modes (Herlant et al. measured about 17 % on the JACO).",
-)
-"""The study's hypotheses, written before the study was run."""
+def hypotheses() -> tuple[str, ...]:
+    """The study's hypotheses, written before the study was run (``phast/data/hypotheses.txt``,
+    one a line)."""
+    text = resources.files("phast.data").joinpath("hypotheses.txt").read_text(encoding="utf-8")
+    return tuple(line for line in text.splitlines() if line and not line.startswith("#"))
 
 
 def _pct(x: float | None) -> str:
@@ -96,15 +86,15 @@ def validation_table(valid: Sequence[Mapping[str, Any]]) -> list[str]:
 
 def design_lines(outcome: EvalOutcome, opts: EvalOptions) -> list[str]:
     scenes = outcome.design.get("scenes", {})
-    cups: dict[int, int] = {}
+    goals: dict[int, int] = {}
     for s in scenes.values():
-        cups[int(s.get("cups", 1))] = cups.get(int(s.get("cups", 1)), 0) + 1
+        goals[int(s.get("goals", 1))] = goals.get(int(s.get("goals", 1)), 0) + 1
     people = outcome.design.get("participants", {})
     trees = ", ".join(outcome.trees) or "none"
     base = ", ".join(c for c in outcome.controllers if c not in outcome.trees)
     return [
         f"Scenes: `{opts.scenes}` (seed {opts.seed}): {len(scenes)} scenes, "
-        + ", ".join(f"{n} with {k} cup{'s' if k > 1 else ''}" for k, n in sorted(cups.items()))
+        + ", ".join(f"{n} with {k} goal{'s' if k > 1 else ''}" for k, n in sorted(goals.items()))
         + f"; {sum(int(s.get('obstacle', 0)) for s in scenes.values())} with an obstacle. "
         f"Participants: {', '.join(f'{len(v)} {op}' for op, v in people.items())}. "
         f"{opts.trials} repetition(s) each. Trees: {trees}. Baselines: {base}. Every "
@@ -117,7 +107,7 @@ def write_study_page(outcome: EvalOutcome, opts: EvalOptions) -> Path:
     """Write ``study.md`` and ``study.html``; returns the Markdown file."""
     figs = {p.name for p in outcome.figures}
     md = ["# PHAST study", "", *design_lines(outcome, opts), "", "## Hypotheses", "",
-          "Stated before the study was run:", "", *(f"- {h}" for h in HYPOTHESES), ""]
+          "Stated before the study was run:", "", *(f"- {h}" for h in hypotheses()), ""]
     if "headline.png" in figs:
         md += ["## Headline", "", "![headline](headline.png)", ""]
     md += ["## Main table", "", *main_table(outcome.summary), "",

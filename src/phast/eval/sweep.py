@@ -46,8 +46,8 @@ from phast.tasks.registry import task_class
 
 _ROOT = Path(__file__).resolve().parents[3]
 DEFAULT_TREES = ("activities/pour.xml", "activities/pour_paper.xml")
+# The trees of a sweep on randomised scenes by default (written for those scenes).
 STUDY_TREES = ("activities/pour_any.xml", "activities/pour_choice.xml")
-"""The trees of a sweep on randomised scenes by default (written for their cups)."""
 TIMELINE_OPERATOR = "bci"
 """Preferred operator for the phase-timeline figure (the first swept one if absent)."""
 
@@ -258,6 +258,13 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
             if problem:
                 raise EvalError(f"{path}: {problem}; trees for randomised scenes are written "
                                 "for them (e.g. activities/pour_any.xml)", code=1)
+        for n, b in baselines:
+            for sid, sc in design.scenes:
+                try:
+                    b.bind(sc.build_world())
+                except (ValueError, KeyError) as exc:
+                    raise EvalError(f"the baseline {n!r} cannot run in scene {sid}: {exc}",
+                                    code=1) from None
     fitted = [(n, FittedTree(c.tree, n) if design.random_scenes else c) for n, c, _ in trees]
     controllers: list[tuple[str, Controller]] = [*fitted, *baselines]
     if not controllers:

@@ -204,6 +204,6 @@ def scene_summary(scene: Scene) -> dict[str, Any]:
     b = scene.object(scene.grasped)
     cup = scene.object(meant).pose.position
     start = b.pose.position
-    return {"cups": len(goals), "meant": meant,
+    return {"goals": len(goals), "meant": meant,
             "start_distance_m": round(math.hypot(start[0] - cup[0], start[1] - cup[1]), 4),
             "fill_ml": round(b.fill_ml, 1), "obstacle": int(scene.has("obstacle"))}

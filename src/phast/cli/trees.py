@@ -150,7 +150,8 @@ def fmt(
     import tempfile
 
     from phast.diagnostics import TreeFileError
-    from phast.formats.btcpp import format_tree_text
+    from phast.files import UserFileError, read_bytes
+    from phast.formats.btcpp import MAX_FILE_BYTES, format_tree_text
 
     for path in trees:
         if not Path(path).is_file():
@@ -161,7 +162,12 @@ def fmt(
     changed: list[str] = []
     bad = False
     for path in trees:
-        data = Path(path).read_bytes()
+        try:
+            data = read_bytes(path, MAX_FILE_BYTES)
+        except UserFileError as exc:
+            err.print(f"{exc}", markup=False)
+            bad = True
+            continue
         try:
             text = format_tree_text(data, path)
         except TreeFileError as exc:

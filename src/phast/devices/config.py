@@ -29,17 +29,21 @@ from __future__ import annotations
 import difflib
 import json
 import math
-import tomllib
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 from phast.devices.errors import MappingError
+from phast.files import MIB, UserFileError, read_toml
 from phast.devices.kind import DeviceKind
 from phast.devices.mapping import AXIS_NAMES, MAX_SCALE, Mapping
 
 MAPPING_KEYS: tuple[str, ...] = ("axes", "invert", "deadzone", "sticks", "expo", "scale", "stuck_s",
                                  "buttons")
+
+
+MAX_CONFIG_BYTES = 1 * MIB
+"""The largest device configuration read."""
 
 
 def load_device_config(path: Path, kind: DeviceKind,
@@ -49,15 +53,9 @@ def load_device_config(path: Path, kind: DeviceKind,
     are left alone)."""
     where = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise MappingError(where, "", "no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MappingError(where, "", f"cannot read it ({exc})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise MappingError(where, "", f"not valid TOML: {exc}") from None
+        data = read_toml(path, MAX_CONFIG_BYTES)
+    except UserFileError as exc:
+        raise MappingError(where, "", exc.reason) from None
     table = data.get("device")
     if table is None:
         raise MappingError(where, "", "no [device] table (the mapping goes under [device])")

@@ -33,6 +33,7 @@ Writing
 from __future__ import annotations
 
 import difflib
+import errno
 import os
 import xml.etree.ElementTree as ET
 import xml.sax
@@ -45,6 +46,7 @@ import defusedxml.sax
 from defusedxml.common import DefusedXmlException
 
 from phast.diagnostics import Diagnostic, TreeFileError
+from phast.files import UserFileError, read_bytes
 from phast.formats.xml_document import Document, DocumentError, read_document, write_document
 from phast.palette.base import Condition, Node, NodeError, Scan
 from phast.palette.ports import PortValueError
@@ -53,6 +55,16 @@ from phast.tree import Phase, PhastTree
 
 MAX_FILE_BYTES = 4 * 1024 * 1024
 MAX_DEPTH = 64
+MAX_INCLUDE_DEPTH = 32
+"""The longest chain of ``<include>``\\ s (a file including a file including ...)."""
+MAX_SUBTREE_DEPTH = 32
+"""The deepest nesting of ``<SubTree>``\\ s under the main tree."""
+MAX_EXPANDED_NODES = 20_000
+"""The most nodes (phases and their leaves) a tree may have once its SubTrees are inlined."""
+MAX_PHASES = 1_000
+"""The most phases a tree may have once its SubTrees are inlined."""
+MAX_TOTAL_BYTES = 4 * MAX_FILE_BYTES
+"""The most bytes a tree file and all its includes may hold together."""
 
 FALLBACKS = {"Fallback", "ReactiveFallback"}
 SEQUENCES = {"Sequence", "ReactiveSequence"}
@@ -195,6 +207,11 @@ class _Loader:
         self.diags: list[Diagnostic] = []
         self.trees: dict[str, _TreeDef] = {}
         self.loaded_files: list[str] = []
+        self.loaded_bytes = 0
+        self.expanded = 0
+        """Nodes inlined so far: phases, their leaves and SubTree references."""
+        self.overflow = False
+        """Whether the expansion passed a bound (it stops there, with one error)."""
 
     # diagnostics helpers
     def error(self, rule: str, message: str, file: str, line: int, node: str = "",
@@ -217,17 +234,28 @@ class _Loader:
             return None
         if real in self.loaded_files:
             return None
+        if len(chain) > MAX_INCLUDE_DEPTH:
+            self.error("include", f"<include>s nested deeper than {MAX_INCLUDE_DEPTH} files "
+                       f"(at {shown!r})", via, line, "include",
+                       "include the files from one place instead of in a chain")
+            return None
         try:
-            data = path.read_bytes()
-        except FileNotFoundError:
-            if via:
+            data = read_bytes(path, MAX_FILE_BYTES)
+        except UserFileError as exc:
+            if via and exc.errno == errno.ENOENT:
                 self.error("include", f"included file {shown!r} does not exist", via, line,
                            "include", "paths are relative to the including file")
-            else:
+            elif via:
+                self.error("include", f"included file {exc}", via, line, "include")
+            elif exc.errno == errno.ENOENT:
                 self.error("file", "no such file", shown, 0)
+            else:
+                self.error("file", f"cannot read: {exc.reason}", shown, 0)
             return None
-        except (IsADirectoryError, PermissionError, OSError) as exc:
-            self.error("file", f"cannot read: {exc.strerror or exc}", via or shown, line)
+        self.loaded_bytes += len(data)
+        if self.loaded_bytes > MAX_TOTAL_BYTES:
+            self.error("file", f"the tree and its includes hold over {MAX_TOTAL_BYTES} bytes "
+                       f"(at {shown!r})", via or shown, line, "include" if via else "")
             return None
         self.loaded_files.append(real)
         root, diags = parse_xml(data, shown)
@@ -381,14 +409,38 @@ class _Loader:
         return PhastTree(main.id, phases, root_name=self._name(root) or main.id, source=file,
                          line=root.line)
 
+    def _expand(self, count: int, elem: XElem, file: str, out: list[Phase]) -> bool:
+        """Count ``count`` more inlined nodes; ``False`` (after one located error) once the
+        tree grows past :data:`MAX_EXPANDED_NODES` or :data:`MAX_PHASES`."""
+        if self.overflow:
+            return False
+        self.expanded += count
+        if self.expanded > MAX_EXPANDED_NODES:
+            self.overflow = True
+            self.error("tree-size", f"the tree has more than {MAX_EXPANDED_NODES} nodes once its "
+                       "SubTrees are inlined", file, elem.line, self._name(elem),
+                       "a SubTree referenced from several places is inlined at each; "
+                       "reference it once")
+            return False
+        if len(out) >= MAX_PHASES:
+            self.overflow = True
+            self.error("tree-size", f"the tree has more than {MAX_PHASES} phases", file,
+                       elem.line, self._name(elem), "merge phases: a PHAST tree needs a few")
+            return False
+        return True
+
     def _phases(self, elems: list[XElem], file: str, stack: list[str], out: list[Phase]) -> None:
         for elem in elems:
             cid = self._control_id(elem)
             if cid in SEQUENCES:
+                if not self._expand(1 + len(elem.children), elem, file, out):
+                    return
                 phase = self._phase(elem, file, len(out) + 1)
                 if phase is not None:
                     out.append(phase)
             elif elem.tag == "SubTree":
+                if not self._expand(1, elem, file, out):
+                    return
                 self._subtree(elem, file, stack, out)
             elif cid in FALLBACKS:
                 self.error("rule-2", "a Fallback inside the root Fallback: PHAST trees have three "
@@ -437,6 +489,12 @@ class _Loader:
             cycle = " -> ".join([*stack[stack.index(ref):], ref])
             self.error("subtree-cycle", f"SubTree cycle: {cycle}", file, elem.line, ref,
                        "a tree must not include itself, directly or through others")
+            return
+        if len(stack) > MAX_SUBTREE_DEPTH:
+            self.overflow = True
+            self.error("subtree", f"SubTrees nested deeper than {MAX_SUBTREE_DEPTH} levels "
+                       f"({' -> '.join(stack[:3])} -> ... -> {ref})", file, elem.line, ref,
+                       "inline the phases of the deepest SubTrees")
             return
         target = self.trees[ref]
         if len(target.elem.children) != 1:
@@ -648,7 +706,7 @@ def load_tree(path: str | os.PathLike[str], registry: Registry = PALETTE, *,
 def _document(path: Path, tree: PhastTree) -> Document | None:
     """The file kept whole, to write the tree back as it was (see :func:`dump_tree`)."""
     try:
-        doc = read_document(path.read_bytes())
+        doc = read_document(read_bytes(path, MAX_FILE_BYTES))
     except (OSError, DocumentError):
         return None
     doc.fingerprint = _fingerprint(tree)

@@ -19,8 +19,16 @@ from defusedxml.common import DefusedXmlException
 from defusedxml.ElementTree import DefusedXMLParser
 
 
+MAX_DEPTH = 64
+"""The deepest nesting of elements read (tree files need five levels)."""
+
+
 class DocumentError(ValueError):
     """Bytes that are not a well-formed (and safe) XML document."""
+
+
+class _TooDeep(Exception):
+    pass
 
 
 @dataclass
@@ -46,6 +54,8 @@ class _Builder:
 
     def start(self, tag: str, attrs: dict[str, str]) -> ET.Element:
         self.depth += 1
+        if self.depth > MAX_DEPTH:
+            raise _TooDeep
         self.seen_root = True
         return self.builder.start(tag, attrs)
 
@@ -80,6 +90,8 @@ def read_document(data: bytes) -> Document:
                             ) from None
     except ET.ParseError as exc:
         raise DocumentError(f"not well-formed XML: {exc}") from None
+    except _TooDeep:
+        raise DocumentError(f"elements nested deeper than {MAX_DEPTH} levels") from None
     return Document(root, target.before, target.after)
 
 

@@ -24,12 +24,13 @@ centre, the opening) lie on its body z axis.
 
 from __future__ import annotations
 
+import errno
 import math
-import tomllib
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from phast.files import MIB, UserFileError, parse_toml, read_text
 from phast.geometry import IDENTITY_QUAT, Pose, pose_compose, pose_inverse, quat_mul
 from phast.geometry import quat_from_axis_angle as _qaa
 from phast.paths import PathCurve, PathError
@@ -50,6 +51,10 @@ from phast.world import EE
 
 class SceneError(ValueError):
     """A scene file that cannot be used; the message lists every problem, with file and key."""
+
+
+MAX_SCENE_BYTES = 1 * MIB
+"""The largest scene file read."""
 
 
 # --- loading -------------------------------------------------------------------------------
@@ -106,7 +111,11 @@ _PATH_FIELDS: dict[str, tuple[str, float | None, float | None]] = {
 
 def _check(kind: str, lo: float | None, hi: float | None, value: Any) -> str | None:
     def num_ok(v: Any) -> bool:
-        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            return False
+        if isinstance(v, int):  # TOML integers are unbounded; a float holds up to ~1.8e308
+            return abs(v) < 10**300
+        return math.isfinite(v)
 
     if kind == "str":
         return None if isinstance(value, str) else "must be a string"
@@ -126,6 +135,9 @@ def _check(kind: str, lo: float | None, hi: float | None, value: Any) -> str | N
     if n and (not isinstance(value, list) or len(value) != n):
         return f"must be a list of {n} numbers"
     for v in items:
+        if isinstance(v, int) and not isinstance(v, bool) and not num_ok(v):
+            return f"is an integer of {v.bit_length()} bits, far outside [{lo:g}, {hi:g}]" \
+                if lo is not None and hi is not None else "is too large a number"
         if not num_ok(v):
             return "must be a finite number" if n == 0 else f"must be a list of {n} finite numbers"
         if lo is not None and hi is not None and not lo <= v <= hi:
@@ -148,15 +160,15 @@ def load_scene(path: str | Path | None = None) -> Scene:
     else:
         source = str(path)
         try:
-            text = Path(path).read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise SceneError(f"{source}: no such scene file") from None
-        except (OSError, UnicodeError) as exc:
-            raise SceneError(f"{source}: cannot read: {exc}") from None
+            text = read_text(path, MAX_SCENE_BYTES)
+        except UserFileError as exc:
+            if exc.errno == errno.ENOENT:
+                raise SceneError(f"{source}: no such scene file") from None
+            raise SceneError(str(exc)) from None
     try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError(f"{source}: not valid TOML: {exc}") from None
+        data = parse_toml(text, source)
+    except UserFileError as exc:
+        raise SceneError(str(exc)) from None
     return scene_from_dict(data, source)
 
 

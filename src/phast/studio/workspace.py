@@ -11,9 +11,12 @@ file or the new one, never a part of it, and a failed save leaves the old file a
 
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 from pathlib import Path, PurePosixPath
+
+from phast.files import UserFileError, read_text
 
 MAX_TREE_BYTES = 2 * 1024 * 1024
 """The largest tree file the studio reads or writes (as the request bodies it takes)."""
@@ -87,15 +90,11 @@ class Workspace:
         """The text of the workspace file ``rel``."""
         path = self.resolve(rel, suffix)
         try:
-            if path.stat().st_size > MAX_TREE_BYTES:
-                raise WorkspaceError(f"{rel}: larger than {MAX_TREE_BYTES // (1024 * 1024)} MiB")
-            return path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise FileNotFoundError(f"{rel}: no such file in the workspace") from None
-        except IsADirectoryError:
-            raise WorkspaceError(f"{rel}: is a directory") from None
-        except (OSError, UnicodeError) as exc:
-            raise WorkspaceError(f"{rel}: cannot read: {exc}") from None
+            return read_text(path, MAX_TREE_BYTES)
+        except UserFileError as exc:
+            if exc.errno == errno.ENOENT:
+                raise FileNotFoundError(f"{rel}: no such file in the workspace") from None
+            raise WorkspaceError(f"{rel}: {exc.reason}") from None
 
     def save(self, rel: str, text: str) -> Path:
         """Write ``text`` to the workspace file ``rel`` atomically (temporary file + rename);

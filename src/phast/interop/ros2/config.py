@@ -39,13 +39,13 @@ from __future__ import annotations
 import difflib
 import math
 import re
-import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+from phast.files import MIB, UserFileError, read_toml
 from phast.interop.ros2.errors import ConfigProblem, Ros2ConfigError, Ros2NameError
 from phast.interop.ros2.names import (
     MAX_DOMAIN_ID,
@@ -320,17 +320,17 @@ def ros2_settings_from_dict(table: Mapping[str, Any] | None, source: str = "<sce
     )
 
 
+MAX_SETTINGS_BYTES = 1 * MIB
+"""The largest settings (scene) file read."""
+
+
 def load_ros2_settings(path: str | Path) -> Ros2Settings:
     """Read ``[robot.ros2]`` from a TOML file (the scene); raises :class:`Ros2ConfigError`."""
     source = str(path)
     try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise Ros2ConfigError([ConfigProblem(source, "", "no such file")]) from None
-    except (OSError, UnicodeError) as exc:
-        raise Ros2ConfigError([ConfigProblem(source, "", f"cannot read: {exc}")]) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise Ros2ConfigError([ConfigProblem(source, "", f"is not valid TOML: {exc}")]) from None
+        data = read_toml(path, MAX_SETTINGS_BYTES)
+    except UserFileError as exc:
+        raise Ros2ConfigError([ConfigProblem(source, "", exc.reason)]) from None
     robot = data.get("robot", {})
     if not isinstance(robot, dict):
         raise Ros2ConfigError([ConfigProblem(source, "robot", "must be a table")])

@@ -134,11 +134,12 @@ def test_scene_names_are_checked(tmp_path):
     path.write_text(tree('<Fallback><Sequence name="p"><Distance a="bottle" b="mug" op="lt" '
                          'value="1"/><RotateAbout object="bottle" point="cap" target="cup"/>'
                          "</Sequence></Fallback>"))
-    assert runner.invoke(app, ["check", str(path)]).exit_code == 0
     scene = ROOT / "src" / "phast" / "data" / "default_scene.toml"
-    result = runner.invoke(app, ["check", "--scene", str(scene), str(path)])
-    assert result.exit_code == 1
-    assert "'mug'" in result.output and "'cap'" in result.output
+    for args in (["check", "--scene", str(scene), str(path)], ["check", str(path)]):
+        # without --scene (and no scene beside the tree), the default scene is the scene
+        result = runner.invoke(app, args)
+        assert result.exit_code == 1
+        assert "'mug'" in result.output and "'cap'" in result.output
 
 
 def test_usage_errors_exit_2(tmp_path):

@@ -73,4 +73,26 @@ class TreeController:
             object.__setattr__(self, "name", self.tree.name)
 
     def bind(self, world: World) -> Policy:
+        """The tree compiled against ``world``; raises :class:`ControllerError` naming every
+        node whose objects, keypoints or paths the world lacks (:meth:`check`)."""
+        self.check(world)
         return self.tree.compile(world)
+
+    def check(self, world: World) -> None:
+        """Raises :class:`ControllerError` with a located line (file, line, node) for every
+        name of the tree that ``world`` lacks, and every SCAN acting on an object other than
+        the controlled one."""
+        problems = world_problems(self.tree, world)
+        if problems:
+            raise ControllerError("\n".join(problems))
+
+
+def world_problems(tree: PhastTree, world: World) -> list[str]:
+    """``FILE:LINE: error [scene] NODE: PROBLEM`` for every node of ``tree`` whose names
+    ``world`` lacks (as ``phast check`` reports them)."""
+    out = []
+    for phase, node, problem in tree.check_world(world):
+        where = phase.source or tree.source or "<tree>"
+        line = f":{node.line}" if node.line else ""
+        out.append(f"{where}{line}: error [scene] {node.name}: {problem}")
+    return out

@@ -83,7 +83,7 @@ def _finish(result: LoadResult, path: str, scene: Scene | None, scene_name: str,
         for phase, node, problem in result.tree.check_world(scene.build_world()):
             result.diagnostics.append(Diagnostic(
                 "error", "scene", problem, phase.source or path, node.line, node.name,
-                f"use a name from the scene {where}",
+                f"use a name of the scene ({where})",
             ))
         if result.errors:
             result.tree = None

@@ -16,6 +16,7 @@ from phast.cli.trial import (
     FOXGLOVE_PORT,
     GROOT_PORT,
     announce,
+    check_controller,
     check_ports,
     monitor_usage,
     print_summary,
@@ -141,6 +142,7 @@ def teleop(
         the_scene = load_scene(scene)
     except SceneError as exc:
         fail(str(exc))
+    check_controller(controller, the_scene)
     options: dict[str, Any] = {}
     if device_config is not None:
         options["config"] = device_config

@@ -16,6 +16,8 @@ from phast.formats.text import tree_renderable
 from phast.palette.registry import PALETTE
 from phast.scene import Scene, SceneError, load_scene, scene_beside
 
+DEFAULT_SCENE = "the default scene"
+
 MAIN_HELP = ("the tree to use, by its ID, when a file has several (default: "
              "main_tree_to_execute, else the only one)")
 
@@ -24,7 +26,8 @@ def check(
     trees: Annotated[list[str], typer.Argument(help="tree files (BT.CPP v4 XML)")],
     scene: Annotated[str | None, typer.Option(help="check object, keypoint and path names "
                                               "against this scene (TOML; default: each "
-                                              "tree's own, the .toml beside it)")] = None,
+                                              "tree's own, the .toml beside it, else the "
+                                              "packaged default scene)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print machine-readable results")] = False,
     strict: Annotated[bool, typer.Option(
         "--strict", help="coverage warnings (gaps, phases never active, redundant conditions, "
@@ -59,7 +62,9 @@ def check(
             loaded[own] = load_scene(own)
         except SceneError as exc:
             fail(str(exc))
-    checks = [check_tree(path, loaded[s] if s is not None else None, scene_name=s or "",
+    if None in scenes:  # a tree with no scene of its own is checked against the default one
+        loaded[DEFAULT_SCENE] = load_scene(None)
+    checks = [check_tree(path, loaded[s or DEFAULT_SCENE], scene_name=s or DEFAULT_SCENE,
                          strict=strict, main=main) for path, s in zip(trees, scenes, strict=True)]
     maps = _draw_maps(checks, map_file, features)
     if as_json:

@@ -136,6 +136,7 @@ def run(
         the_scene = load_scene(scene)
     except SceneError as exc:
         fail(str(exc))
+    check_controller(controller, the_scene)
     if record is not None and not Path(record).resolve().parent.is_dir():
         raise usage(f"--record {record}: the directory does not exist")
     try:
@@ -200,7 +201,7 @@ def run(
         result = run_trial(config, observers=observers)
     except (RobotUnavailable, TrialError) as exc:
         raise usage(str(exc)) from None
-    except TaskError as exc:
+    except (TaskError, ControllerError) as exc:
         fail(str(exc))
     finally:
         if isinstance(source, DeviceSource):
@@ -220,6 +221,15 @@ def run(
     if page is not None:
         out.print(f"report: {page}", markup=False)
     print_summary(out, result, record)
+
+
+def check_controller(controller: Any, scene: Any) -> None:
+    """Exit 1 with every located problem if the tree names what the scene lacks."""
+    if isinstance(controller, TreeController):
+        try:
+            controller.check(scene.build_world())
+        except ControllerError as exc:
+            fail(str(exc))
 
 
 def write_report(report: str, result: TrialResult, trace: Any, frames: Any, scene: Any,

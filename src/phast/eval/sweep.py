@@ -208,6 +208,13 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     controllers: list[tuple[str, Controller]] = [(n, c) for n, c, _ in trees] + baselines
     if not controllers:
         raise EvalError("nothing to evaluate: no trees and no baselines")
+    world = scene.build_world()
+    for _, c in controllers:
+        if isinstance(c, TreeController):
+            try:
+                c.check(world)
+            except ControllerError as exc:
+                raise EvalError(str(exc), code=1) from None
     operators = resolve_operators(opts.operators)
     if opts.sim != "kinematic":
         try:

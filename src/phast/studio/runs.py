@@ -324,6 +324,11 @@ class RunManager:
                            f"(at most {MAX_ACTIVE_RUNS} at once)")
         controller, tree_source = self._controller(request)
         scene = self._scene(request.scene)
+        if isinstance(controller, TreeController):
+            try:
+                controller.check(scene.build_world())
+            except ControllerError as exc:
+                raise RunError(str(exc)) from None
         if request.sim not in simulation_names():
             raise RunError(f"unknown simulation {request.sim!r} (choose from "
                            f"{', '.join(simulation_names())})")

@@ -28,6 +28,10 @@ _NO_ARGS_IS_HELP: type[Exception] | tuple[()] = getattr(_errors, "NoArgsIsHelpEr
 
 EXIT_OK, EXIT_INVALID, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
+MAX_SEED = 2**32 - 1
+"""Seeds are in [0, MAX_SEED] (what numpy's generators take; larger are refused as usage
+errors, not wrapped)."""
+
 
 def out_console() -> Console:
     console = Console(soft_wrap=True, highlight=False)

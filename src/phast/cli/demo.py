@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from phast.cli.common import EXIT_INVALID, EXIT_OK, out_console, usage
+from phast.cli.common import MAX_SEED, EXIT_INVALID, EXIT_OK, out_console, usage
 from phast.controller import ControllerError
 from phast.inputs.registry import PRESETS
 from phast.robots.registry import ROBOTS, RobotUnavailable
@@ -18,7 +18,7 @@ def demo(
     out: Annotated[str, typer.Option(help="directory for the report")] = "reports/demo",
     operator: Annotated[str, typer.Option(
         help=f"simulated operator preset: {PRESETS.listing()}")] = "joystick",
-    seed: Annotated[int, typer.Option(help="seed of the operator's noise")] = 0,
+    seed: Annotated[int, typer.Option(min=0, max=MAX_SEED, help="seed of the operator's noise")] = 0,
     sim: Annotated[str, typer.Option(help=f"simulation: {ROBOTS.listing()}")] = "mujoco",
     tree: Annotated[str | None, typer.Option(help="tree file (default: activities/pour.xml)")] = None,
     realtime: Annotated[bool | None, typer.Option(

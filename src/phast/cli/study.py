@@ -18,7 +18,7 @@ from typing import Annotated, Any
 import typer
 
 from phast.baselines.registry import BASELINES
-from phast.cli.common import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, fail, variadic
+from phast.cli.common import MAX_SEED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, fail, variadic
 from phast.eval.executors import ExecutorError, TrialFailed
 from phast.eval.outcome import DEFAULT_BASELINES, EvalOptions
 from phast.eval.sweep import DEFAULT_TREES, EvalError, run_eval
@@ -78,7 +78,7 @@ def eval_(
                                         help="trials per controller × operator")] = 100,
     sim: Annotated[str, typer.Option(help=f"simulation: {', '.join(simulation_names())}")] = "kinematic",
     seed: Annotated[int, typer.Option(
-        metavar="S", help="base seed; trial i's seed is derived from it")] = 0,
+        min=0, max=MAX_SEED, metavar="S", help="base seed; trial i's seed is derived from it")] = 0,
     workers: Annotated[int | None, typer.Option(
         min=1, metavar="N",
         help="worker processes (default: one per core; 1 runs in this process)")] = None,

@@ -15,6 +15,8 @@ from phast.formats.btcpp import load_tree
 from phast.formats.text import tree_renderable
 from phast.palette.registry import PALETTE
 from phast.scene import Scene, SceneError, load_scene, scene_beside
+from phast.tasks.base import TaskError
+from phast.tasks.registry import task_class
 
 DEFAULT_SCENE = "the default scene"
 
@@ -52,15 +54,15 @@ def check(
     the_scene = None
     if scene is not None:
         try:
-            the_scene = load_scene(scene)
-        except SceneError as exc:
+            the_scene = _checked_scene(scene)
+        except (SceneError, TaskError) as exc:
             raise usage(str(exc)) from None
     scenes = [scene if scene is not None else _beside(path) for path in trees]
     loaded: dict[str, Scene] = {} if the_scene is None or scene is None else {scene: the_scene}
     for own in dict.fromkeys(s for s in scenes if s is not None and s not in loaded):
         try:
-            loaded[own] = load_scene(own)
-        except SceneError as exc:
+            loaded[own] = _checked_scene(own)
+        except (SceneError, TaskError) as exc:
             fail(str(exc))
     if None in scenes:  # a tree with no scene of its own is checked against the default one
         loaded[DEFAULT_SCENE] = load_scene(None)
@@ -117,6 +119,14 @@ def _draw_maps(checks: list[TreeCheck], map_file: str | None,
             raise usage(f"--map {target}: cannot write: {exc.strerror or exc}") from None
         out[k] = str(target)
     return out
+
+
+def _checked_scene(path: str) -> Scene:
+    """The scene file ``path``, checked by its task too (raises :class:`SceneError` or
+    :class:`~phast.tasks.TaskError`)."""
+    the_scene = load_scene(path)
+    task_class(the_scene)
+    return the_scene
 
 
 def _beside(tree: str) -> str | None:

@@ -15,7 +15,7 @@ from typing import Annotated, Any
 import typer
 
 from phast.baselines.registry import BASELINES, load_controller
-from phast.cli.common import fail, optional_value, out_console, usage
+from phast.cli.common import MAX_SEED, fail, optional_value, out_console, usage
 from phast.controller import ControllerError, TreeController
 from phast.devices.source import DeviceSource
 from phast.inputs.base import SourceError
@@ -91,7 +91,7 @@ def run(
         "--input ros2-joy; default: the scene's [robot.ros2] zenoh)")] = None,
     operator: Annotated[str, typer.Option(
         help=f"simulated operator preset: {PRESETS.listing()}")] = "ideal",
-    seed: Annotated[int, typer.Option(help="seed of the operator's noise")] = 0,
+    seed: Annotated[int, typer.Option(min=0, max=MAX_SEED, help="seed of the operator's noise")] = 0,
     rate: Annotated[float, typer.Option(help="tick rate, Hz")] = 100.0,
     duration: Annotated[float | None, typer.Option(help="trial duration, s (default: the "
                                                    "scene's time limit)")] = None,

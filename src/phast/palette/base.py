@@ -79,6 +79,9 @@ class Node:
         if port.kind in ("float", "int"):
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise PortValueError(f"port {port.name!r} must be a number, got {value!r}")
+            if isinstance(value, int) and value.bit_length() > 63:
+                raise PortValueError(f"port {port.name!r} is an integer of {value.bit_length()} "
+                                     f"bits, outside the allowed range {port.range_text()}")
             return port.check_range(float(value) if port.kind == "float" else int(value))
         return port.parse(str(value))
 

@@ -7,6 +7,7 @@ A :class:`Port` is declared once per node type and drives XML validation, the
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -32,6 +33,31 @@ def blackboard_key(value: object) -> str | None:
     if isinstance(value, str) and len(value) > 2 and value[0] == "{" and value[-1] == "}":
         return value[1:-1]
     return None
+
+
+_DOUBLE = re.compile(r"-?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+                     r"|-?(?:inf|infinity|nan)", re.IGNORECASE | re.ASCII)
+"""What ``std::from_chars`` reads as a double (BT.CPP 4's ``convertFromString<double>``): an
+optional minus, digits with an optional point, an optional exponent; or inf, nan. No plus
+sign, no digit separators (``1_0``), no hexadecimal, no spaces."""
+_INT = re.compile(r"-?\d+", re.ASCII)
+"""What ``std::from_chars`` reads as an integer (``convertFromString<int>``)."""
+INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
+"""BT.CPP's ``int`` ports are 32-bit: values outside are its out-of-bound error."""
+
+
+def parse_number(text: str, integer: bool = False) -> float | None:
+    """``text`` read as BT.CPP 4 reads a ``double`` (or, with ``integer``, an ``int``) port
+    value, the whole text; ``None`` if BT.CPP would not read all of it as a number (or an
+    integer is outside 32 bits)."""
+    if integer:
+        if len(text) > 12 or _INT.fullmatch(text) is None:
+            return None
+        value = int(text)
+        return value if INT32_MIN <= value <= INT32_MAX else None
+    if len(text) > 1000 or _DOUBLE.fullmatch(text) is None:
+        return None
+    return float(text)
 
 
 def _check_key(name: str, text: str) -> str:
@@ -123,13 +149,15 @@ class Port:
                     f"port {self.name!r} is {text!r}; expected one of {', '.join(self.choices)}"
                 )
             return text
-        try:
-            value: float = int(text) if self.kind == "int" else float(text)
-        except ValueError:
+        value = parse_number(text, self.kind == "int")
+        if value is None:
             unit = f" in {self.unit}" if self.unit else ""
+            shown = text if len(text) <= 40 else text[:37] + "..."
             raise PortValueError(
-                f"port {self.name!r} is {text!r}, which is not a number; expected a {self.kind}{unit}"
-            ) from None
+                f"port {self.name!r} is {shown!r}, which is not a number; expected a "
+                f"{self.kind}{unit}, written as BT.CPP reads it (e.g. "
+                f"{'30' if self.kind == 'int' else '0.25 or 1e-3'})"
+            )
         return self.check_range(value)
 
     def check_range(self, value: float) -> float:

@@ -34,6 +34,7 @@ from phast.files import MIB, UserFileError, parse_toml, read_text
 from phast.geometry import IDENTITY_QUAT, Pose, pose_compose, pose_inverse, quat_mul
 from phast.geometry import quat_from_axis_angle as _qaa
 from phast.paths import PathCurve, PathError
+from phast.scene.checks import geometry_problems
 from phast.scene.model import (
     Cuboid,
     Cylinder,
@@ -428,6 +429,12 @@ def scene_from_dict(data: dict[str, Any], source: str = "<scene>") -> Scene:
             f"the end effector starts at ({ee[0]:.3f}, {ee[1]:.3f}, {ee[2]:.3f}) m, outside the "
             "[safety] workspace box"
         )
+    if not problems:
+        where = {"bottle": "[bottle]", "cup": "[cup]"} if "bottle" in data or "cup" in data else {}
+        where = {**where, **{name: f"[objects.{name}]" for name in buildable}}
+        targets = [*goals, *(["cup"] if "cup" in data else [])]
+        problems.extend(geometry_problems(objects, where, table, grasped, offset, safety, paths,
+                                          targets))
     if problems:
         raise SceneError(f"{source}: " + "; ".join(problems))
     liquid = data.get("liquid", {})

@@ -33,7 +33,7 @@ from typing import Any, ClassVar, Literal, NamedTuple, Protocol
 
 from phast.geometry import Vec3
 from phast.robots.base import Marker
-from phast.scene.model import Scene
+from phast.scene.model import Cylinder, Scene
 from phast.tasks.views import TaskViews
 from phast.world import World
 
@@ -179,6 +179,34 @@ class Task:
     @classmethod
     def check_scene(cls, scene: Scene) -> None:
         """Raise :class:`TaskError` if the task cannot be set in ``scene``."""
+
+
+def object_table(name: str) -> str:
+    """The scene file's table of the object ``name``: ``[bottle]``, ``[cup]`` or
+    ``[objects.NAME]`` (to name the key of a problem)."""
+    return f"[{name}]" if name in ("bottle", "cup") else f"[objects.{name}]"
+
+
+def pour_problems(scene: Scene, cups: Sequence[str]) -> list[str]:
+    """Why the held bottle cannot fill the cups ``cups`` to the scene's ``target_ml``: an empty
+    bottle, a target over what it holds or over what a cup holds."""
+    if scene.grasped is None or "target_ml" not in scene.task_settings:
+        return []
+    bottle = scene.object(scene.grasped)
+    target = float(scene.task_settings["target_ml"])
+    problems = []
+    if bottle.fill_ml <= 0.0:
+        problems.append(f"{object_table(bottle.name)} fill_ml is 0: the bottle holds nothing to "
+                        "pour")
+    elif target > bottle.fill_ml:
+        problems.append(f"target_ml {target:g} is more than the bottle holds "
+                        f"({object_table(bottle.name)} fill_ml = {bottle.fill_ml:g})")
+    for name in cups:
+        shape = scene.object(name).shape
+        if isinstance(shape, Cylinder) and target > shape.capacity_ml:
+            problems.append(f"target_ml {target:g} is more than {name!r} holds "
+                            f"({shape.capacity_ml:.0f} ml, {object_table(name)})")
+    return problems
 
     @classmethod
     def views(cls, scene: Scene) -> TaskViews:

@@ -37,7 +37,7 @@ from phast.palette.scans import NOMINAL_RATE_DEG_S, NOMINAL_SPEED_M_S
 from phast.robots.base import Marker
 from phast.scene.model import Cylinder, Scene
 from phast.sim.liquid import BottleShape, CupOpening, LiquidModel, pour_onset_deg, stream_points
-from phast.tasks.base import Intent, Metric, Series, Task, TaskError
+from phast.tasks.base import Intent, Metric, Series, Task, TaskError, pour_problems
 from phast.tasks.views import (
     Distribution,
     Figure,
@@ -219,6 +219,8 @@ class PourTask(Task):
                    if k not in scene.task_settings]
         if missing:
             problems.append(f"the pouring settings lack {', '.join(missing)}")
+        if not problems:
+            problems.extend(pour_problems(scene, [cls.TARGET]))
         if problems:
             raise TaskError(f"{where}: " + "; ".join(problems))
 

@@ -24,7 +24,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from phast.scene.model import Cylinder, Scene
-from phast.tasks.base import Metric, TaskError
+from phast.tasks.base import Metric, TaskError, pour_problems
 from phast.tasks.collisions import ObstacleWatch
 from phast.tasks.pour import PourTask
 from phast.tasks.serve import collision_summary
@@ -88,6 +88,8 @@ class PourChoiceTask(PourTask):
                    if k not in scene.task_settings]
         if missing:
             problems.append(f"the pouring settings lack {', '.join(missing)}")
+        if not problems:
+            problems.extend(pour_problems(scene, scene.goals))
         if problems:
             raise TaskError(f"{where}: " + "; ".join(problems))
 

@@ -34,7 +34,7 @@ from phast.paths import PathCurve
 from phast.robots.base import Marker
 from phast.scene.model import Cylinder, Scene
 from phast.sim.liquid import BottleShape, LiquidModel
-from phast.tasks.base import Intent, Metric, Series, Task, TaskError
+from phast.tasks.base import Intent, Metric, Series, Task, TaskError, object_table
 from phast.tasks.collisions import ObstacleWatch
 from phast.tasks.views import Distribution, Figure, Line, Panel, Reference, SummaryColumn, TaskViews
 from phast.world import World
@@ -130,6 +130,9 @@ class ServeTask(Task):
             problems.append("serving needs its goal, the tray, in goals")
         if "max_spill_fraction" not in scene.task_settings:
             problems.append("the serving settings lack max_spill_fraction")
+        if scene.grasped is not None and not problems and scene.object(scene.grasped).fill_ml <= 0:
+            problems.append(f"{object_table(scene.grasped)} fill_ml is 0: serving carries a full "
+                            "cup")
         if problems:
             raise TaskError(f"{where}: " + "; ".join(problems))
 

@@ -19,8 +19,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from phast.analysis.coverage import CoverageReport, analyze
+from phast.analysis.features import is_self_distance
 from phast.diagnostics import Diagnostic
 from phast.formats.btcpp import LoadResult, load_tree, load_tree_string
+from phast.palette.base import ThresholdCondition
 from phast.scene.model import Scene
 
 
@@ -87,6 +89,16 @@ def _finish(result: LoadResult, path: str, scene: Scene | None, scene_name: str,
             ))
         if result.errors:
             result.tree = None
+    if result.tree is not None:
+        for phase in result.tree.phases:
+            for cond in phase.conditions:
+                if isinstance(cond, ThresholdCondition) and \
+                        is_self_distance(cond.FEATURE, cond.objects()):
+                    result.diagnostics.append(Diagnostic(
+                        "warning", "self-distance", f"{cond.ID} measures the distance of "
+                        f"{cond.objects()[0]!r} to itself, always 0 m: the condition is "
+                        f"constant", phase.source or path, cond.line, cond.name,
+                        "name two different objects in a and b"))
     if not result.valid or result.tree is None:
         return TreeCheck(result, None)
     report = analyze(result.tree, scene.build_world() if scene is not None else None)

@@ -41,6 +41,7 @@ from phast.analysis.features import (
     FeatureSpace,
     condition_text,
     feature_id,
+    is_self_distance,
     is_threshold,
 )
 from phast.analysis.intervals import (
@@ -252,9 +253,10 @@ def build_space(tree: PhastTree) -> FeatureSpace:
             fid = feature_id(Distance.FEATURE, ports)
             if space.get(fid) is None:
                 lo, hi = Distance.DOMAIN
+                domain = Interval.point(0.0) if is_self_distance(Distance.FEATURE, ports) \
+                    else Interval(lo, hi, True, False)
                 space.add(Feature(fid, f"{Distance.FEATURE}({ports[0]},{ports[1]})",
-                                  Distance.FEATURE, Distance.UNIT, Interval(lo, hi, True, False),
-                                  ports, source="scan"))
+                                  Distance.FEATURE, Distance.UNIT, domain, ports, source="scan"))
     return space
 
 

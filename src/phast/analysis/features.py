@@ -28,6 +28,12 @@ def feature_id(name: str, objects: Sequence[str]) -> str:
     return f"{name}({','.join(objs)})"
 
 
+def is_self_distance(name: str, objects: Sequence[str]) -> bool:
+    """Whether ``name(objects)`` is the distance of an object to itself: the constant 0."""
+    objs = list(objects)
+    return name == "distance" and len(objs) == 2 and objs[0] == objs[1]
+
+
 def condition_feature_id(cond: ThresholdCondition) -> str:
     if cond.FEATURE in SYMMETRIC_FEATURES:
         return feature_id(cond.FEATURE, cond.objects())
@@ -52,6 +58,11 @@ class Feature:
     thresholds: list[float] = field(default_factory=list)
     conditions: int = 0  # how many conditions compare it
     source: str = "condition"  # or "scan": only a SCAN's reach refers to it
+
+    @property
+    def constant(self) -> bool:
+        """Whether the feature has one value only (an object's distance to itself)."""
+        return self.domain.is_point
 
     @property
     def scale(self) -> float:
@@ -108,6 +119,8 @@ class Feature:
         """
         if self.name == "distance" and len(self.objects) == 2:
             a, b = self.objects
+            if a == b:
+                return a, "0 m from itself (always)"
             return a, f"{self.value_text(x)} from the {b}"
         if self.name == "tilt" and len(self.objects) == 1:
             return self.objects[0], f"tilted {self.value_text(x)}"
@@ -203,6 +216,8 @@ class FeatureSpace:
         if feature is None:
             lo, hi = cond.DOMAIN
             domain = Interval(float(lo), float(hi), math.isfinite(lo), math.isfinite(hi))
+            if is_self_distance(cond.FEATURE, cond.objects()):
+                domain = Interval.point(0.0)
             feature = self.add(Feature(fid, cond.feature_key(), cond.FEATURE, cond.UNIT, domain,
                                        tuple(cond.objects())))
         feature.conditions += 1

@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from phast.analysis.coverage import CoverageReport, analyze
+from phast.analysis.coverage import CoverageReport, CoverageTooComplex, analyze
 from phast.analysis.features import is_self_distance
 from phast.diagnostics import Diagnostic
 from phast.formats.btcpp import LoadResult, load_tree, load_tree_string
@@ -101,6 +101,14 @@ def _finish(result: LoadResult, path: str, scene: Scene | None, scene_name: str,
                         "name two different objects in a and b"))
     if not result.valid or result.tree is None:
         return TreeCheck(result, None)
-    report = analyze(result.tree, scene.build_world() if scene is not None else None)
+    try:
+        report = analyze(result.tree, scene.build_world() if scene is not None else None)
+    except CoverageTooComplex as exc:
+        tree = result.tree
+        result.diagnostics.append(Diagnostic(
+            "warning", "coverage-skipped", f"{exc} ({len(tree.phases)} phases); no coverage "
+            "findings for this tree", tree.source or path, tree.line, tree.root_name,
+            "fewer phases, or conditions on fewer features, keep the analysis exact"))
+        return TreeCheck(result, None)
     result.diagnostics.extend(report.diagnostics(strict=strict))
     return TreeCheck(result, report)

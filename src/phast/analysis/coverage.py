@@ -229,6 +229,22 @@ class CoverageReport:
 # --- the analysis ------------------------------------------------------------------------
 
 
+MAX_BOX_OPERATIONS = 100_000
+"""The most box subtractions the exact analysis makes before it gives up (a few seconds)."""
+MAX_REGION_BOXES = 4_000
+"""The most boxes one region may split into before the exact analysis gives up."""
+
+
+class CoverageTooComplex(RuntimeError):
+    """The phases' regions fragment into more boxes than the analysis bounds allow: the
+    coverage of this tree is not analysed (its structure is checked as usual)."""
+
+    def __init__(self, work: int) -> None:
+        self.work = work
+        super().__init__(f"the coverage analysis stopped after {work} box operations: the "
+                         "phases' conditions cut the feature space into too many pieces")
+
+
 def reach_ports(scan: Scan) -> tuple[str, str] | None:
     """``(object, target)`` for a SCAN that acts toward a target object, else ``None``."""
     kinds = {p.name: p.kind for p in scan.PORTS}
@@ -271,8 +287,22 @@ class _Analysis:
         self.seed = seed
         self.samples: list[SampledState] = []
         self.file = tree.source
+        self.work = 0
+        """Boxes subtracted from so far (the exact analysis's cost)."""
 
     # --- helpers -----------------------------------------------------------------------
+    def subtract(self, region: Region, box: Box) -> Region:
+        """``region`` minus ``box``, counted against :data:`MAX_BOX_OPERATIONS`."""
+        self.work += len(region)
+        if self.work > MAX_BOX_OPERATIONS:
+            raise CoverageTooComplex(self.work)
+        return region_subtract(region, box)
+
+    def merge(self, region: Region) -> Region:
+        if len(region) > MAX_REGION_BOXES:
+            raise CoverageTooComplex(self.work)
+        return merge_region(region)
+
     def nice(self, box: Box) -> list[float]:
         return [nice_point(iv, f.scale, f.unit) for f, iv in zip(self.space, box, strict=True)]
 
@@ -370,8 +400,8 @@ class _Analysis:
             for j in range(k):
                 bj = boxes[j]
                 if bj is not None and exact_phase[j]:
-                    region = region_subtract(region, bj)
-            region = merge_region(region)
+                    region = self.subtract(region, bj)
+            region = self.merge(region)
             opaque_names = [c.name for c in phase.conditions if not is_threshold(c)]
             pc = PhaseCoverage(k, phase.name, box, region, region_exact[k], opaque_names, None)
             if box is None:
@@ -386,8 +416,8 @@ class _Analysis:
         gaps: Region = [self.domain]
         for box in boxes:
             if box is not None:
-                gaps = region_subtract(gaps, box)
-        gaps = merge_region(gaps)
+                gaps = self.subtract(gaps, box)
+        gaps = self.merge(gaps)
 
         if opaque:
             self.sample(phases, boxes, exact_phase, gaps)
@@ -777,4 +807,4 @@ def analyze(tree: PhastTree, world: World | None = None, *, samples: int = 4000,
     return _Analysis(tree, world, samples, seed).run()
 
 
-__all__ = ["CoverageReport", "Finding", "PhaseCoverage", "analyze"]
+__all__ = ["CoverageReport", "CoverageTooComplex", "Finding", "PhaseCoverage", "analyze"]

@@ -18,6 +18,8 @@ import typer.core
 from rich.console import Console
 from typer.core import TyperCommand, TyperGroup
 
+from phast.printable import printable
+
 # The click typer runs on: typer's own copy in recent versions, the click package before.
 _CLICK = (getattr(typer.core, "_click", None) or getattr(typer.core, "click")).__name__  # noqa: B009
 _errors: Any = import_module(f"{_CLICK}.exceptions")
@@ -33,15 +35,32 @@ MAX_SEED = 2**32 - 1
 errors, not wrapped)."""
 
 
+class UserTextConsole(Console):
+    """A console for text that holds user text (names, paths, file contents): no emoji codes
+    (``:name:`` stays as written) and, for text printed without markup, every control and
+    bidirectional-control character shown escaped (:func:`phast.printable.printable`). Text
+    printed with markup must escape the user's parts itself (``rich.markup.escape``)."""
+
+    def print(self, *objects: Any, markup: bool | None = None, **kwargs: Any) -> None:
+        if markup is False:
+            objects = tuple(printable(o) if isinstance(o, str) else o for o in objects)
+        super().print(*objects, markup=markup, **kwargs)
+
+
 def out_console() -> Console:
-    console = Console(soft_wrap=True, highlight=False)
+    console = UserTextConsole(soft_wrap=True, highlight=False, emoji=False)
     if not console.is_terminal:
         console.width = 200
     return console
 
 
 def err_console() -> Console:
-    return Console(stderr=True, soft_wrap=True, highlight=False)
+    return UserTextConsole(stderr=True, soft_wrap=True, highlight=False, emoji=False)
+
+
+def say(message: str, *, err: bool = False, end: str = "\n") -> None:
+    """Print a line of plain text holding user text, control characters escaped."""
+    print(printable(message), end=end, file=sys.stderr if err else sys.stdout)
 
 
 def _command_path() -> str:
@@ -56,7 +75,7 @@ def usage(message: str) -> Exception:
 
 def fail(message: str, code: int = EXIT_INVALID) -> NoReturn:
     """Say what is wrong with the input and exit with ``code`` (1: invalid input)."""
-    print(f"{_command_path()}: error: {message}", file=sys.stderr)
+    print(printable(f"{_command_path()}: error: {message}"), file=sys.stderr)
     raise typer.Exit(code)
 
 
@@ -78,7 +97,7 @@ class PhastGroup(TyperGroup):
             err: Any = exc
             ctx = err.ctx if isinstance(exc, UsageError) else None
             path = ctx.command_path if ctx is not None else "phast"
-            print(f"{path}: error: {err.format_message()}", file=sys.stderr)
+            print(printable(f"{path}: error: {err.format_message()}"), file=sys.stderr)
             if ctx is not None:
                 print(f"Try '{path} --help' for help.", file=sys.stderr)
             code = err.exit_code

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from phast.cli.common import MAX_SEED, EXIT_INVALID, EXIT_OK, out_console, usage
+from phast.cli.common import EXIT_INVALID, EXIT_OK, MAX_SEED, out_console, usage
 from phast.controller import ControllerError
 from phast.inputs.registry import PRESETS
 from phast.robots.registry import ROBOTS, RobotUnavailable

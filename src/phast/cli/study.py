@@ -18,7 +18,7 @@ from typing import Annotated, Any
 import typer
 
 from phast.baselines.registry import BASELINES
-from phast.cli.common import MAX_SEED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, fail, variadic
+from phast.cli.common import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, MAX_SEED, fail, say, variadic
 from phast.eval.executors import ExecutorError, TrialFailed
 from phast.eval.outcome import DEFAULT_BASELINES, EvalOptions
 from phast.eval.sweep import DEFAULT_TREES, EvalError, run_eval
@@ -130,11 +130,11 @@ def eval_(
         print(json.dumps(outcome.summary, indent=2))
     else:
         views = outcome.task.views(outcome.scene)
-        print(_table(outcome.summary, views.summary))
+        say(_table(outcome.summary, views.summary))
         done = f"{outcome.ran} trials run"
         if outcome.skipped:
             done += f", {outcome.skipped} already in {outcome.out / 'trials.csv'}"
-        print(f"{done}; results in {outcome.out}/ (report.html, summary.json, trials.csv)")
+        say(f"{done}; results in {outcome.out}/ (report.html, summary.json, trials.csv)")
         for note in outcome.notes:
-            print(f"note: {note}")
+            say(f"note: {note}")
     raise typer.Exit(EXIT_OK)

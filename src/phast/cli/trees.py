@@ -12,7 +12,7 @@ import typer
 from phast.analysis.check import TreeCheck, check_tree
 from phast.cli.common import EXIT_INVALID, EXIT_OK, err_console, fail, out_console, usage
 from phast.formats.btcpp import load_tree
-from phast.formats.text import tree_renderable
+from phast.formats.text import escape, tree_renderable
 from phast.palette.registry import PALETTE
 from phast.scene import Scene, SceneError, load_scene, scene_beside
 from phast.tasks.base import TaskError
@@ -191,7 +191,7 @@ def fmt(
             bad = True
             continue
         if stdout:
-            print(text, end="")
+            print(text, end="")  # the file itself: what it holds is written as it is
             continue
         if text.encode() == data:
             continue
@@ -227,8 +227,9 @@ def palette(as_json: Annotated[bool, typer.Option("--json", help="print the pale
         return
     out = out_console()
     for node in data:
-        out.print(f"[bold]{node['id']}[/bold] ({'SCAN' if node['kind'] == 'Action' else 'Condition'})"
-                  f" — {node['description']}")
+        out.print(f"[bold]{escape(node['id'])}[/bold] "
+                  f"({'SCAN' if node['kind'] == 'Action' else 'Condition'})"
+                  f" — {escape(node['description'])}")
         for p in node["ports"]:
             default = "required" if p["default"] is None else f"default {p['default']}"
             rng = f", {p['range']}" if p["range"] else ""

@@ -34,9 +34,9 @@ from pathlib import Path
 from typing import Any
 
 from phast.devices.errors import MappingError
-from phast.files import MIB, UserFileError, read_toml
 from phast.devices.kind import DeviceKind
 from phast.devices.mapping import AXIS_NAMES, MAX_SCALE, Mapping
+from phast.files import MIB, UserFileError, read_toml
 
 MAPPING_KEYS: tuple[str, ...] = ("axes", "invert", "deadzone", "sticks", "expo", "scale", "stuck_s",
                                  "buttons")

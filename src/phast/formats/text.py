@@ -6,10 +6,16 @@ from __future__ import annotations
 import io
 
 from rich.console import Console
-from rich.markup import escape
+from rich.markup import escape as _markup_escape
 from rich.tree import Tree as RichTree
 
+from phast.printable import printable
 from phast.tree import PhastTree
+
+
+def escape(text: str) -> str:
+    """User text for a rich label: no markup, controls shown escaped."""
+    return _markup_escape(printable(text))
 
 
 def tree_renderable(tree: PhastTree, source: str = "") -> RichTree:
@@ -31,7 +37,7 @@ def tree_renderable(tree: PhastTree, source: str = "") -> RichTree:
 def tree_text(tree: PhastTree, source: str = "", width: int = 200) -> str:
     """The tree as plain text (no colours), ``width`` characters wide at most."""
     buf = io.StringIO()
-    console = Console(file=buf, width=width, soft_wrap=True, highlight=False,
+    console = Console(file=buf, width=width, soft_wrap=True, highlight=False, emoji=False,
                       color_system=None, force_terminal=False)
     console.print(tree_renderable(tree, source))
     return buf.getvalue()

@@ -18,7 +18,6 @@ from typing import Any
 from defusedxml.common import DefusedXmlException
 from defusedxml.ElementTree import DefusedXMLParser
 
-
 MAX_DEPTH = 64
 """The deepest nesting of elements read (tree files need five levels)."""
 

@@ -23,6 +23,7 @@ from rich.text import Text
 from phast.bt.status import Status
 from phast.geometry import Pose, quat_to_rotvec
 from phast.palette.base import ThresholdCondition
+from phast.printable import printable
 from phast.runtime.observer import Observer, RunningTrial
 from phast.tree import CompiledTree, Tick
 
@@ -55,7 +56,7 @@ class TreeMonitor:
         extra: Extra | None = None,
     ) -> None:
         self.compiled = compiled
-        self.console = console or Console()
+        self.console = console or Console(emoji=False)
         self.live_mode = self.console.is_terminal
         self.refresh_s = 1.0 / refresh_hz
         self.plain_period_s = plain_period_s
@@ -131,25 +132,28 @@ class TreeMonitor:
     def render(self) -> Group:
         statuses = self._tick.statuses if self._tick is not None else [0] * len(self._nodes)
         explain = self.condition_texts()
-        table = Table(title=f"{self.title} — t = {self._time_s:6.2f} s — active: "
-                      f"{self.phase_label()}", expand=False, show_edge=False, pad_edge=False)
+        table = Table(title=Text(printable(f"{self.title} — t = {self._time_s:6.2f} s — active: "
+                                           f"{self.phase_label()}")),
+                      expand=False, show_edge=False, pad_edge=False)
         table.add_column("", width=2)
         table.add_column("node")
         table.add_column("what")
         table.add_column("now")
         for slot, kind, name, node in self._nodes:
             sym, style = _STYLE.get(statuses[slot], ("?", ""))
+            shown = printable(name)
             if kind == "root":
-                label, what = Text(name, style="bold"), "Fallback"
+                label, what = Text(shown, style="bold"), "Fallback"
             elif kind == "phase":
-                label, what = Text(f" {name}", style="bold cyan"), "phase"
+                label, what = Text(f" {shown}", style="bold cyan"), "phase"
             elif kind == "condition":
-                label, what = Text(f"    if {name}"), node.describe() if node else ""
+                label, what = Text(f"    if {shown}"), node.describe() if node else ""
             else:
                 active = self._tick is not None and statuses[slot] == int(Status.SUCCESS)
-                label = Text(f"    do {name}", style="bold yellow" if active else "")
+                label = Text(f"    do {shown}", style="bold yellow" if active else "")
                 what = node.describe() if node else ""
-            table.add_row(Text(sym, style=style), label, what, explain.get(slot, ""))
+            table.add_row(Text(sym, style=style), label, Text(printable(what)),
+                          Text(printable(explain.get(slot, ""))))
         return Group(table, Text(self.status_line()))
 
     def status_line(self) -> str:
@@ -173,7 +177,8 @@ class TreeMonitor:
         return f"t={self._time_s:6.2f}s phase={self.phase_label()}{cond_text} | {self.status_line()}"
 
     def _print_plain(self) -> None:
-        self.console.print(self.plain_line(), markup=False, highlight=False, soft_wrap=True)
+        self.console.print(printable(self.plain_line()), markup=False, emoji=False,
+                           highlight=False, soft_wrap=True)
         self.lines_printed += 1
 
 

@@ -34,11 +34,11 @@ from phast.scene.model import Cuboid, Cylinder, SafetyLimits, SceneObject, Spher
 EPS_M = 1e-3
 """Slack for rounding in every comparison (m)."""
 
-Box = tuple[Vec3, Vec3]
+WorldBox = tuple[Vec3, Vec3]
 """An axis-aligned box: its lowest and highest corner (m, world frame)."""
 
 
-def world_box(obj: SceneObject) -> Box:
+def world_box(obj: SceneObject) -> WorldBox:
     """The axis-aligned box holding ``obj``'s shape at its start pose."""
     shape = obj.shape
     if isinstance(shape, Sphere):
@@ -63,7 +63,7 @@ def _upright(obj: SceneObject) -> bool:
     return up[2] > 1.0 - 1e-9
 
 
-def _overlap(a: Box, b: Box) -> bool:
+def _overlap(a: WorldBox, b: WorldBox) -> bool:
     return all(a[0][k] < b[1][k] - EPS_M and b[0][k] < a[1][k] - EPS_M for k in range(3))
 
 
@@ -89,7 +89,7 @@ def intersects(a: SceneObject, b: SceneObject) -> bool:
     return True
 
 
-def _over(box: Box, other: Box) -> bool:
+def _over(box: WorldBox, other: WorldBox) -> bool:
     """Whether ``box`` lies above ``other`` with overlapping footprints."""
     apart_xy = any(box[0][k] >= other[1][k] - EPS_M or other[0][k] >= box[1][k] - EPS_M
                    for k in (0, 1))

@@ -180,6 +180,26 @@ class Task:
     def check_scene(cls, scene: Scene) -> None:
         """Raise :class:`TaskError` if the task cannot be set in ``scene``."""
 
+    @classmethod
+    def views(cls, scene: Scene) -> TaskViews:
+        """The figures that show this task."""
+        return TaskViews(figures=(), path_goal="", typical=())
+
+    @classmethod
+    def aggregate(cls, rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+        """Summary figures of the task's metrics over the rows of one controller × operator."""
+        return {}
+
+    @classmethod
+    def targets(cls, summary: Sequence[Mapping[str, Any]]) -> list[tuple[str, bool | None]]:
+        """The study's targets for this task: (statement with the figure, met?)."""
+        return []
+
+    @classmethod
+    def columns(cls, place: str) -> tuple[Metric, ...]:
+        """The metrics that are columns of ``trials.csv`` at ``place``."""
+        return tuple(m for m in cls.METRICS if m.column and m.place == place)
+
 
 def object_table(name: str) -> str:
     """The scene file's table of the object ``name``: ``[bottle]``, ``[cup]`` or
@@ -207,23 +227,3 @@ def pour_problems(scene: Scene, cups: Sequence[str]) -> list[str]:
             problems.append(f"target_ml {target:g} is more than {name!r} holds "
                             f"({shape.capacity_ml:.0f} ml, {object_table(name)})")
     return problems
-
-    @classmethod
-    def views(cls, scene: Scene) -> TaskViews:
-        """The figures that show this task."""
-        return TaskViews(figures=(), path_goal="", typical=())
-
-    @classmethod
-    def aggregate(cls, rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-        """Summary figures of the task's metrics over the rows of one controller × operator."""
-        return {}
-
-    @classmethod
-    def targets(cls, summary: Sequence[Mapping[str, Any]]) -> list[tuple[str, bool | None]]:
-        """The study's targets for this task: (statement with the figure, met?)."""
-        return []
-
-    @classmethod
-    def columns(cls, place: str) -> tuple[Metric, ...]:
-        """The metrics that are columns of ``trials.csv`` at ``place``."""
-        return tuple(m for m in cls.METRICS if m.column and m.place == place)

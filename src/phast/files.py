@@ -57,6 +57,15 @@ def _kind(mode: int) -> str:
 
 def _open_regular(path: str | os.PathLike[str]) -> tuple[int, int]:
     """An open descriptor on the regular file ``path`` and its size in bytes."""
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        raise UserFileError(path, "no such file", errno.ENOENT) from None
+    except OSError as exc:
+        raise UserFileError(path, f"cannot open: {exc.strerror or exc}",
+                            exc.errno or errno.EIO) from None
+    if not stat.S_ISREG(mode):  # refused before it is opened: a socket cannot be, a FIFO blocks
+        raise UserFileError(path, f"is {_kind(mode)}; give a regular file")
     flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0) \
         | getattr(os, "O_CLOEXEC", 0)
     try:

@@ -23,6 +23,7 @@ from phast.cli.trial import (
     write_report,
 )
 from phast.controller import ControllerError
+from phast.files import describe, is_regular_file
 from phast.devices.errors import DeviceError, MappingError
 from phast.devices.keyboard import keyboard_help
 from phast.devices.registry import DEVICES, get_kind, list_devices, open_device, parse_spec, spec_forms
@@ -76,8 +77,9 @@ def _checks(tree: str, scene: str | None, sim: str, rate: float, duration: float
             view: str, device_config: str | None, record: str | None) -> None:
     if not Path(tree).is_file() and tree not in BASELINES:
         raise usage(f"{tree}: no such tree file (or baseline: {BASELINES.listing()})")
-    if scene is not None and not Path(scene).is_file():
-        raise usage(f"{scene}: no such scene file")
+    if scene is not None and not is_regular_file(scene):
+        raise usage(f"{scene}: no such scene file" if not Path(scene).exists()
+                    else f"{scene}: {describe(scene)}")
     if sim not in ROBOTS:
         raise usage(f"--sim {sim}: unknown simulation (choose from {ROBOTS.listing()})")
     problem = check_rate_hz(rate)

@@ -17,6 +17,7 @@ import typer
 from phast.baselines.registry import BASELINES, load_controller
 from phast.cli.common import MAX_SEED, fail, optional_value, out_console, usage
 from phast.controller import ControllerError, TreeController
+from phast.files import describe, is_regular_file
 from phast.devices.source import DeviceSource
 from phast.inputs.base import SourceError
 from phast.inputs.registry import PRESETS, SOURCES, input_kinds, make_source
@@ -33,8 +34,9 @@ def _usage_checks(tree: str, scene: str | None, sim: str, robot: str | None, ope
                   rate: float, duration: float | None, input_spec: str | None) -> None:
     if not Path(tree).is_file() and tree not in BASELINES:
         raise usage(f"{tree}: no such tree file (or baseline: {BASELINES.listing()})")
-    if scene is not None and not Path(scene).is_file():
-        raise usage(f"{scene}: no such scene file")
+    if scene is not None and not is_regular_file(scene):
+        raise usage(f"{scene}: no such scene file" if not Path(scene).exists()
+                    else f"{scene}: {describe(scene)}")
     if sim not in ROBOTS:
         raise usage(f"--sim {sim}: unknown simulation (choose from {ROBOTS.listing()})")
     if robot is not None and robot not in ROBOTS:

@@ -198,7 +198,8 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     try:
         scene = load_scene(opts.scene)
     except SceneError as exc:
-        raise EvalError(str(exc), code=2 if "no such" in str(exc) else 1) from None
+        unreadable = "no such" in str(exc) or "regular file" in str(exc)
+        raise EvalError(str(exc), code=2 if unreadable else 1) from None
     try:
         task = task_class(scene)
     except TaskError as exc:

@@ -392,7 +392,7 @@ class _Loader:
         phases: list[Phase] = []
         self._phases(children, file, [main.id], phases)
         names: dict[str, Phase] = {}
-        for phase in phases:
+        for phase in [] if self.overflow else phases:
             if phase.name in names:
                 first = names[phase.name]
                 self.error("rule-7", f"phase name {phase.name!r} is used twice (first at "
@@ -424,7 +424,8 @@ class _Loader:
             return False
         if len(out) >= MAX_PHASES:
             self.overflow = True
-            self.error("tree-size", f"the tree has more than {MAX_PHASES} phases", file,
+            self.error("tree-size", f"the tree has more than {MAX_PHASES} phases once its "
+                       "SubTrees are inlined", file,
                        elem.line, self._name(elem), "merge phases: a PHAST tree needs a few")
             return False
         return True

@@ -17,7 +17,7 @@ import resource
 import socket
 import subprocess
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -32,7 +32,7 @@ LIMIT_MB = 1536
 TIMEOUT_S = 120
 
 
-def _limit(mb: int):  # noqa: ANN202 - a preexec_fn
+def _limit(mb: int) -> Callable[[], None]:
     def apply() -> None:
         size = mb * 1024 * 1024
         resource.setrlimit(resource.RLIMIT_AS, (size, size))
@@ -138,7 +138,6 @@ def test_special_files_are_refused_by_every_reader(specials, reader, kind, tmp_p
     args, code = _reader_args(reader, specials[kind], tmp_path)
     before = hashes(tmp_path)
     res = phast(*args, cwd=tmp_path, timeout=60)
-    text = res.stdout + res.stderr
     assert_clean(res, code, str(specials[kind]), "regular file")
     assert hashes(tmp_path) == before
 

@@ -23,11 +23,11 @@ from phast.cli.trial import (
     write_report,
 )
 from phast.controller import ControllerError
-from phast.files import describe, is_regular_file
 from phast.devices.errors import DeviceError, MappingError
 from phast.devices.keyboard import keyboard_help
 from phast.devices.registry import DEVICES, get_kind, list_devices, open_device, parse_spec, spec_forms
 from phast.devices.source import DeviceSource
+from phast.files import describe, is_regular_file
 from phast.robots.registry import ROBOTS, RobotUnavailable
 from phast.runtime.observer import Observer
 from phast.runtime.trial import TrialError, check_duration_s, check_rate_hz

@@ -17,8 +17,8 @@ import typer
 from phast.baselines.registry import BASELINES, load_controller
 from phast.cli.common import MAX_SEED, fail, optional_value, out_console, usage
 from phast.controller import ControllerError, TreeController
-from phast.files import describe, is_regular_file
 from phast.devices.source import DeviceSource
+from phast.files import describe, is_regular_file
 from phast.inputs.base import SourceError
 from phast.inputs.registry import PRESETS, SOURCES, input_kinds, make_source
 from phast.robots.registry import ROBOTS, RobotUnavailable

@@ -41,7 +41,9 @@ WorldBox = tuple[Vec3, Vec3]
 def world_box(obj: SceneObject) -> WorldBox:
     """The axis-aligned box holding ``obj``'s shape at its start pose."""
     shape = obj.shape
-    if isinstance(shape, Sphere):
+    if shape is None:
+        lo = hi = (0.0, 0.0, 0.0)
+    elif isinstance(shape, Sphere):
         r = shape.radius_m
         lo, hi = (-r, -r, -r), (r, r, r)
     elif isinstance(shape, Cuboid):
@@ -132,10 +134,10 @@ def geometry_problems(objects: Sequence[SceneObject], where: Mapping[str, str], 
             problems.append(f"{where.get(grasped, grasped)} position_m: {grasped!r} starts "
                             f"directly above {obj.name!r}; start it beside it")
     for name in targets:
-        obj = by_name.get(name)
-        if obj is None:
+        target = by_name.get(name)
+        if target is None:
             continue
-        x, y = obj.pose.position[:2]
+        x, y = target.pose.position[:2]
         if not (lo[0] - EPS_M <= x <= hi[0] + EPS_M and lo[1] - EPS_M <= y <= hi[1] + EPS_M):
             problems.append(f"{where.get(name, name)} position_m: {name!r} at ({x:.3f}, {y:.3f}) m "
                             "is outside the [safety] workspace box in x and y, so the arm "

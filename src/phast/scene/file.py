@@ -430,10 +430,10 @@ def scene_from_dict(data: dict[str, Any], source: str = "<scene>") -> Scene:
             "[safety] workspace box"
         )
     if not problems:
-        where = {"bottle": "[bottle]", "cup": "[cup]"} if "bottle" in data or "cup" in data else {}
-        where = {**where, **{name: f"[objects.{name}]" for name in buildable}}
+        tables = {"bottle": "[bottle]", "cup": "[cup]",
+                  **{name: f"[objects.{name}]" for name in buildable}}
         targets = [*goals, *(["cup"] if "cup" in data else [])]
-        problems.extend(geometry_problems(objects, where, table, grasped, offset, safety, paths,
+        problems.extend(geometry_problems(objects, tables, table, grasped, offset, safety, paths,
                                           targets))
     if problems:
         raise SceneError(f"{source}: " + "; ".join(problems))

@@ -198,7 +198,8 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     try:
         scene = load_scene(opts.scene)
     except SceneError as exc:
-        raise EvalError(str(exc), code=2 if "no such" in str(exc) else 1) from None
+        unreadable = "no such" in str(exc) or "regular file" in str(exc)
+        raise EvalError(str(exc), code=2 if unreadable else 1) from None
     try:
         task = task_class(scene)
     except TaskError as exc:
@@ -208,6 +209,13 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     controllers: list[tuple[str, Controller]] = [(n, c) for n, c, _ in trees] + baselines
     if not controllers:
         raise EvalError("nothing to evaluate: no trees and no baselines")
+    world = scene.build_world()
+    for _, c in controllers:
+        if isinstance(c, TreeController):
+            try:
+                c.check(world)
+            except ControllerError as exc:
+                raise EvalError(str(exc), code=1) from None
     operators = resolve_operators(opts.operators)
     if opts.sim != "kinematic":
         try:

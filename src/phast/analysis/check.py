@@ -18,9 +18,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from phast.analysis.coverage import CoverageReport, analyze
+from phast.analysis.coverage import CoverageReport, CoverageTooComplex, analyze
+from phast.analysis.features import is_self_distance
 from phast.diagnostics import Diagnostic
 from phast.formats.btcpp import LoadResult, load_tree, load_tree_string
+from phast.palette.base import ThresholdCondition
 from phast.scene.model import Scene
 
 
@@ -83,12 +85,30 @@ def _finish(result: LoadResult, path: str, scene: Scene | None, scene_name: str,
         for phase, node, problem in result.tree.check_world(scene.build_world()):
             result.diagnostics.append(Diagnostic(
                 "error", "scene", problem, phase.source or path, node.line, node.name,
-                f"use a name from the scene {where}",
+                f"use a name of the scene ({where})",
             ))
         if result.errors:
             result.tree = None
+    if result.tree is not None:
+        for phase in result.tree.phases:
+            for cond in phase.conditions:
+                if isinstance(cond, ThresholdCondition) and \
+                        is_self_distance(cond.FEATURE, cond.objects()):
+                    result.diagnostics.append(Diagnostic(
+                        "warning", "self-distance", f"{cond.ID} measures the distance of "
+                        f"{cond.objects()[0]!r} to itself, always 0 m: the condition is "
+                        f"constant", phase.source or path, cond.line, cond.name,
+                        "name two different objects in a and b"))
     if not result.valid or result.tree is None:
         return TreeCheck(result, None)
-    report = analyze(result.tree, scene.build_world() if scene is not None else None)
+    try:
+        report = analyze(result.tree, scene.build_world() if scene is not None else None)
+    except CoverageTooComplex as exc:
+        tree = result.tree
+        result.diagnostics.append(Diagnostic(
+            "warning", "coverage-skipped", f"{exc} ({len(tree.phases)} phases); no coverage "
+            "findings for this tree", tree.source or path, tree.line, tree.root_name,
+            "fewer phases, or conditions on fewer features, keep the analysis exact"))
+        return TreeCheck(result, None)
     result.diagnostics.extend(report.diagnostics(strict=strict))
     return TreeCheck(result, report)

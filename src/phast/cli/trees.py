@@ -12,9 +12,13 @@ import typer
 from phast.analysis.check import TreeCheck, check_tree
 from phast.cli.common import EXIT_INVALID, EXIT_OK, err_console, fail, out_console, usage
 from phast.formats.btcpp import load_tree
-from phast.formats.text import tree_renderable
+from phast.formats.text import escape, tree_renderable
 from phast.palette.registry import PALETTE
 from phast.scene import Scene, SceneError, load_scene, scene_beside
+from phast.tasks.base import TaskError
+from phast.tasks.registry import task_class
+
+DEFAULT_SCENE = "the default scene"
 
 MAIN_HELP = ("the tree to use, by its ID, when a file has several (default: "
              "main_tree_to_execute, else the only one)")
@@ -24,7 +28,8 @@ def check(
     trees: Annotated[list[str], typer.Argument(help="tree files (BT.CPP v4 XML)")],
     scene: Annotated[str | None, typer.Option(help="check object, keypoint and path names "
                                               "against this scene (TOML; default: each "
-                                              "tree's own, the .toml beside it)")] = None,
+                                              "tree's own, the .toml beside it, else the "
+                                              "packaged default scene)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print machine-readable results")] = False,
     strict: Annotated[bool, typer.Option(
         "--strict", help="coverage warnings (gaps, phases never active, redundant conditions, "
@@ -49,17 +54,19 @@ def check(
     the_scene = None
     if scene is not None:
         try:
-            the_scene = load_scene(scene)
-        except SceneError as exc:
+            the_scene = _checked_scene(scene)
+        except (SceneError, TaskError) as exc:
             raise usage(str(exc)) from None
     scenes = [scene if scene is not None else _beside(path) for path in trees]
     loaded: dict[str, Scene] = {} if the_scene is None or scene is None else {scene: the_scene}
     for own in dict.fromkeys(s for s in scenes if s is not None and s not in loaded):
         try:
-            loaded[own] = load_scene(own)
-        except SceneError as exc:
+            loaded[own] = _checked_scene(own)
+        except (SceneError, TaskError) as exc:
             fail(str(exc))
-    checks = [check_tree(path, loaded[s] if s is not None else None, scene_name=s or "",
+    if None in scenes:  # a tree with no scene of its own is checked against the default one
+        loaded[DEFAULT_SCENE] = load_scene(None)
+    checks = [check_tree(path, loaded[s or DEFAULT_SCENE], scene_name=s or DEFAULT_SCENE,
                          strict=strict, main=main) for path, s in zip(trees, scenes, strict=True)]
     maps = _draw_maps(checks, map_file, features)
     if as_json:
@@ -114,6 +121,14 @@ def _draw_maps(checks: list[TreeCheck], map_file: str | None,
     return out
 
 
+def _checked_scene(path: str) -> Scene:
+    """The scene file ``path``, checked by its task too (raises :class:`SceneError` or
+    :class:`~phast.tasks.TaskError`)."""
+    the_scene = load_scene(path)
+    task_class(the_scene)
+    return the_scene
+
+
 def _beside(tree: str) -> str | None:
     beside = scene_beside(tree)
     return None if beside is None else str(beside)
@@ -150,7 +165,8 @@ def fmt(
     import tempfile
 
     from phast.diagnostics import TreeFileError
-    from phast.formats.btcpp import format_tree_text
+    from phast.files import UserFileError, read_bytes
+    from phast.formats.btcpp import MAX_FILE_BYTES, format_tree_text
 
     for path in trees:
         if not Path(path).is_file():
@@ -161,7 +177,12 @@ def fmt(
     changed: list[str] = []
     bad = False
     for path in trees:
-        data = Path(path).read_bytes()
+        try:
+            data = read_bytes(path, MAX_FILE_BYTES)
+        except UserFileError as exc:
+            err.print(f"{exc}", markup=False)
+            bad = True
+            continue
         try:
             text = format_tree_text(data, path)
         except TreeFileError as exc:
@@ -170,7 +191,7 @@ def fmt(
             bad = True
             continue
         if stdout:
-            print(text, end="")
+            print(text, end="")  # the file itself: what it holds is written as it is
             continue
         if text.encode() == data:
             continue
@@ -206,8 +227,9 @@ def palette(as_json: Annotated[bool, typer.Option("--json", help="print the pale
         return
     out = out_console()
     for node in data:
-        out.print(f"[bold]{node['id']}[/bold] ({'SCAN' if node['kind'] == 'Action' else 'Condition'})"
-                  f" — {node['description']}")
+        out.print(f"[bold]{escape(node['id'])}[/bold] "
+                  f"({'SCAN' if node['kind'] == 'Action' else 'Condition'})"
+                  f" — {escape(node['description'])}")
         for p in node["ports"]:
             default = "required" if p["default"] is None else f"default {p['default']}"
             rng = f", {p['range']}" if p["range"] else ""

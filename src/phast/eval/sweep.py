@@ -236,7 +236,8 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     try:
         scene = load_scene(opts.scene)
     except SceneError as exc:
-        raise EvalError(str(exc), code=2 if "no such" in str(exc) else 1) from None
+        unreadable = "no such" in str(exc) or "regular file" in str(exc)
+        raise EvalError(str(exc), code=2 if unreadable else 1) from None
     try:
         task = task_class(scene)
     except TaskError as exc:
@@ -269,6 +270,13 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     controllers: list[tuple[str, Controller]] = [*fitted, *baselines]
     if not controllers:
         raise EvalError("nothing to evaluate: no trees and no baselines")
+    world = scene.build_world()
+    for _, ctrl in controllers:
+        if isinstance(ctrl, TreeController):
+            try:
+                ctrl.check(world)
+            except ControllerError as exc:
+                raise EvalError(str(exc), code=1) from None
     if opts.sim != "kinematic":
         try:
             make_robot(opts.sim, scene).close()

@@ -1,7 +1,8 @@
 """The study's page: ``study.md`` (and the same as ``study.html``), docs/design.md §16.
 
-In order: what was run (the command's design), the hypotheses — fixed in this module before
-any study was run, so they stand before the numbers on the page —, the headline figure, the
+In order: what was run (the command's design), the hypotheses — fixed in
+``phast/data/hypotheses.txt`` before any study was run, so they stand before the numbers on the
+page —, the headline figure, the
 main table (per operator and controller: collision-free success with its Wilson interval,
 Kaplan–Meier median time to success, collisions, mode-switch share of time, chatter, effort
 meant), the paired comparisons (``comparisons.json``), the validation of the operator model,

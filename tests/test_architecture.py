@@ -21,7 +21,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     # bottom first; a module belongs to the layer of its longest listed prefix
     ("foundation", ("phast.geometry", "phast.diagnostics", "phast.catalog", "phast.colours",
                     "phast.images", "phast.bt", "phast.shapes", "phast.collision",
-                    "phast.paths")),
+                    "phast.paths", "phast.outputs")),
     ("world", ("phast.world",)),
     ("scene", ("phast.scene",)),
     ("palette", ("phast.palette",)),

@@ -8,8 +8,11 @@ line's own parse errors too, followed by where to find help — and never a trac
 
 from __future__ import annotations
 
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from importlib import import_module
 from typing import Any, NoReturn
 
@@ -56,16 +59,50 @@ def fail(message: str, code: int = EXIT_INVALID) -> NoReturn:
     raise typer.Exit(code)
 
 
+STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP")
+                     if hasattr(signal, name))
+"""The signals that stop a command as Ctrl-C does: whatever it writes is closed properly (a
+recording gets its summary and footer, a sweep keeps its finished trials)."""
+
+
+_received: list[str] = []
+
+
+def _stop(signum: int, frame: object) -> None:
+    # Once: a second signal must not cut short the cleanup the first one started.
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, signal.SIG_IGN)
+    _received.append(signal.Signals(signum).name)
+    raise KeyboardInterrupt(_received[-1])
+
+
+@contextmanager
+def stop_signals_interrupt() -> Iterator[None]:
+    """While the block runs (in the main thread), SIGTERM and SIGHUP raise
+    :class:`KeyboardInterrupt` as SIGINT does; the previous handlers come back after."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {sig: signal.signal(sig, _stop) for sig in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
 class PhastGroup(TyperGroup):
-    """The ``phast`` command group: errors in one style, exit codes as documented."""
+    """The ``phast`` command group: errors in one style, exit codes as documented. SIGTERM
+    and SIGHUP interrupt a command as Ctrl-C does (exit 130, everything closed)."""
 
     def main(self, args: Sequence[str] | None = None, prog_name: str | None = None,
              complete_var: str | None = None, standalone_mode: bool = True,
              windows_expand_args: bool = True, **extra: Any) -> Any:
         try:
-            rv = super().main(args=args, prog_name=prog_name or "phast",
-                              complete_var=complete_var, standalone_mode=False,
-                              windows_expand_args=windows_expand_args, **extra)
+            with stop_signals_interrupt():
+                rv = super().main(args=args, prog_name=prog_name or "phast",
+                                  complete_var=complete_var, standalone_mode=False,
+                                  windows_expand_args=windows_expand_args, **extra)
             code = rv if isinstance(rv, int) else EXIT_OK
         except _NO_ARGS_IS_HELP as exc:
             exc.show()  # type: ignore[attr-defined]
@@ -80,6 +117,9 @@ class PhastGroup(TyperGroup):
             code = err.exit_code
         except typer.Abort:
             print("phast: interrupted", file=sys.stderr)
+            code = EXIT_INTERRUPTED
+        if _received:
+            print(f"phast: stopped by {_received.pop()}", file=sys.stderr)
             code = EXIT_INTERRUPTED
         if standalone_mode:
             sys.exit(code)

@@ -16,6 +16,7 @@ from phast.cli.trial import (
     FOXGLOVE_PORT,
     GROOT_PORT,
     announce,
+    check_outputs,
     check_ports,
     monitor_usage,
     print_summary,
@@ -89,8 +90,6 @@ def _checks(tree: str, scene: str | None, sim: str, rate: float, duration: float
         raise usage(f"--view {view}: choose window or none")
     if device_config is not None and not Path(device_config).is_file():
         raise usage(f"--device-config {device_config}: no such file")
-    if record is not None and not Path(record).resolve().parent.is_dir():
-        raise usage(f"--record {record}: the directory does not exist")
 
 
 def teleop(
@@ -107,7 +106,10 @@ def teleop(
     view: Annotated[str | None, typer.Option(
         help="window: MuJoCo's viewer; none: the terminal only (default: window when there is "
         "a display)")] = None,
-    record: Annotated[str | None, typer.Option(help="record the session to this MCAP file")] = None,
+    record: Annotated[str | None, typer.Option(help="record the session to this MCAP file (a "
+                                               "new file, unless --force)")] = None,
+    force: Annotated[bool, typer.Option("--force", help="overwrite an existing --record "
+                                        "file")] = False,
     report: Annotated[str | None, typer.Option(help="write a report into this directory")] = None,
     duration: Annotated[float | None, typer.Option(help="session length, s (default: the "
                                                    "scene's time limit)")] = None,
@@ -121,11 +123,15 @@ def teleop(
     main_tree: Annotated[str | None, typer.Option("--main", help=MAIN_HELP)] = None,
 ) -> None:
     from phast.formats.recording import RecordingError
+    from phast.interop.foxglove import RecordingWriteError
     from phast.observers.viewer import ViewerError, display_available
 
     if view is None:
         view = "window" if display_available() else "none"
     _checks(tree, scene, sim, rate, duration, view, device_config, record)
+    check_outputs(record=record, report=report, force=force,
+                  inputs={"the tree": tree if Path(tree).is_file() else None,
+                          "the scene": scene, "the device configuration": device_config})
     check_ports(groot, foxglove)
     if view == "window" and not display_available():
         raise usage("--view window: no display here (set DISPLAY, or use --view none)")
@@ -181,6 +187,8 @@ def teleop(
                              observers=monitors)
     except (RobotUnavailable, TrialError, ViewerError) as exc:
         raise usage(str(exc)) from None
+    except RecordingWriteError as exc:
+        fail(f"--record: {exc}; the session stopped and the robot held")
     except RecordingError as exc:
         raise usage(str(exc)) from None
     except TaskError as exc:

@@ -98,7 +98,10 @@ def run(
     input_spec: Annotated[str | None, typer.Option(
         "--input", help=f"KIND:ARGUMENT, recorded input or a device instead of an operator "
         f"(kinds: {', '.join(input_kinds())}; replay:FILE.csv, replay:FILE.mcap, gamepad:0)")] = None,
-    record: Annotated[str | None, typer.Option(help="record the trial to this MCAP file")] = None,
+    record: Annotated[str | None, typer.Option(help="record the trial to this MCAP file (a new "
+                                               "file, unless --force)")] = None,
+    force: Annotated[bool, typer.Option("--force", help="overwrite an existing --record "
+                                        "file")] = False,
     realtime: Annotated[bool, typer.Option(help="pace the loop in real time (default: as fast "
                                            "as possible)")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="print the metrics as JSON")] = False,
@@ -119,7 +122,7 @@ def run(
     from phast.formats.recording import RecordingError
     from phast.inputs.replay import ReplayError
     from phast.interop.attach import live_observers
-    from phast.interop.foxglove import FoxgloveError
+    from phast.interop.foxglove import FoxgloveError, RecordingWriteError
     from phast.interop.groot2 import Groot2Error
 
     _usage_checks(tree, scene, sim, robot, operator, rate, duration, input_spec)
@@ -136,8 +139,9 @@ def run(
         the_scene = load_scene(scene)
     except SceneError as exc:
         fail(str(exc))
-    if record is not None and not Path(record).resolve().parent.is_dir():
-        raise usage(f"--record {record}: the directory does not exist")
+    check_outputs(record=record, report=report, force=force,
+                  inputs={"the tree": tree if Path(tree).is_file() else None,
+                          "the scene": scene, "the replayed input": replay_file(input_spec)})
     try:
         source = make_source(input_spec if input_spec is not None else operator)
     except SourceError as exc:
@@ -171,8 +175,6 @@ def run(
                 the_robot = Ros2Robot.from_scene(the_scene, zenoh=zenoh)
             except Ros2ConfigError as exc:
                 fail(str(exc))
-    if record is not None and not Path(record).resolve().parent.is_dir():
-        raise usage(f"--record {record}: the directory does not exist")
     if isinstance(source, DeviceSource):
         realtime = True  # a person's device is read in real time, never faster
     config = TrialConfig(controller, the_scene, source, seed=seed, rate_hz=rate,
@@ -202,6 +204,8 @@ def run(
         raise usage(str(exc)) from None
     except TaskError as exc:
         fail(str(exc))
+    except RecordingWriteError as exc:
+        fail(f"--record: {exc}; the trial stopped and the robot held")
     finally:
         if isinstance(source, DeviceSource):
             source.close()
@@ -220,6 +224,33 @@ def run(
     if page is not None:
         out.print(f"report: {page}", markup=False)
     print_summary(out, result, record)
+
+
+def replay_file(input_spec: str | None) -> str | None:
+    """The file ``--input replay:FILE`` reads, if that is the input."""
+    if input_spec is None:
+        return None
+    kind, _, arg = input_spec.partition(":")
+    return arg if kind == "replay" and arg else None
+
+
+REPORT_FILES = ("report.html", "metrics.json", "*.png")
+"""What a trial's report writes into its directory (``--report DIR``)."""
+
+
+def check_outputs(*, record: str | None, report: str | None, force: bool,
+                  inputs: dict[str, str | None]) -> None:
+    """A usage error unless ``--record FILE`` and ``--report DIR`` may be written: never an
+    input, an existing file only with ``--force`` (:mod:`phast.outputs`)."""
+    from phast.outputs import OutputError, check_output_dir, check_output_file
+
+    try:
+        if record is not None:
+            check_output_file(record, flag="--record", inputs=inputs, force=force)
+        if report is not None:
+            check_output_dir(report, flag="--report", inputs=inputs, writes=REPORT_FILES)
+    except OutputError as exc:
+        raise usage(str(exc)) from None
 
 
 def write_report(report: str, result: TrialResult, trace: Any, frames: Any, scene: Any,

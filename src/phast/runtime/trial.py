@@ -163,8 +163,15 @@ def _counts(trial: RunningTrial) -> dict[str, Any]:
 
 
 def _close(observers: Sequence[Observer]) -> None:
+    """Close every observer, also when one fails to close; then raise the first failure."""
+    failure: BaseException | None = None
     for obs in observers:
-        obs.close()
+        try:
+            obs.close()
+        except BaseException as exc:  # the others are still closed
+            failure = failure or exc
+    if failure is not None:
+        raise failure
 
 
 def _result(config: TrialConfig, trial: RunningTrial, end: LoopEnd, success: bool, reason: str,

@@ -18,6 +18,7 @@ from phast.interop.foxglove.output import (
     TF,
     FoxgloveError,
     FoxgloveOutput,
+    RecordingWriteError,
 )
 from phast.interop.foxglove.world_view import Primitive, WorldView, scene_primitives
 
@@ -32,6 +33,7 @@ __all__ = [
     "FoxgloveOutput",
     "MujocoView",
     "Primitive",
+    "RecordingWriteError",
     "WorldView",
     "all_finite",
     "array_finite",

@@ -39,6 +39,7 @@ from foxglove.websocket import ChannelView, Client, ServerListener, WebSocketSer
 from phast.geometry import Pose
 from phast.interop.foxglove.finite import json_safe
 from phast.interop.foxglove.messages import WORLD_FRAME, log_message, pose_in_frame
+from phast.interop.foxglove.sink import RecordingFile
 
 DEFAULT_PORT = 8765
 """foxglove-sdk's (and Foxglove's) default websocket port."""
@@ -49,8 +50,16 @@ LOG = "/log"
 JOINT_STATES = "/joint_states"
 
 
+CHUNK_BYTES = 64 * 1024
+"""The MCAP chunks' uncompressed size."""
+
+
 class FoxgloveError(RuntimeError):
     """The recording cannot be written, or the live server cannot listen."""
+
+
+class RecordingWriteError(FoxgloveError):
+    """Writing the recording failed while the trial ran (a full disk, an I/O error)."""
 
 
 class _SceneOnSubscribe(ServerListener):
@@ -79,15 +88,24 @@ class FoxgloveOutput:
         self.server: WebSocketServer | None = None
         self._listener = _SceneOnSubscribe()
         self._scene: SceneUpdate | None = None
+        self._file: RecordingFile | None = None
+        self._reported = False
         if self.path is not None:
             try:
+                self._file = RecordingFile(self.path)
+            except OSError as exc:
+                raise FoxgloveError(f"{self.path}: cannot write the recording: "
+                                    f"{exc.strerror or exc}") from None
+            try:
                 # Chunks compressed on the writing thread: no compression threads competing
-                # with the loop for the cores.
-                options = MCAPWriteOptions(compression=MCAPCompression.Zstd, chunk_size=256 * 1024,
+                # with the loop for the cores. Small chunks: a chunk is what a killed run
+                # loses at most beyond the last flush.
+                options = MCAPWriteOptions(compression=MCAPCompression.Zstd, chunk_size=CHUNK_BYTES,
                                            compression_threads=0)
-                self._writer = foxglove.open_mcap(self.path, allow_overwrite=True,
-                                                  context=self.context, writer_options=options)
+                self._writer = foxglove.open_mcap(self._file, context=self.context,
+                                                  writer_options=options)
             except Exception as exc:  # foxglove-sdk raises its own error types
+                self._file.close()
                 raise FoxgloveError(f"{self.path}: cannot write the recording: {exc}") from None
         ctx = self.context
         self.tf = FrameTransformsChannel(TF, context=ctx)
@@ -182,10 +200,16 @@ class FoxgloveOutput:
         self.messages += 1
 
     def flush(self) -> None:
-        """Write what is buffered to the recording now."""
+        """Write what is buffered to the recording now (complete records and a provisional
+        footer: a readable file, :mod:`.sink`). Raises :class:`RecordingWriteError` if the
+        file cannot be written."""
         if self._writer is not None:
-            self._writer.flush()
+            try:
+                self._writer.flush()
+            except Exception:  # foxglove-sdk's error for the file's OSError
+                pass
             self._last_flush = time.monotonic()
+            self._check()
 
     def maybe_flush(self) -> None:
         """Flush the recording if ``flush_s`` has passed since the last flush."""
@@ -193,12 +217,31 @@ class FoxgloveOutput:
             return
         now = time.monotonic()
         if now - self._last_flush >= self.flush_s:
-            self._writer.flush()
-            self._last_flush = now
+            self.flush()
+
+    def _check(self) -> None:
+        """Raise the recording's write error, once."""
+        f = self._file
+        if f is not None and f.error is not None and not self._reported:
+            self._reported = True
+            err = f.error
+            raise RecordingWriteError(
+                f"{self.path}: cannot write the recording: {err.strerror or err} "
+                f"(written up to byte {f.committed_bytes})")
+
+    @property
+    def write_error(self) -> OSError | None:
+        """The error that stopped the recording, if one did."""
+        return None if self._file is None else self._file.error
 
     def write_metadata(self, name: str, values: Mapping[str, str]) -> None:
         if self._writer is not None:
-            self._writer.write_metadata(name, {str(k): str(v) for k, v in values.items()})
+            try:
+                self._writer.write_metadata(name, {str(k): str(v) for k, v in values.items()})
+            except Exception:
+                if self.write_error is None:
+                    raise
+            self._check()
 
     def close(self) -> None:
         """Finish the recording and stop the server (idempotent)."""
@@ -207,7 +250,15 @@ class FoxgloveOutput:
         self._closed = True
         try:
             if self._writer is not None:
-                self._writer.close()
+                try:
+                    self._writer.close()
+                except Exception:  # the file's error, reported below
+                    if self.write_error is None:
+                        raise
+                finally:
+                    if self._file is not None:
+                        self._file.close()
+                self._check()
         finally:
             if self.server is not None:
                 self.server.stop()

@@ -36,6 +36,13 @@ def demo(
         raise usage(f"--sim {sim}: unknown simulation (choose from {ROBOTS.listing()})")
     if operator not in PRESETS:
         raise usage(f"--operator {operator}: unknown preset (choose from {PRESETS.listing()})")
+    from phast.cli.trial import REPORT_FILES
+    from phast.outputs import OutputError, check_output_dir
+
+    try:
+        check_output_dir(out, flag="--out", inputs={"the tree": tree}, writes=REPORT_FILES)
+    except OutputError as exc:
+        raise usage(str(exc)) from None
     console.print(f"phast demo: {tree or 'activities/pour.xml'} in the {sim} simulation with "
                   f"the {operator} operator (seed {seed})", markup=False)
     try:

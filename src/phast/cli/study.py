@@ -4,7 +4,9 @@
 repeated, and accept commas; ``--baselines`` takes a comma-separated list (``direct,sct``; an
 empty string for none). Exit status: 0 done, 1 an invalid tree or scene, 2 a usage error
 (bad option, missing file, unreachable scheduler), 130 interrupted — never a traceback for a
-user's mistake. SIGTERM stops a sweep like Ctrl-C: workers stopped, finished trials kept.
+user's mistake. SIGTERM and SIGHUP stop a sweep like Ctrl-C: workers stopped, finished trials
+kept; workers whose sweep was killed outright end by themselves (:mod:`phast.eval.parent_watch`).
+One sweep at a time writes to an output directory (:mod:`phast.eval.lock`).
 """
 
 from __future__ import annotations
@@ -84,7 +86,8 @@ def eval_(
         help="worker processes (default: one per core; 1 runs in this process)")] = None,
     dask: Annotated[str | None, typer.Option(
         metavar="ADDRESS", help="run the trials on the Dask scheduler at ADDRESS "
-        "(tcp://host:port)")] = None,
+        "(tcp://host:port), or on a local Dask cluster of N worker processes (local, "
+        "local:N)")] = None,
     out: Annotated[str, typer.Option(metavar="DIR", help="output directory")] = "eval-out",
     as_json: Annotated[bool, typer.Option("--json", help="print the summary as JSON")] = False,
     scene: Annotated[str | None, typer.Option(metavar="SCENE",

@@ -15,13 +15,14 @@ from __future__ import annotations
 
 import math
 import multiprocessing
-import signal
+import os
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any
 
+from phast.eval.parent_watch import exit_with_parent, worker_init
 from phast.eval.trials import TrialFn, TrialSpec, run_spec
 
 RowSink = Callable[[dict[str, Any]], None]
@@ -43,41 +44,48 @@ class ExecutorError(RuntimeError):
     """The executor itself cannot run (a Dask scheduler that cannot be reached...)."""
 
 
-def execute(specs: Sequence[TrialSpec], on_row: RowSink, *, workers: int = 1,
+def execute(specs: Iterable[TrialSpec], on_row: RowSink, *, workers: int = 1,
             dask: str | None = None, trial_fn: TrialFn = run_spec) -> int:
-    """Run every spec; returns how many rows were delivered."""
-    if not specs:
+    """Run every spec (taken from ``specs`` as the workers free up: a generator is never
+    read ahead by more than a few trials per worker); returns how many rows were delivered."""
+    it = iter(specs)
+    first = next(it, None)
+    if first is None:
         return 0
+    todo = _chain(first, it)
     if dask is not None:
-        return _dask(specs, on_row, dask, trial_fn)
+        return _dask(todo, on_row, dask, trial_fn)
     if workers <= 1:
-        return _serial(specs, on_row, trial_fn)
-    return _processes(specs, on_row, workers, trial_fn)
+        return _serial(todo, on_row, trial_fn)
+    return _processes(todo, on_row, workers, trial_fn)
 
 
-def _serial(specs: Sequence[TrialSpec], on_row: RowSink, trial_fn: TrialFn) -> int:
+def _chain(first: TrialSpec, rest: Iterator[TrialSpec]) -> Iterator[TrialSpec]:
+    yield first
+    yield from rest
+
+
+def _serial(specs: Iterator[TrialSpec], on_row: RowSink, trial_fn: TrialFn) -> int:
+    done = 0
     for spec in specs:
         try:
             row = trial_fn(spec)
         except Exception as exc:
             raise TrialFailed(spec, exc) from exc
         on_row(row)
-    return len(specs)
+        done += 1
+    return done
 
 
-def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the main process, which stops the sweep cleanly."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _processes(specs: Sequence[TrialSpec], on_row: RowSink, workers: int,
+def _processes(specs: Iterator[TrialSpec], on_row: RowSink, workers: int,
                trial_fn: TrialFn) -> int:
     ctx = multiprocessing.get_context("spawn")
     window = 4 * workers
     done = 0
     pending: dict[Future[dict[str, Any]], TrialSpec] = {}
-    it = iter(specs)
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_ignore_sigint)
+    it = specs
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=worker_init,
+                               initargs=(os.getpid(),))
     try:
         for spec in it:
             pending[pool.submit(trial_fn, spec)] = spec
@@ -113,19 +121,103 @@ def _stop(pool: ProcessPoolExecutor) -> None:
     pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _dask(specs: Sequence[TrialSpec], on_row: RowSink, address: str, trial_fn: TrialFn) -> int:
+LOCAL = "local"
+"""``--dask local`` (or ``local:N``, N workers): a Dask cluster of worker processes that this
+process starts, and that ends with it."""
+
+
+def dask_address_problem(address: str) -> str | None:
+    """What is wrong with a ``--dask`` address, or ``None``: ``local``, ``local:N``, or a
+    scheduler's ``[tcp://]HOST:PORT``."""
+    if address == LOCAL:
+        return None
+    if address.startswith(LOCAL + ":"):
+        n = address[len(LOCAL) + 1:]
+        return None if n.isdigit() and 0 < int(n) <= 1024 else \
+            f"local:N takes a number of workers (1-1024), not {n!r}"
     try:
-        from distributed import Client, as_completed
+        from distributed.comm.addressing import parse_address, parse_host_port
+    except ImportError as exc:
+        return f"needs dask.distributed ({exc})"
+    try:
+        scheme, location = parse_address(address, strict=False)
+        host, port = parse_host_port(location)
+    except (ValueError, TypeError) as exc:
+        return f"not a scheduler address ({exc}); give tcp://HOST:PORT or local"
+    if scheme not in ("tcp", "tls", "inproc", "ws", "wss", "ucx"):
+        return f"unknown protocol {scheme!r}; give tcp://HOST:PORT or local"
+    if scheme in ("tcp", "tls") and not (host and 0 < int(port) < 65536):
+        return "give tcp://HOST:PORT with a port in 1-65535, or local"
+    return None
+
+
+def _reach(address: str) -> None:
+    """Fail fast, without Dask's client, if nothing listens at a TCP scheduler address."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    scheme, location = parse_address(address, strict=False)
+    if scheme not in ("tcp", "tls"):
+        return
+    host, port = parse_host_port(location)
+    import socket
+
+    try:
+        socket.create_connection((host, port), timeout=DASK_CONNECT_TIMEOUT_S).close()
+    except OSError as exc:
+        raise ExecutorError(f"cannot reach the Dask scheduler at {address}: "
+                            f"{exc.strerror or exc}") from None
+
+
+def _quietly_collect() -> None:
+    """Collect a Dask client that failed half-made now, without its late complaints."""
+    import gc
+
+    previous = sys.unraisablehook
+    sys.unraisablehook = lambda unraisable: None
+    try:
+        gc.collect()
+    finally:
+        sys.unraisablehook = previous
+
+
+def _client(address: str) -> tuple[Any, Any]:
+    """A client of the scheduler at ``address`` and the local cluster it runs on (or
+    ``None``)."""
+    from distributed import Client, LocalCluster
+
+    problem = dask_address_problem(address)
+    if problem:
+        raise ExecutorError(f"--dask {address}: {problem}")
+    cluster = None
+    try:
+        if address == LOCAL or address.startswith(LOCAL + ":"):
+            n = int(address.partition(":")[2] or (os.cpu_count() or 1))
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+            client = Client(cluster, set_as_default=False)
+            client.run(exit_with_parent)  # each worker process ends with this one
+            return client, cluster
+        _reach(address)
+        return Client(address, timeout=f"{DASK_CONNECT_TIMEOUT_S}s", set_as_default=False), None
+    except ExecutorError:
+        raise
+    except (OSError, TimeoutError, ValueError, RuntimeError) as exc:
+        if cluster is not None:
+            cluster.close()
+        _quietly_collect()
+        raise ExecutorError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+
+
+def _dask(specs: Iterator[TrialSpec], on_row: RowSink, address: str, trial_fn: TrialFn) -> int:
+    try:
+        from distributed import as_completed
     except ImportError as exc:  # pragma: no cover - dask is a declared dependency
         raise ExecutorError(f"--dask needs dask.distributed: {exc}") from None
-    try:
-        client = Client(address, timeout=f"{DASK_CONNECT_TIMEOUT_S}s", set_as_default=False)
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise ExecutorError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+    client, cluster = _client(address)
     try:
         threads = sum(client.nthreads().values()) or 1
         window = max(16, 4 * threads)
-        it = iter(specs)
+        it = specs
         owner: dict[Any, TrialSpec] = {}
 
         def submit(spec: TrialSpec) -> Any:
@@ -150,6 +242,8 @@ def _dask(specs: Sequence[TrialSpec], on_row: RowSink, address: str, trial_fn: T
         return done
     finally:
         client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 # --- progress ------------------------------------------------------------------------------

@@ -11,8 +11,9 @@ anywhere.
 Every finished trial is written as one complete line and flushed at once, so a sweep that is
 interrupted (Ctrl-C, a killed process, a lost machine) keeps every trial that finished. On
 opening, an existing file is read: complete rows are kept (their keys are the finished
-trials), a last line cut short by the interruption is dropped, and the file is rewritten
-only if something had to be dropped. A file whose header is not this sweep's is refused
+trials), a last line cut short by the interruption is dropped, so is a second row of a trial
+already read (two sweeps that wrote to one directory before it was locked, :mod:`.lock`), and
+the file is rewritten only if something had to be dropped. A file whose header is not this sweep's is refused
 rather than mixed.
 """
 
@@ -113,7 +114,8 @@ def _line(values: Iterable[str]) -> str:
 
 
 def read_rows(path: Path, columns: Columns) -> tuple[list[dict[str, Any]], int]:
-    """Complete rows of ``path`` and how many lines were dropped (cut short or malformed)."""
+    """Complete rows of ``path`` and how many lines were dropped (cut short, malformed, or a
+    trial already read: the first row of a trial is kept)."""
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
@@ -128,6 +130,7 @@ def read_rows(path: Path, columns: Columns) -> tuple[list[dict[str, Any]], int]:
             f"(expected {','.join(columns.names)}); use another --out directory"
         )
     rows: list[dict[str, Any]] = []
+    seen: set[tuple[str, str, int]] = set()
     dropped = 0
     for line in lines[1:]:
         if not line.endswith("\n"):
@@ -138,9 +141,16 @@ def read_rows(path: Path, columns: Columns) -> tuple[list[dict[str, Any]], int]:
             dropped += 1
             continue
         try:
-            rows.append(columns.parse(dict(zip(columns.names, values, strict=True))))
+            row = columns.parse(dict(zip(columns.names, values, strict=True)))
         except RowError:
             dropped += 1
+            continue
+        key = (row["controller"], row["operator"], row["seed"])
+        if key in seen:  # a trial written twice (two sweeps on one directory): counted once
+            dropped += 1
+            continue
+        seen.add(key)
+        rows.append(row)
     return rows, dropped
 
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
@@ -28,7 +28,8 @@ from phast.baselines.authoring import authoring_for
 from phast.baselines.registry import BASELINES, make_baseline
 from phast.controller import Controller, ControllerError, TreeController
 from phast.diagnostics import TreeFileError
-from phast.eval.executors import ProgressView, execute
+from phast.eval.executors import ProgressView, dask_address_problem, execute
+from phast.eval.lock import LockedError, OutputLock
 from phast.eval.outcome import EvalOptions, EvalOutcome
 from phast.eval.stats import summarize
 from phast.eval.store import Columns, ResultStore, StoreError
@@ -36,6 +37,7 @@ from phast.eval.trials import TrialSpec, result_row, trial_seed
 from phast.formats.btcpp import dump_tree, load_tree
 from phast.inputs.registry import PRESETS
 from phast.observers.trace import Trace, TraceObserver
+from phast.outputs import OutputError, check_output_dir
 from phast.robots.registry import RobotUnavailable, make_robot, simulation_names
 from phast.runtime.trial import check_duration_s, check_rate_hz, run_trial
 from phast.scene import Scene, SceneError, load_scene
@@ -129,18 +131,49 @@ def _scene_fingerprint(scene: Scene) -> str:
     return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
-def plan(controllers: Sequence[tuple[str, Controller]], operators: Sequence[str], trials: int,
-         seed: int, *, sim: str = "kinematic", rate_hz: float = 100.0,
-         duration_s: float | None = None, scene: Scene | None = None) -> list[TrialSpec]:
-    """Every trial of the sweep, interleaved by trial index."""
-    specs = []
+def iter_plan(controllers: Sequence[tuple[str, Controller]], operators: Sequence[str],
+              trials: int, seed: int, *, sim: str = "kinematic", rate_hz: float = 100.0,
+              duration_s: float | None = None, scene: Scene | None = None) -> Iterator[TrialSpec]:
+    """Every trial of the sweep, interleaved by trial index, made as they are taken: a sweep
+    of a billion trials holds only those in flight."""
     for i in range(trials):
         s = trial_seed(seed, i)
         for name, ctrl in controllers:
             for op in operators:
-                specs.append(TrialSpec(name, op, i, s, sim=sim, rate_hz=rate_hz,
-                                       duration_s=duration_s, policy=ctrl, scene=scene))
-    return specs
+                yield TrialSpec(name, op, i, s, sim=sim, rate_hz=rate_hz,
+                                duration_s=duration_s, policy=ctrl, scene=scene)
+
+
+def plan(controllers: Sequence[tuple[str, Controller]], operators: Sequence[str], trials: int,
+         seed: int, *, sim: str = "kinematic", rate_hz: float = 100.0,
+         duration_s: float | None = None, scene: Scene | None = None) -> list[TrialSpec]:
+    """Every trial of the sweep, interleaved by trial index, as a list (:func:`iter_plan`)."""
+    return list(iter_plan(controllers, operators, trials, seed, sim=sim, rate_hz=rate_hz,
+                          duration_s=duration_s, scene=scene))
+
+
+def in_sweep(names: Sequence[str], operators: Sequence[str], trials: int,
+             seed: int) -> Callable[[dict[str, Any]], bool]:
+    """Whether a ``trials.csv`` row is one of this sweep's trials (its controller, operator,
+    an index below ``trials`` and that index's seed)."""
+    wanted_names, wanted_ops = set(names), set(operators)
+    seeds: dict[int, int] = {}
+
+    def test(row: dict[str, Any]) -> bool:
+        i = row["trial"]
+        if row["controller"] not in wanted_names or row["operator"] not in wanted_ops \
+                or not 0 <= i < trials:
+            return False
+        if i not in seeds:
+            seeds[i] = trial_seed(seed, i)
+        return bool(row["seed"] == seeds[i])
+
+    return test
+
+
+EVAL_FILES = ("trials.csv", "trials.csv.tmp", "summary.json", "authoring.json", "sweep.json",
+              "report.html", "*.png", ".phast-eval.lock")
+"""What a sweep writes into its output directory."""
 
 
 def _check_sweep_file(out: Path, meta: dict[str, Any]) -> None:
@@ -189,6 +222,10 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     problem = check_rate_hz(opts.rate_hz)
     if problem:
         raise EvalError(f"--rate: {problem}")
+    if opts.dask is not None:
+        problem = dask_address_problem(opts.dask)
+        if problem:
+            raise EvalError(f"--dask {opts.dask}: {problem}")
     problem = check_duration_s(opts.duration_s)
     if problem:
         raise EvalError(f"--duration: {problem}")
@@ -217,6 +254,28 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     out = Path(opts.out)
     if out.exists() and not out.is_dir():
         raise EvalError(f"{out}: exists and is not a directory")
+    inputs: dict[str, Any] = {f"the tree {p}": p for _, _, p in trees}
+    inputs["the scene"] = opts.scene
+    try:
+        check_output_dir(out, flag="--out", inputs=inputs, writes=EVAL_FILES)
+    except OutputError as exc:
+        raise EvalError(str(exc)) from None
+    try:
+        lock = OutputLock(out).acquire()
+    except LockedError as exc:
+        raise EvalError(str(exc)) from None
+    except OSError as exc:
+        raise EvalError(f"{out}: cannot write there: {exc.strerror or exc}") from None
+    try:
+        return _run_locked(opts, out, scene, task, trees, controllers, operators)
+    finally:
+        lock.release()
+
+
+def _run_locked(opts: EvalOptions, out: Path, scene: Scene, task: Any,
+                trees: list[tuple[str, TreeController, Path]],
+                controllers: list[tuple[str, Controller]], operators: list[str]) -> EvalOutcome:
+    """The sweep, once its output directory is locked."""
     meta = {
         "sim": opts.sim, "rate_hz": opts.rate_hz, "duration_s": opts.duration_s,
         "scene": _scene_fingerprint(scene), "scene_source": scene.source,
@@ -231,30 +290,39 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     except OSError as exc:
         raise EvalError(f"{out}: cannot write there: {exc}") from None
     _write_sweep_file(out, {**meta, "seed": opts.seed})
-    specs = plan(controllers, operators, opts.trials, opts.seed, sim=opts.sim,
-                 rate_hz=opts.rate_hz, duration_s=opts.duration_s, scene=scene)
-    todo = [s for s in specs if not store.has(s.key)]
+    names = [n for n, _ in controllers]
+    wanted = in_sweep(names, operators, opts.trials, opts.seed)
+    total = opts.trials * len(controllers) * len(operators)
+    already = sum(1 for r in store.rows if wanted(r))
+    todo = (s for s in iter_plan(controllers, operators, opts.trials, opts.seed, sim=opts.sim,
+                                 rate_hz=opts.rate_hz, duration_s=opts.duration_s, scene=scene)
+            if not store.has(s.key))
     workers = opts.workers if opts.workers is not None else (os.cpu_count() or 1)
-    workers = max(1, min(workers, len(todo))) if todo else 1
-    with store, ProgressView(len(todo), len(specs) - len(todo), live=opts.progress) as view:
+    workers = max(1, min(workers, total - already))
+    with store, ProgressView(total - already, already, live=opts.progress) as view:
         def sink(row: dict[str, Any]) -> None:
             store.append(row)
             view.update(row)
 
         ran = execute(todo, sink, workers=workers, dask=opts.dask, trial_fn=opts.trial_fn)
-    keys = {s.key for s in specs}
-    rows = [r for r in store.rows if (r["controller"], r["operator"], r["seed"]) in keys]
-    names = [n for n, _ in controllers]
+    rows = [r for r in store.rows if wanted(r)]
     summary = summarize(rows, names, operators, task)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-    outcome = EvalOutcome(out, summary, rows, ran, len(specs) - len(todo), store.dropped,
+    outcome = EvalOutcome(out, summary, rows, ran, already, store.dropped,
                           names, operators, scene, task)
     default = load_tree(_default_tree(DEFAULT_TREES[0])).tree
     outcome.authoring = authoring_for({n: c.tree for n, c, _ in trees}, default)
     (out / "authoring.json").write_text(json.dumps(outcome.authoring, indent=2) + "\n",
                                         encoding="utf-8")
     if opts.figures:
-        outcome.traces = typical_traces(specs, rows, operators, outcome.notes)
+        by_name = dict(controllers)
+
+        def spec_of(row: dict[str, Any]) -> TrialSpec:
+            return TrialSpec(row["controller"], row["operator"], row["trial"], row["seed"],
+                             sim=opts.sim, rate_hz=opts.rate_hz, duration_s=opts.duration_s,
+                             policy=by_name[row["controller"]], scene=scene)
+
+        outcome.traces = typical_traces(spec_of, names, rows, operators, outcome.notes)
         # Imported here: matplotlib is for the figures only, not for the workers that import
         # this package to run trials.
         from phast.eval.figures import draw_all
@@ -265,23 +333,21 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     return outcome
 
 
-def typical_traces(specs: Sequence[TrialSpec], rows: Sequence[dict[str, Any]],
-                   operators: Sequence[str], notes: list[str]) -> dict[str, tuple[dict[str, Any], Trace]]:
-    """A per-tick trace of one typical trial per controller: with the timeline operator, the
-    successful trial of median time (the first trial if none succeeded), run again here."""
+def typical_traces(spec_of: Callable[[dict[str, Any]], TrialSpec], names: Sequence[str],
+                   rows: Sequence[dict[str, Any]], operators: Sequence[str],
+                   notes: list[str]) -> dict[str, tuple[dict[str, Any], Trace]]:
+    """A per-tick trace of one typical trial per controller (``names``): with the timeline
+    operator, the successful trial of median time (the first trial if none succeeded), run
+    again here from its spec (``spec_of(row)``)."""
     op = TIMELINE_OPERATOR if TIMELINE_OPERATOR in operators else operators[0]
-    by_key = {s.key: s for s in specs}
     out: dict[str, tuple[dict[str, Any], Trace]] = {}
-    for name in dict.fromkeys(s.controller for s in specs):
+    for name in names:
         mine = [r for r in rows if r["controller"] == name and r["operator"] == op]
         if not mine:
             continue
         ok = sorted((r for r in mine if r["success"]), key=lambda r: (r["time_s"], r["trial"]))
         pick = ok[(len(ok) - 1) // 2] if ok else min(mine, key=lambda r: r["trial"])
-        spec = by_key.get((name, op, pick["seed"]))
-        if spec is None:
-            continue
-        row, trace = trace_spec(spec)
+        row, trace = trace_spec(spec_of(pick))
         if row != pick:
             notes.append(f"rerunning {name} × {op} trial {pick['trial']} for its timeline gave "
                          "a different result from the sweep's row")

@@ -320,27 +320,50 @@ def replay(
         metavar="S", help="the trial time of the --still picture (default: the end)")] = None,
 ) -> None:
     """Summarise a recorded trial: duration, phases, the task, input problems, how it ended."""
-    from phast.formats.recording import RecordingError, read_recording, summarize_recording
+    from phast.formats.recording import RecordingError, read_recording, summarize_file
+    from phast.interop.foxglove import SCENE, TF
 
     if not Path(recording).is_file():
         raise usage(f"{recording}: no such file")
     if still is not None and Path(still).suffix.lower() != ".png":
         raise usage(f"--still {still}: give a .png file")
+    if still is not None:
+        from phast.outputs import OutputError, check_output_file
+
+        try:
+            check_output_file(still, flag="--still", inputs={"the recording": recording},
+                              force=True)
+        except OutputError as exc:
+            raise usage(str(exc)) from None
     try:
-        rec = read_recording(recording)
-        summary = summarize_recording(rec)
+        summary, scan = summarize_file(recording)
     except RecordingError as exc:
         fail(str(exc))
+    damage = scan.damage
+    if damage is not None and not damage.cut_short:
+        _print_replay(summary, recording, as_json)
+        fail(f"{recording}: damaged at byte {damage.offset} of {scan.size} ({damage.reason}); "
+             f"recovered {scan.messages} messages, {summary['ticks']} ticks "
+             f"({summary['duration_s']:.2f} s)")
     if still is not None:
         from phast.interop.foxglove.preview import PreviewError, render_png
 
         try:
+            rec = read_recording(recording, topics=(SCENE, TF))
             render_png(rec, still, at_s=at, title=f"{Path(recording).name}"
                        + (f" at {at:g} s" if at is not None else ""))
-        except PreviewError as exc:
+        except (PreviewError, RecordingError) as exc:
             fail(str(exc))
         except OSError as exc:
             raise usage(f"--still {still}: cannot write: {exc.strerror or exc}") from None
+    _print_replay(summary, recording, as_json)
+    if damage is not None and not as_json:
+        print(f"phast replay: note: {recording} ends early at byte {damage.offset} "
+              f"({damage.reason}); everything before it was read", file=sys.stderr)
+
+
+def _print_replay(summary: dict[str, Any], recording: str, as_json: bool) -> None:
+    """``phast replay``'s summary of a recording."""
     if as_json:
         print(json.dumps(summary, indent=2))
         return

@@ -55,10 +55,15 @@ class ReplaySource:
     @classmethod
     def from_mcap(cls, path: str | Path) -> ReplaySource:
         """The input of a recording (raises :class:`ReplayError` for a file that is not one)."""
-        from phast.formats.recording import RecordingError, read_recording, recorded_input
+        from phast.formats.recording import (
+            RAW_INPUT,
+            RecordingError,
+            read_recording,
+            recorded_input,
+        )
 
         try:
-            rows = recorded_input(read_recording(path))
+            rows = recorded_input(read_recording(path, topics=(RAW_INPUT,)))
         except RecordingError as exc:
             raise ReplayError(str(exc)) from None
         if not rows:

@@ -141,12 +141,17 @@ def dask_address_problem(address: str) -> str | None:
         return f"needs dask.distributed ({exc})"
     try:
         scheme, location = parse_address(address, strict=False)
-        host, port = parse_host_port(location)
     except (ValueError, TypeError) as exc:
         return f"not a scheduler address ({exc}); give tcp://HOST:PORT or local"
     if scheme not in ("tcp", "tls", "inproc", "ws", "wss", "ucx"):
         return f"unknown protocol {scheme!r}; give tcp://HOST:PORT or local"
-    if scheme in ("tcp", "tls") and not (host and 0 < int(port) < 65536):
+    if scheme in ("inproc", "ucx"):
+        return None
+    try:
+        host, port = parse_host_port(location)
+    except (ValueError, TypeError) as exc:
+        return f"not a scheduler address ({exc}); give tcp://HOST:PORT or local"
+    if not (host and 0 < int(port) < 65536):
         return "give tcp://HOST:PORT with a port in 1-65535, or local"
     return None
 

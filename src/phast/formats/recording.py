@@ -83,7 +83,7 @@ class Damage:
 
 
 @dataclass
-class Scan:
+class RecordingScan:
     """What reading a recording through found: the metadata, the schema of each topic, the
     messages read (per topic), whether the file ends as a closed recording does (its
     summary and footer: ``complete``), and the damage, if any."""
@@ -112,12 +112,12 @@ def _cut_short(exc: BaseException) -> bool:
 
 
 def scan_recording(path: str | Path, on_message: MessageSink,
-                   topics: Collection[str] | None = None, *, into: Scan | None = None,
-                   decode_protobuf: bool = True) -> Scan:
+                   topics: Collection[str] | None = None, *, into: RecordingScan | None = None,
+                   decode_protobuf: bool = True) -> RecordingScan:
     """Read a recording once, start to end, handing every message (of ``topics``, default
     all) to ``on_message`` as it is decoded (protobuf messages stay bytes without
     ``decode_protobuf``); nothing else is kept. A file cut short or
-    damaged is read up to where it breaks (:attr:`Scan.damage`). Raises
+    damaged is read up to where it breaks (:attr:`RecordingScan.damage`). Raises
     :class:`RecordingError` for a file that is not an MCAP recording at all."""
     name = str(path)
     try:
@@ -126,7 +126,7 @@ def scan_recording(path: str | Path, on_message: MessageSink,
         raise RecordingError(f"{name}: no such file") from None
     except OSError as exc:
         raise RecordingError(f"{name}: cannot read: {exc.strerror or exc}") from None
-    scan = into if into is not None else Scan(name)
+    scan = into if into is not None else RecordingScan(name)
     channels: dict[int, Channel] = {}
     schemas: dict[int, Schema] = {}
     decoders: dict[int, Any] = {}
@@ -206,7 +206,7 @@ def read_recording(path: str | Path, topics: Collection[str] | None = None) -> R
     return rec
 
 
-def check_scan(scan: Scan) -> None:
+def check_scan(scan: RecordingScan) -> None:
     """Raise :class:`RecordingError` if the scan found no recording worth the name: nothing
     readable, or a corrupt file (what was recovered is said)."""
     damage = scan.damage
@@ -347,14 +347,14 @@ def summarize_recording(rec: Recording) -> dict[str, Any]:
                       {topic: len(msgs) for topic, msgs in rec.topics.items()})
 
 
-def summarize_file(path: str | Path) -> tuple[dict[str, Any], Scan]:
+def summarize_file(path: str | Path) -> tuple[dict[str, Any], RecordingScan]:
     """:func:`summarize_recording` of the file ``path``, read once as a stream: memory does
     not grow with the recording's length. Also returns the scan (its damage, if any); raises
     :class:`RecordingError` as :func:`read_recording` does, except that a corrupt file's
-    summary of what could be read is returned with the scan (:attr:`Scan.damage`)."""
+    summary of what could be read is returned with the scan (:attr:`RecordingScan.damage`)."""
     acc = _Summary()
     start: list[int] = []
-    scan_ref: list[Scan] = []
+    scan_ref: list[RecordingScan] = []
 
     def add(topic: str, log_time: int, msg: Any) -> None:
         if not start:
@@ -364,7 +364,7 @@ def summarize_file(path: str | Path) -> tuple[dict[str, Any], Scan]:
                                    else None, log_time))
         acc.add(topic, (log_time - start[0]) / 1e9, msg)
 
-    scan = Scan(str(path))
+    scan = RecordingScan(str(path))
     scan_ref.append(scan)
     found = scan_recording(path, add, into=scan, decode_protobuf=False)
     if found.damage is None or found.damage.cut_short or not found.messages:

@@ -70,8 +70,8 @@ _received: list[str] = []
 
 def _stop(signum: int, frame: object) -> None:
     # Once: a second signal must not cut short the cleanup the first one started.
-    for sig in STOP_SIGNALS:
-        signal.signal(sig, signal.SIG_IGN)
+    if _received:
+        return
     _received.append(signal.Signals(signum).name)
     raise KeyboardInterrupt(_received[-1])
 
@@ -119,7 +119,8 @@ class PhastGroup(TyperGroup):
             print("phast: interrupted", file=sys.stderr)
             code = EXIT_INTERRUPTED
         if _received:
-            print(f"phast: stopped by {_received.pop()}", file=sys.stderr)
+            print(f"phast: stopped by {_received[0]}", file=sys.stderr)
+            _received.clear()
             code = EXIT_INTERRUPTED
         if standalone_mode:
             sys.exit(code)

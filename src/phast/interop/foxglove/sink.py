@@ -19,8 +19,11 @@ commit, which the writer's :meth:`flush` makes (every half second of a run,
 summary and footer replace the provisional trailer and the file is cut to its length.
 
 A write that fails (``ENOSPC`` on a full disk or ``/dev/full``, ``EIO`` on ``/proc/version``)
-is kept in :attr:`RecordingFile.error`; from then on writes are dropped, so that closing the
-writer does not fail a second time, and the owner reports the error once.
+is kept in :attr:`RecordingFile.error`, and the trailer after the last commit is put back (a
+write that failed part way may have overwritten it), so the file stays readable up to there.
+No method raises: from then on writes are dropped, so that foxglove-sdk's writer neither
+complains on every message nor fails a second time when it closes, and the owner
+(:class:`~phast.interop.foxglove.output.FoxgloveOutput`) reports the error once.
 """
 
 from __future__ import annotations
@@ -68,6 +71,8 @@ class RecordingFile:
         if pos < base:  # the writer goes back before the last commit: write it through
             head = view[:base - pos]
             self._pwrite(bytes(head), pos)
+            if self.error is not None:
+                return n
             view = view[len(head):]
             pos += len(head)
         if view:
@@ -108,6 +113,7 @@ class RecordingFile:
 
     # --- ours -----------------------------------------------------------------------------
     def _pwrite(self, data: bytes, offset: int) -> None:
+        """Write ``data`` at ``offset``; a failure is kept in :attr:`error`, not raised."""
         try:
             while data:
                 written = os.pwrite(self._fd, data, offset)
@@ -118,7 +124,19 @@ class RecordingFile:
         except OSError as exc:
             self.error = exc
             self._pending.clear()
-            raise
+            self._restore_trailer()
+
+    def _restore_trailer(self) -> None:
+        """After a failed write (perhaps cut part way), put the trailer back after the last
+        commit: the file stays readable up to there. The bytes are already the file's, so
+        this needs no new space."""
+        if not self._regular:
+            return
+        try:
+            os.pwrite(self._fd, _TRAILER, self._base)
+            os.ftruncate(self._fd, self._base + len(_TRAILER))
+        except OSError:
+            pass
 
     def _complete(self) -> int:
         """How many pending bytes form complete records (the open chunk and a record cut by
@@ -143,7 +161,7 @@ class RecordingFile:
         return i
 
     def _commit(self) -> None:
-        if self.error is not None or self._finished:
+        if self.error is not None or (self._finished and not self._pending):
             return
         n = self._complete()
         if n == 0:
@@ -151,6 +169,8 @@ class RecordingFile:
             return
         data = bytes(self._pending[:n])
         self._pwrite(data if self._finished else data + _TRAILER, self._base)
+        if self.error is not None:
+            return
         self._base += n
         del self._pending[:n]
         self._tried = 0

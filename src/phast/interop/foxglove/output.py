@@ -17,6 +17,7 @@ counts the messages not sent per topic; JSON messages carry ``null`` in its plac
 
 from __future__ import annotations
 
+import contextlib
 import json
 import time
 from collections import Counter
@@ -204,10 +205,8 @@ class FoxgloveOutput:
         footer: a readable file, :mod:`.sink`). Raises :class:`RecordingWriteError` if the
         file cannot be written."""
         if self._writer is not None:
-            try:
+            with contextlib.suppress(Exception):  # the file's own error is checked below
                 self._writer.flush()
-            except Exception:  # foxglove-sdk's error for the file's OSError
-                pass
             self._last_flush = time.monotonic()
             self._check()
 

@@ -62,7 +62,7 @@ class RecordingFile:
         self.committed_bytes = 0
 
     # --- what the writer calls ------------------------------------------------------------
-    def write(self, data: bytes) -> int:
+    def write(self, data: bytes | bytearray) -> int:
         n = len(data)
         if self.error is not None:
             return n

@@ -60,3 +60,18 @@ def test_a_foreign_csv_is_refused(tmp_path):
     with pytest.raises(EvalError, match="header"):
         run_eval(EvalOptions(trees=[], baselines=["direct"], operators=["ideal"], trials=1,
                              out=out, duration_s=1.0, figures=False, workers=1))
+
+
+def test_a_trial_written_twice_is_read_once_and_the_copy_dropped(tmp_path):
+    a, b = run_spec(_spec(1)), run_spec(_spec(2))
+    path = tmp_path / "t.csv"
+    with ResultStore(path, COLUMNS) as store:
+        store.append(a)
+        store.append(b)
+    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+    path.write_text("".join(lines + lines[1:] + lines[1:2]), encoding="utf-8")  # a, b, a, b, a
+    rows, dropped = read_rows(path, COLUMNS)
+    assert rows == [a, b] and dropped == 3
+    store = ResultStore(path, COLUMNS)
+    assert store.rows == [a, b] and store.dropped == 3
+    assert path.read_text(encoding="utf-8").splitlines(keepends=True) == lines  # rewritten

@@ -177,8 +177,10 @@ def scan_recording(path: str | Path, on_message: MessageSink,
                 offset = f.tell()
             except (OSError, ValueError):
                 offset = -1
+            # A reader that broke at the very end of the file met a record cut short.
             scan.damage = Damage(offset, f"{type(exc).__name__}: {exc}"
-                                 if str(exc) else type(exc).__name__, _cut_short(exc))
+                                 if str(exc) else type(exc).__name__,
+                                 _cut_short(exc) or offset >= scan.size)
     return scan
 
 

@@ -166,7 +166,10 @@ def test_a_run_killed_with_sigkill_leaves_a_readable_file(tmp_path):
         while time.monotonic() < deadline and proc.poll() is None:
             time.sleep(0.2)
             if path.exists():
-                status = read_recording(path).messages("/tree/status")
+                try:
+                    status = read_recording(path).messages("/tree/status")
+                except RecordingError:  # nothing committed yet: not a recording so far
+                    continue
                 seen = status[-1][0] if status else 0.0
                 if seen > 1.5:
                     break

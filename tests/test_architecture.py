@@ -22,7 +22,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("foundation", ("phast.geometry", "phast.diagnostics", "phast.catalog", "phast.colours",
                     "phast.files", "phast.printable",
                     "phast.images", "phast.bt", "phast.shapes", "phast.collision",
-                    "phast.paths")),
+                    "phast.paths", "phast.outputs")),
     ("world", ("phast.world",)),
     ("scene", ("phast.scene",)),
     ("palette", ("phast.palette",)),

@@ -100,7 +100,10 @@ def run(
     input_spec: Annotated[str | None, typer.Option(
         "--input", help=f"KIND:ARGUMENT, recorded input or a device instead of an operator "
         f"(kinds: {', '.join(input_kinds())}; replay:FILE.csv, replay:FILE.mcap, gamepad:0)")] = None,
-    record: Annotated[str | None, typer.Option(help="record the trial to this MCAP file")] = None,
+    record: Annotated[str | None, typer.Option(help="record the trial to this MCAP file (a new "
+                                               "file, unless --force)")] = None,
+    force: Annotated[bool, typer.Option("--force", help="overwrite an existing --record "
+                                        "file")] = False,
     realtime: Annotated[bool, typer.Option(help="pace the loop in real time (default: as fast "
                                            "as possible)")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="print the metrics as JSON")] = False,
@@ -121,7 +124,7 @@ def run(
     from phast.formats.recording import RecordingError
     from phast.inputs.replay import ReplayError
     from phast.interop.attach import live_observers
-    from phast.interop.foxglove import FoxgloveError
+    from phast.interop.foxglove import FoxgloveError, RecordingWriteError
     from phast.interop.groot2 import Groot2Error
 
     _usage_checks(tree, scene, sim, robot, operator, rate, duration, input_spec)
@@ -139,8 +142,9 @@ def run(
     except SceneError as exc:
         fail(str(exc))
     check_controller(controller, the_scene)
-    if record is not None and not Path(record).resolve().parent.is_dir():
-        raise usage(f"--record {record}: the directory does not exist")
+    check_outputs(record=record, report=report, force=force,
+                  inputs={"the tree": tree if Path(tree).is_file() else None,
+                          "the scene": scene, "the replayed input": replay_file(input_spec)})
     try:
         source = make_source(input_spec if input_spec is not None else operator)
     except SourceError as exc:
@@ -174,8 +178,6 @@ def run(
                 the_robot = Ros2Robot.from_scene(the_scene, zenoh=zenoh)
             except Ros2ConfigError as exc:
                 fail(str(exc))
-    if record is not None and not Path(record).resolve().parent.is_dir():
-        raise usage(f"--record {record}: the directory does not exist")
     if isinstance(source, DeviceSource):
         realtime = True  # a person's device is read in real time, never faster
     config = TrialConfig(controller, the_scene, source, seed=seed, rate_hz=rate,
@@ -205,6 +207,8 @@ def run(
         raise usage(str(exc)) from None
     except (TaskError, ControllerError) as exc:
         fail(str(exc))
+    except RecordingWriteError as exc:
+        fail(f"--record: {exc}; the trial stopped and the robot held")
     finally:
         if isinstance(source, DeviceSource):
             source.close()
@@ -232,6 +236,33 @@ def check_controller(controller: Any, scene: Any) -> None:
             controller.check(scene.build_world())
         except ControllerError as exc:
             fail(str(exc))
+
+
+def replay_file(input_spec: str | None) -> str | None:
+    """The file ``--input replay:FILE`` reads, if that is the input."""
+    if input_spec is None:
+        return None
+    kind, _, arg = input_spec.partition(":")
+    return arg if kind == "replay" and arg else None
+
+
+REPORT_FILES = ("report.html", "metrics.json", "*.png")
+"""What a trial's report writes into its directory (``--report DIR``)."""
+
+
+def check_outputs(*, record: str | None, report: str | None, force: bool,
+                  inputs: dict[str, str | None]) -> None:
+    """A usage error unless ``--record FILE`` and ``--report DIR`` may be written: never an
+    input, an existing file only with ``--force`` (:mod:`phast.outputs`)."""
+    from phast.outputs import OutputError, check_output_dir, check_output_file
+
+    try:
+        if record is not None:
+            check_output_file(record, flag="--record", inputs=inputs, force=force)
+        if report is not None:
+            check_output_dir(report, flag="--report", inputs=inputs, writes=REPORT_FILES)
+    except OutputError as exc:
+        raise usage(str(exc)) from None
 
 
 def write_report(report: str, result: TrialResult, trace: Any, frames: Any, scene: Any,
@@ -301,27 +332,50 @@ def replay(
         metavar="S", help="the trial time of the --still picture (default: the end)")] = None,
 ) -> None:
     """Summarise a recorded trial: duration, phases, the task, input problems, how it ended."""
-    from phast.formats.recording import RecordingError, read_recording, summarize_recording
+    from phast.formats.recording import RecordingError, read_recording, summarize_file
+    from phast.interop.foxglove import SCENE, TF
 
     if not Path(recording).is_file():
         raise usage(f"{recording}: no such file")
     if still is not None and Path(still).suffix.lower() != ".png":
         raise usage(f"--still {still}: give a .png file")
+    if still is not None:
+        from phast.outputs import OutputError, check_output_file
+
+        try:
+            check_output_file(still, flag="--still", inputs={"the recording": recording},
+                              force=True)
+        except OutputError as exc:
+            raise usage(str(exc)) from None
     try:
-        rec = read_recording(recording)
-        summary = summarize_recording(rec)
+        summary, scan = summarize_file(recording)
     except RecordingError as exc:
         fail(str(exc))
+    damage = scan.damage
+    if damage is not None and not damage.cut_short:
+        _print_replay(summary, recording, as_json)
+        fail(f"{recording}: damaged at byte {damage.offset} of {scan.size} ({damage.reason}); "
+             f"recovered {scan.messages} messages, {summary['ticks']} ticks "
+             f"({summary['duration_s']:.2f} s)")
     if still is not None:
         from phast.interop.foxglove.preview import PreviewError, render_png
 
         try:
+            rec = read_recording(recording, topics=(SCENE, TF))
             render_png(rec, still, at_s=at, title=f"{Path(recording).name}"
                        + (f" at {at:g} s" if at is not None else ""))
-        except PreviewError as exc:
+        except (PreviewError, RecordingError) as exc:
             fail(str(exc))
         except OSError as exc:
             raise usage(f"--still {still}: cannot write: {exc.strerror or exc}") from None
+    _print_replay(summary, recording, as_json)
+    if damage is not None and not as_json:
+        print(f"phast replay: note: {recording} ends early at byte {damage.offset} "
+              f"({damage.reason}); everything before it was read", file=sys.stderr)
+
+
+def _print_replay(summary: dict[str, Any], recording: str, as_json: bool) -> None:
+    """``phast replay``'s summary of a recording."""
     if as_json:
         print(json.dumps(summary, indent=2))
         return

@@ -24,8 +24,6 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from scipy.stats import binomtest
-
 from phast.eval.stats import wilson_interval
 
 
@@ -57,6 +55,8 @@ def mcnemar_exact(only_a: int, only_b: int) -> float:
     k = only_a + only_b
     if k == 0:
         return 1.0
+    from scipy.stats import binomtest  # imported here: a second to import (see survival)
+
     return float(min(1.0, binomtest(only_a, k, 0.5, alternative="two-sided").pvalue))
 
 

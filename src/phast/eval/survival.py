@@ -14,7 +14,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.stats import CensoredData, ecdf
 
 
 def km_curve(times_s: Sequence[float], success: Sequence[bool]) -> tuple[np.ndarray, np.ndarray]:
@@ -24,6 +23,10 @@ def km_curve(times_s: Sequence[float], success: Sequence[bool]) -> tuple[np.ndar
     ok = np.asarray(success, dtype=bool)
     if not ok.any():
         return np.zeros(0), np.zeros(0)
+    # Imported here: scipy.stats takes a second to import, and the command line imports this
+    # module for every command.
+    from scipy.stats import CensoredData, ecdf
+
     data = CensoredData(uncensored=t[ok], right=t[~ok])
     res = ecdf(data)
     return np.asarray(res.sf.quantiles), 1.0 - np.asarray(res.sf.probabilities)

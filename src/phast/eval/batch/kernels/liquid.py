@@ -1,0 +1,149 @@
+"""The liquid (:mod:`phast.sim.liquid`) for one trial of a batch.
+
+The free surface comes from the same tabulated geometry (``surface[shape]``: height above
+the base centre on the grid tilt × fill, interpolated bilinearly), the outflow from
+Torricelli's law at the lip, the stream from the ballistic landing on the cup's rim plane;
+volume lands in the step it leaves. ``onset[shape]`` is the pouring-onset table the
+simulated operator consults.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from phast.eval.batch.layout import Record
+
+N_TILT = 361
+N_VOLUME = 257
+TILT_STEP_DEG = 0.5
+RAD_TO_DEG = 180.0 / math.pi
+ML_PER_M3 = 1e6
+
+
+@njit(cache=True)
+def surface_height(table: np.ndarray, tilt_rad: float, fill: float) -> float:
+    """Height of the free surface above the base centre (``_interp_surface``)."""
+    fi = tilt_rad * RAD_TO_DEG / TILT_STEP_DEG
+    i = int(fi)
+    if i >= N_TILT - 1:
+        i = N_TILT - 2
+        a = 1.0
+    else:
+        a = fi - i
+    f = fill if not fill < 0.0 else 0.0
+    f = 1.0 if f > 1.0 else f
+    fj = f * (N_VOLUME - 1)
+    j = int(fj)
+    if j >= N_VOLUME - 1:
+        j = N_VOLUME - 2
+        b = 1.0
+    else:
+        b = fj - j
+    h0 = table[i, j] + b * (table[i, j + 1] - table[i, j])
+    h1 = table[i + 1, j] + b * (table[i + 1, j + 1] - table[i + 1, j])
+    return h0 + a * (h1 - h0)
+
+
+@njit(cache=True)
+def pour_onset_deg(onset: np.ndarray, volume_ml: float, capacity_ml: float) -> float:
+    """The tilt at which a bottle holding ``volume_ml`` starts to pour (``pour_onset_deg``)."""
+    f = volume_ml / capacity_ml
+    f = f if not f < 0.0 else 0.0
+    f = 1.0 if f > 1.0 else f
+    f = f * (N_VOLUME - 1)
+    j = int(f)
+    if j > N_VOLUME - 2:
+        j = N_VOLUME - 2
+    return onset[j] + (f - j) * (onset[j + 1] - onset[j])
+
+
+@njit(cache=True)
+def liquid_step(s: Record, sc: Record, bottle: np.ndarray, dt: float,
+                table: np.ndarray) -> None:
+    """Advance the liquid of state ``s`` by ``dt`` with the bottle at pose ``bottle``
+    (``LiquidModel.step``; ``dt = 0`` only updates the tilt and the head)."""
+    w, x, y, z = bottle[3], bottle[4], bottle[5], bottle[6]
+    ax = 2.0 * (x * z + w * y)
+    ay = 2.0 * (y * z - w * x)
+    az = 1.0 - 2.0 * (x * x + y * y)
+    az = 1.0 if az > 1.0 else (-1.0 if az < -1.0 else az)
+    tilt = math.acos(az)
+    s.tilt_deg = tilt * RAD_TO_DEG
+    one_minus = 1.0 - az * az
+    sin_t = math.sqrt(one_minus if one_minus > 0.0 else 0.0)
+    hgt = sc.bottle_h
+    rn = sc.neck_r
+    lip_h = hgt * az - rn * sin_t
+    if s.volume_m3 <= 0.0:
+        s.head_m = -hgt
+    else:
+        surf = surface_height(table, tilt, s.volume_m3 / sc.capacity_m3)
+        s.head_m = surf - lip_h
+    if s.head_m <= 1e-7 or s.volume_m3 <= 0.0 or dt <= 0.0:
+        s.flow_ml_s = 0.0
+        s.has_landing = 0
+        s.into_cup = 0
+        return
+    g = sc.gravity
+    speed = math.sqrt(2.0 * g * s.head_m)
+    q = sc.outflow_k * speed
+    dv = q * dt
+    if dv > s.volume_m3:
+        dv = s.volume_m3
+    s.volume_m3 -= dv
+    ml = dv * ML_PER_M3
+    s.in_bottle_ml = s.volume_m3 * ML_PER_M3
+    s.flow_ml_s = ml / dt
+    s.left_ml += ml
+    if sin_t > 1e-9:
+        bx = az * ax / sin_t
+        by = az * ay / sin_t
+        bz = (az * az - 1.0) / sin_t
+    else:
+        bx = 0.0
+        by = 0.0
+        bz = 0.0
+    base = sc.base_offset
+    b0, b1, b2 = base[0], base[1], base[2]
+    tx = 2.0 * (y * b2 - z * b1)
+    ty = 2.0 * (z * b0 - x * b2)
+    tz = 2.0 * (x * b1 - y * b0)
+    bw0 = b0 + w * tx + (y * tz - z * ty)
+    bw1 = b1 + w * ty + (z * tx - x * tz)
+    bw2 = b2 + w * tz + (x * ty - y * tx)
+    lip0 = bottle[0] + bw0 + hgt * ax + rn * bx
+    lip1 = bottle[1] + bw1 + hgt * ay + rn * by
+    lip2 = bottle[2] + bw2 + hgt * az + rn * bz
+    c = sc.cup_rim
+    r2 = sc.cup_r * sc.cup_r
+    drop = lip2 - c[2]
+    if drop < 0.0:
+        s.has_landing = 0
+        dx = lip0 - c[0]
+        dy = lip1 - c[1]
+        inside = dx * dx + dy * dy < r2 and lip2 > c[2] - sc.cup_h
+    else:
+        vz = speed * az
+        tf = (vz + math.sqrt(vz * vz + 2.0 * g * drop)) / g
+        land0 = lip0 + speed * ax * tf
+        land1 = lip1 + speed * ay * tf
+        s.has_landing = 1
+        s.landing[0] = land0
+        s.landing[1] = land1
+        dx = land0 - c[0]
+        dy = land1 - c[1]
+        inside = dx * dx + dy * dy < r2
+    s.into_cup = 1 if inside else 0
+    if inside:
+        room = sc.cup_capacity_ml - s.poured_ml
+        if ml <= room:
+            s.poured_ml += ml
+        else:
+            kept = 0.0 if room < 0.0 else room
+            s.poured_ml += kept
+            s.spilled_ml += ml - kept
+    else:
+        s.spilled_ml += ml

@@ -1,0 +1,226 @@
+"""Controllers as programs for the batch kernels: a tree's or a machine's structure as arrays.
+
+:func:`compile_controller` turns a controller into a :class:`Program` for a world
+:class:`Layout` (object and keypoint names → indices). Nodes become rows of tables —
+conditions ``(feature, objects, op, value)``, SCANs ``(kind, objects, keypoint, speed,
+rate, max tilt)`` — and the structure becomes *groups* owning ranges of those rows: a PHAST
+tree's phases (conditions, then SCANs), or a state machine's states (SCANs, and the
+transitions leaving it with their guards). The kernel
+(:mod:`phast.eval.batch.kernels.policy`) interprets the tables, so any tree or machine made
+of the built-in palette nodes runs without compiling new code.
+
+What the kernels cannot run raises :class:`BatchUnsupported` with the reason: a node type
+that is not one of the built-in ones (a user-registered node, or a subclass), a node that
+names what the world does not have, a controller that is neither a PHAST tree, the direct
+baseline nor a state machine of built-in nodes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from phast.baselines.fsm import StateMachine
+from phast.baselines.sct import SCTController
+from phast.eval.batch.kernels.policy import (
+    DIRECT,
+    DISTANCE,
+    GE,
+    GT,
+    LE,
+    LT,
+    MACHINE,
+    PROJECT_TO_LINE,
+    ROTATE_ABOUT,
+    TILT,
+    TREE,
+)
+from phast.palette.base import Condition, Scan
+from phast.palette.conditions import Distance, Tilt
+from phast.palette.scans import Direct, ProjectToLine, RotateAbout
+from phast.runtime.controller import DirectController, TreeController
+from phast.tree import PhastTree
+from phast.world import World
+
+_OPS = {"lt": LT, "le": LE, "gt": GT, "ge": GE}
+
+
+class BatchUnsupported(ValueError):
+    """Something the batch kernels cannot run; such trials run on the reference engine."""
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The names of a world's objects (index order of the object arrays, ``ee`` first), each
+    object's keypoint names, and the controlled object."""
+
+    objects: tuple[str, ...]
+    keypoints: tuple[tuple[str, ...], ...]
+    controlled: str
+
+    @classmethod
+    def of(cls, world: World) -> Layout:
+        names = tuple(world.names())
+        return cls(names, tuple(tuple(sorted(world.get(n).keypoints)) for n in names),
+                   world.controlled)
+
+    def index(self, name: str) -> int:
+        return self.objects.index(name)
+
+    def keypoint(self, obj: str, name: str) -> int:
+        return self.keypoints[self.index(obj)].index(name)
+
+    @property
+    def max_keypoints(self) -> int:
+        return max((len(k) for k in self.keypoints), default=0)
+
+
+class ProgramArrays(NamedTuple):
+    """The tables the kernel reads (see the module docstring; column names in
+    :mod:`phast.eval.batch.kernels.policy`).
+
+    ``cond_i`` ``[c] = (feature, object a, object b, op)``, ``cond_v`` ``[c]`` the threshold
+    (m or deg); ``scan_i`` ``[s] = (kind, object, target, keypoint)``, ``scan_f`` ``[s] =
+    (speed m/s, rate rad/s, max tilt rad)``; ``groups`` ``[g] = (first condition, end,
+    first SCAN, end, active phase, first transition, end)``; ``trans`` ``[t] = (target
+    group, first guard, end)``. ``mode`` is a tree or a machine, ``initial`` a machine's
+    first state.
+    """
+
+    mode: int
+    initial: int
+    cond_i: np.ndarray
+    cond_v: np.ndarray
+    scan_i: np.ndarray
+    scan_f: np.ndarray
+    groups: np.ndarray
+    trans: np.ndarray
+
+
+@dataclass(frozen=True)
+class Program:
+    """A compiled controller: the kernel's tables and the names results are reported by."""
+
+    name: str
+    arrays: ProgramArrays
+    phase_names: tuple[str, ...]
+    layout: Layout
+
+
+class _Tables:
+    def __init__(self, layout: Layout) -> None:
+        self.layout = layout
+        self.conds: list[tuple[int, int, int, int, float]] = []
+        self.scans: list[tuple[int, int, int, int, float, float, float]] = []
+
+    def _object(self, node: Condition | Scan, port: str) -> int:
+        name = str(node.params[port])
+        if name not in self.layout.objects:
+            raise BatchUnsupported(f"{node.ID} {node.name!r} names object {name!r}, which the "
+                                   "scene does not have")
+        return self.layout.index(name)
+
+    def condition(self, c: Condition) -> None:
+        kind = type(c)
+        if kind is Distance:
+            row = (DISTANCE, self._object(c, "a"), self._object(c, "b"))
+        elif kind is Tilt:
+            row = (TILT, self._object(c, "object"), -1)
+        else:
+            raise BatchUnsupported(f"condition {c.name!r} is a {c.ID}, not a built-in node")
+        self.conds.append((*row, _OPS[str(c.params["op"])], float(c.params["value"])))
+
+    def scan(self, s: Scan) -> None:
+        kind = type(s)
+        if kind not in (Direct, ProjectToLine, RotateAbout):
+            raise BatchUnsupported(f"SCAN {s.name!r} is a {s.ID}, not a built-in node")
+        obj = self._object(s, "object")
+        if self.layout.objects[obj] != self.layout.controlled:
+            raise BatchUnsupported(f"SCAN {s.name!r} acts on {self.layout.objects[obj]!r}, "
+                                   "not on the controlled object")
+        p = s.params
+        if kind is Direct:
+            self.scans.append((DIRECT, obj, -1, -1, float(p["speed"]),
+                               math.radians(float(p["rate"])), 0.0))
+        elif kind is ProjectToLine:
+            self.scans.append((PROJECT_TO_LINE, obj, self._object(s, "target"), -1,
+                               float(p["speed"]), 0.0, 0.0))
+        else:
+            point = str(p["point"])
+            names = self.layout.keypoints[obj]
+            if point not in names:
+                raise BatchUnsupported(f"SCAN {s.name!r} names keypoint {point!r}, which "
+                                       f"{self.layout.objects[obj]!r} does not have")
+            self.scans.append((ROTATE_ABOUT, obj, self._object(s, "target"),
+                               names.index(point), 0.0, math.radians(float(p["rate"])),
+                               math.radians(float(p["max_tilt"]))))
+
+    def arrays(self, mode: int, initial: int, groups: list[tuple[int, ...]],
+               trans: list[tuple[int, int, int]]) -> ProgramArrays:
+        c = np.array(self.conds, dtype=float).reshape(-1, 5)
+        s = np.array(self.scans, dtype=float).reshape(-1, 7)
+        return ProgramArrays(
+            mode, initial,
+            np.ascontiguousarray(c[:, :4], dtype=np.int64), np.ascontiguousarray(c[:, 4]),
+            np.ascontiguousarray(s[:, :4], dtype=np.int64), np.ascontiguousarray(s[:, 4:]),
+            np.array(groups, dtype=np.int64).reshape(-1, 7),
+            np.array(trans, dtype=np.int64).reshape(-1, 3),
+        )
+
+
+def compile_tree(tree: PhastTree, layout: Layout, name: str = "") -> Program:
+    """A PHAST tree of built-in nodes as a program."""
+    t = _Tables(layout)
+    groups: list[tuple[int, ...]] = []
+    for k, phase in enumerate(tree.phases):
+        c0 = len(t.conds)
+        for c in phase.conditions:
+            t.condition(c)
+        s0 = len(t.scans)
+        for s in phase.scans:
+            t.scan(s)
+        groups.append((c0, len(t.conds), s0, len(t.scans), k, 0, 0))
+    arrays = t.arrays(TREE, 0, groups, [])
+    return Program(name or tree.name, arrays, tuple(p.name for p in tree.phases), layout)
+
+
+def compile_machine(machine: StateMachine, layout: Layout, name: str = "") -> Program:
+    """A state machine of built-in nodes as a program (states in order; a state without
+    SCANs is a hold, reported as no active phase)."""
+    t = _Tables(layout)
+    index = {s.name: i for i, s in enumerate(machine.states)}
+    moving = [s.name for s in machine.states if not s.hold]
+    groups: list[tuple[int, ...]] = []
+    trans: list[tuple[int, int, int]] = []
+    for state in machine.states:
+        s0 = len(t.scans)
+        for s in state.scans:
+            t.scan(s)
+        s1 = len(t.scans)
+        t0 = len(trans)
+        for tr in machine.outgoing(state.name):
+            g0 = len(t.conds)
+            for g in tr.guards:
+                t.condition(g)
+            trans.append((index[tr.target], g0, len(t.conds)))
+        active = moving.index(state.name) if state.name in moving else -1
+        groups.append((0, 0, s0, s1, active, t0, len(trans)))
+    arrays = t.arrays(MACHINE, index[machine.initial], groups, trans)
+    return Program(name or machine.name, arrays, tuple(moving), layout)
+
+
+def compile_controller(controller: Any, layout: Layout) -> Program:
+    """The program of one of the controllers the kernels know (exact types, not
+    subclasses: a subclass may tick differently); raises :class:`BatchUnsupported`."""
+    kind = type(controller)
+    if kind is TreeController:
+        return compile_tree(controller.tree, layout, controller.name)
+    if kind is DirectController:
+        return compile_tree(controller.tree(layout.controlled), layout, controller.name)
+    if kind is SCTController:
+        return compile_machine(controller.machine(layout.controlled), layout, controller.name)
+    raise BatchUnsupported(f"controller {getattr(controller, 'name', kind.__name__)!r} "
+                           f"({kind.__name__}) has no batch program")

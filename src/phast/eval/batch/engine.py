@@ -183,7 +183,7 @@ def _run_group(specs: Sequence[TrialSpec], program: Program,
         fill_objects(obj[i], radius[i], keypoints[i], world, layout)
         dt = float(scene[i]["dt"])
         fill_operator(oper[i], preset, sc, world, interface, dt, bank)
-        _start_state(state[i], scene[i], oper[i], obj[i], program, start_distance(world))
+        start_state(state[i], scene[i], oper[i], obj[i], program, start_distance(world))
         noises.append(TrialNoise(preset, spec.seed, int(scene[i]["n_ticks"]) + 1, dt))
     surface, onset = bank.arrays()
     obs_ring = np.zeros((n, int(oper["see"].max()) + 1, OBS_FIELDS))
@@ -228,7 +228,7 @@ def _run_group(specs: Sequence[TrialSpec], program: Program,
     return out
 
 
-def _start_state(s: Record, sc: Record, op: Record, obj: np.ndarray, program: Program,
+def start_state(s: Record, sc: Record, op: Record, obj: np.ndarray, program: Program,
                  distance_m: float) -> None:
     """A trial's state at its start (what ``run_trial`` and the components' ``reset`` /
     ``start`` set)."""

@@ -1,0 +1,192 @@
+"""The batch engine against the reference engine (the specification).
+
+Both engines run the same specs (every shipped tree and baseline × every operator preset ×
+the same seeds); every trial must have the same outcome and every figure of its row must
+agree within 1e-6 relative. A mismatch is reported with the trial and both values, so a
+threshold that float order flips shows up as such instead of being hidden by a tolerance.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from phast.eval import TrialSpec, plan, run_spec
+from phast.eval.batch import BATCH, REFERENCE, run_batch, unsupported_reason
+from phast.eval.sweep import resolve_baselines, resolve_operators, resolve_trees
+from phast.palette.conditions import Distance
+from phast.palette.scans import ProjectToLine
+from phast.runtime.controller import TreeController
+from phast.scene import Scene, scene_from_dict
+from phast.tree import Phase, PhastTree
+
+ROOT = Path(__file__).resolve().parents[1]
+SHIPPED = sorted(str(p) for p in (ROOT / "activities").glob("*.xml"))
+REL = 1e-6
+OUTCOME = ("success", "reason", "mode_switches", "rejected_inputs", "held_ticks")
+
+
+def _close(a: float, b: float) -> bool:
+    return a == b or math.isclose(a, b, rel_tol=REL, abs_tol=0.0)
+
+
+def row_problems(ref: dict[str, Any], got: dict[str, Any]) -> list[str]:
+    """Every difference between a reference row and a batch row, with both values."""
+    out = []
+    for key, want in ref.items():
+        have = got.get(key)
+        if key == "phase_time_s":
+            if set(want) != set(have):
+                out.append(f"phases {sorted(want)} vs {sorted(have)}")
+                continue
+            out.extend(f"phase_time_s[{p}] {want[p]!r} vs {have[p]!r}"
+                       for p in want if not _close(want[p], have[p]))
+        elif isinstance(want, float) and isinstance(have, float):
+            if not _close(want, have):
+                out.append(f"{key} {want!r} vs {have!r}")
+        elif want != have:
+            kind = "outcome" if key in OUTCOME else "field"
+            out.append(f"{kind} {key} {want!r} vs {have!r}")
+    return out
+
+
+def differences(specs: list[TrialSpec], batch_rows: list[dict[str, Any]]) -> list[str]:
+    report = []
+    for spec, row in zip(specs, batch_rows, strict=True):
+        problems = row_problems(run_spec(spec), row)
+        if problems:
+            report.append(f"{spec.controller} × {spec.operator} trial {spec.trial} (seed "
+                          f"{spec.seed}): " + "; ".join(problems))
+    return report
+
+
+def _controllers() -> list[tuple[str, Any]]:
+    trees = resolve_trees(SHIPPED)
+    return [(n, c) for n, c, _ in trees] + resolve_baselines(["direct", "sct"])
+
+
+def _differential(trials: int, seed: int) -> None:
+    specs = plan(_controllers(), resolve_operators(None), trials, seed)
+    run = run_batch(specs, chunk_ticks=250)
+    ran_elsewhere = {(s.controller, run.reasons.get(i)) for i, s in enumerate(specs)
+                     if run.engines[i] != BATCH}
+    # The shipped pouring trees and both baselines are built-in nodes only: all batch.
+    assert not {c for c, _ in ran_elsewhere} & {"pour", "pour_paper", "direct", "sct"}, \
+        ran_elsewhere
+    report = differences(specs, run.rows)
+    assert not report, f"{len(report)} of {len(specs)} trials differ:\n" + "\n".join(report)
+
+
+def test_every_shipped_controller_and_preset_matches_the_reference():
+    _differential(trials=3, seed=11)
+
+
+@pytest.mark.slow
+def test_many_trials_match_the_reference():
+    """400 trials: every controller × preset × 20 seeds."""
+    _differential(trials=20, seed=2026)
+
+
+# --- scenes that differ from trial to trial --------------------------------------------------
+
+def _scene_data() -> dict[str, Any]:
+    text = resources.files("phast.data").joinpath("default_scene.toml").read_text("utf-8")
+    return tomllib.loads(text)
+
+
+def _variant(**changes: dict[str, Any]) -> Scene:
+    data = _scene_data()
+    for section, values in changes.items():
+        if section == "top":
+            data.update(values)
+        else:
+            data.setdefault(section, {}).update(values)
+    return scene_from_dict(data, "variant")
+
+
+VARIANTS = {
+    "cup_moved": _variant(cup={"position_m": [0.6, -0.15]}, bottle={"fill_ml": 500.0}),
+    "wider_bottle": _variant(bottle={"radius_m": 0.04, "height_m": 0.2, "fill_ml": 800.0,
+                                     "neck_radius_m": 0.013}),
+    "tilted_grasp": _variant(grasp={"offset_m": [0.0, 0.01, -0.03], "rpy_deg": [4.0, -3.0, 10.0]}),
+    "slow_arm": _variant(robot={"max_speed_m_s": 0.2, "max_accel_m_s2": 0.8},
+                         safety={"max_rate_deg_s": 45.0}, input={"deadband": 0.12}),
+    "short_limit": _variant(top={"time_limit_s": 14.0, "target_ml": 200.0}),
+}
+
+
+def test_scenes_that_differ_per_trial_in_one_batch():
+    """One batch mixing scenes (other cup position, bottle shape, grasp, limits, time
+    limit), two rates and a shorter duration: per-trial arrays, not constants."""
+    controllers = _controllers()
+    specs = []
+    for k, (name, scene) in enumerate(VARIANTS.items()):
+        for ctrl_name, ctrl in controllers:
+            for j, op in enumerate(resolve_operators(None)):
+                rate = 50.0 if (k + j) % 3 == 0 else 100.0
+                duration = 25.0 if name == "cup_moved" and j % 2 else None
+                specs.append(TrialSpec(ctrl_name, op, k, 1000 + 7 * k + j, rate_hz=rate,
+                                       duration_s=duration, policy=ctrl, scene=scene))
+    run = run_batch(specs, chunk_ticks=173, max_trials=33)
+    assert run.engines == [BATCH] * len(specs), run.reasons
+    reasons = {r["reason"] for r in run.rows}
+    assert "duration over" in reasons  # the shorter duration was honoured
+    report = differences(specs, run.rows)
+    assert not report, "\n".join(report)
+
+
+def test_chunk_and_batch_sizes_do_not_change_rows():
+    specs = plan(_controllers(), ["bci", "space"], 2, 5)
+    a = run_batch(specs, chunk_ticks=1, max_trials=3).rows
+    b = run_batch(specs, chunk_ticks=10_000).rows
+    assert a == b
+
+
+# --- what the kernels cannot run ---------------------------------------------------------------
+
+class _Nearer(Distance):
+    """A user's subclass: it may measure differently, so the kernels must not assume."""
+
+
+def _user_tree_controller() -> TreeController:
+    tree = PhastTree("UserTree", [Phase("go", [_Nearer("near", a="bottle", b="cup", op="le",
+                                                        value=0.5)],
+                                        [ProjectToLine("to_cup", object="bottle", target="cup")]),
+                                  Phase("rest", [], [ProjectToLine("idle", object="bottle",
+                                                                   target="cup", speed=0.01)])])
+    return TreeController(tree, name="user_tree")
+
+
+def test_unsupported_specs_run_on_the_reference_engine_and_say_why():
+    pour = _controllers()[0][1]
+    specs = [
+        TrialSpec("pour", "ideal", 0, 3, policy=pour),
+        TrialSpec("user_tree", "joystick", 0, 3, policy=_user_tree_controller()),
+        TrialSpec("pour", "ideal", 0, 3, sim="mujoco", policy=pour),
+    ]
+    assert unsupported_reason(specs[0]) is None
+    assert "not a built-in node" in (unsupported_reason(specs[1]) or "")
+    assert "mujoco" in (unsupported_reason(specs[2]) or "")
+    run = run_batch(specs[:2])
+    assert run.engines == [BATCH, REFERENCE]
+    assert "not a built-in node" in run.reasons[1]
+    assert run.rows[1] == run_spec(specs[1])
+
+
+def test_an_operator_that_is_not_a_preset_is_not_batched():
+    pour = _controllers()[0][1]
+    spec = TrialSpec("pour", "replay:input.csv", 0, 1, policy=pour)
+    assert "not a simulated operator preset" in (unsupported_reason(spec) or "")
+
+
+def test_rows_come_back_in_spec_order():
+    ctrls = _controllers()
+    specs = plan(ctrls[::-1], ["ideal", "bci"], 2, 9)
+    run = run_batch(specs, max_trials=2)
+    assert [(r["controller"], r["operator"], r["seed"]) for r in run.rows] == \
+        [s.key for s in specs]

@@ -1,0 +1,321 @@
+"""Each batch kernel against the reference component it reproduces, on random states:
+the kinematic arm, the liquid, the input and safety stages, the controllers, the devices."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from numba import njit
+
+from phast.baselines.sct import SCTController
+from phast.eval.batch.engine import start_state
+from phast.eval.batch.kernels.liquid import liquid_step, pour_onset_deg
+from phast.eval.batch.kernels.operator import device_axes
+from phast.eval.batch.kernels.policy import policy_tick
+from phast.eval.batch.kernels.robot import robot_step
+from phast.eval.batch.kernels.stages import input_update, safety_apply
+from phast.eval.batch.layout import OPERATOR, SCENE, STATE
+from phast.eval.batch.operators import fill_operator
+from phast.eval.batch.program import Layout, compile_controller
+from phast.eval.batch.scenes import TableBank, fill_objects, fill_scene
+from phast.geometry import Pose, quat_from_axis_angle, quat_mul, quat_normalize
+from phast.inputs.devices import Intent, ModalDevice
+from phast.inputs.operators import PRESETS
+from phast.runtime.controller import DirectController, load_controller
+from phast.runtime.input_stage import InputStage
+from phast.runtime.safety import SafetyStage
+from phast.runtime.trial import make_liquid
+from phast.scene import load_scene
+from phast.sim.kinematic import KinematicRobot
+from phast.sim.liquid import BottleShape
+from phast.sim.liquid import pour_onset_deg as ref_onset
+
+ACTIVITIES = Path(__file__).resolve().parents[1] / "activities"
+
+
+SCENE_ = load_scene()
+DT = 0.01
+
+
+class Trial:
+    """The records and world arrays of one default-scene trial (100 Hz)."""
+
+    def __init__(self, interface: str = "assisted") -> None:
+        world = SCENE_.build_world()
+        self.world = world
+        self.layout = Layout.of(world)
+        self.bank = TableBank()
+        self.scene = np.zeros(1, SCENE)
+        self.oper = np.zeros(1, OPERATOR)
+        self.state = np.zeros(1, STATE)
+        n = len(self.layout.objects)
+        self.obj = np.zeros((1, n, 7))
+        self.radius = np.zeros((1, n))
+        self.kps = np.zeros((1, n, self.layout.max_keypoints, 3))
+        fill_scene(self.scene[0], SCENE_, world, self.layout, 100.0, None, self.bank)
+        fill_objects(self.obj[0], self.radius[0], self.kps[0], world, self.layout)
+        fill_operator(self.oper[0], PRESETS["ideal"], SCENE_, world, interface, DT, self.bank)
+        self.surface, self.onset = self.bank.arrays()
+
+    def start(self, program) -> None:
+        start_state(self.state[0], self.scene[0], self.oper[0], self.obj[0], program, 0.0)
+
+
+def _unit_quat(v: list[float]) -> tuple[float, float, float, float]:
+    n = math.sqrt(sum(c * c for c in v))
+    if n < 1e-3:
+        return (1.0, 0.0, 0.0, 0.0)
+    return tuple(c / n for c in v)  # type: ignore[return-value]
+
+
+unit = st.floats(-1.0, 1.0)
+quats = st.lists(unit, min_size=4, max_size=4).map(_unit_quat)
+
+
+# --- robot ------------------------------------------------------------------------------------
+
+@njit(cache=False)
+def _robot(state, scene, obj, targets, out):
+    s = state[0]
+    for k in range(targets.shape[0]):
+        for j in range(7):
+            s.target[j] = targets[k, j]
+        robot_step(s, scene[0], obj[0])
+        for j in range(7):
+            out[k, j] = s.ee[j]
+            out[k, 7 + j] = obj[0, 1, j]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.floats(-0.03, 0.03), st.floats(-0.03, 0.03), st.floats(-0.03, 0.03),
+                          quats, st.booleans()), min_size=1, max_size=40))
+def test_robot_follows_setpoints_like_the_kinematic_arm(moves):
+    tr = Trial()
+    world = tr.world
+    robot = KinematicRobot.from_scene(SCENE_)
+    robot.reset(world)
+    targets = []
+    pose = world.ee_pose
+    for dx, dy, dz, q, hold in moves:
+        if not hold:  # a new setpoint (streaming); otherwise the same one again (a goal)
+            p = pose.position
+            pose = Pose((p[0] + dx, p[1] + dy, p[2] + dz),
+                        quat_normalize(quat_mul(quat_from_axis_angle(q[1:], 0.05 * q[0])
+                                                if any(q[1:]) else (1.0, 0.0, 0.0, 0.0),
+                                                pose.quat)))
+        targets.append((*pose.position, *pose.quat))
+    tr.start(compile_controller(DirectController(), tr.layout))
+    got = np.zeros((len(targets), 14))
+    _robot(tr.state, tr.scene, tr.obj, np.array(targets), got)
+    for k, t in enumerate(targets):
+        robot.command(Pose(tuple(t[:3]), tuple(t[3:])))
+        robot.step(DT)
+        want = (*robot.pose.position, *robot.pose.quat)
+        assert tuple(got[k, :7]) == want
+        b = world.get("bottle").pose
+        assert tuple(got[k, 7:]) == (*b.position, *b.quat)
+
+
+# --- liquid -----------------------------------------------------------------------------------
+
+@njit(cache=False)
+def _liquid(state, scene, poses, dts, table, out):
+    s = state[0]
+    for k in range(poses.shape[0]):
+        liquid_step(s, scene[0], poses[k], dts[k], table)
+        out[k, 0] = s.in_bottle_ml
+        out[k, 1] = s.poured_ml
+        out[k, 2] = s.spilled_ml
+        out[k, 3] = s.head_m
+        out[k, 4] = s.tilt_deg
+        out[k, 5] = s.flow_ml_s
+        out[k, 6] = s.into_cup
+        out[k, 7] = s.landing[0] if s.has_landing else math.nan
+        out[k, 8] = s.left_ml
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.floats(0.3, 0.7), st.floats(-0.4, 0.0), st.floats(0.1, 0.35),
+                          st.floats(0.0, 3.1), st.floats(-math.pi, math.pi),
+                          st.sampled_from([0.0, 0.01, 0.02])), min_size=1, max_size=60))
+def test_liquid_pours_and_spills_like_the_liquid_model(steps):
+    tr = Trial()
+    model = make_liquid(SCENE_, tr.world)
+    tr.start(compile_controller(DirectController(), tr.layout))
+    poses, dts = [], []
+    for x, y, z, tilt, azimuth, dt in steps:
+        axis = (-math.sin(azimuth), math.cos(azimuth), 0.0)
+        poses.append((x, y, z, *quat_from_axis_angle(axis, tilt)))
+        dts.append(dt)
+    got = np.zeros((len(poses), 9))
+    _liquid(tr.state, tr.scene, np.array(poses), np.array(dts), tr.surface[0], got)
+    for k, (p, dt) in enumerate(zip(poses, dts, strict=True)):
+        model.step(Pose(p[:3], p[3:]), dt)
+        want = (model.in_bottle_ml, model.poured_ml, model.spilled_ml, model.head_m,
+                model.tilt_deg, model.flow_ml_s, float(model.into_cup),
+                math.nan if model.landing is None else model.landing[0], model.left_ml)
+        assert tuple(got[k]) == pytest.approx(want, rel=0, abs=0, nan_ok=True)
+
+
+def test_onset_table_lookup():
+    tr = Trial()
+    shape = BottleShape(SCENE_.bottle.radius_m, SCENE_.bottle.height_m, SCENE_.bottle.neck_radius_m)
+    for ml in (-5.0, 0.0, 1.0, 149.9, 400.0, 750.0, 846.0, 2000.0):
+        assert pour_onset_deg(tr.onset[0], ml, shape.capacity_ml) == ref_onset(shape, ml)
+
+
+# --- input stage ------------------------------------------------------------------------------
+
+@njit(cache=False)
+def _inputs(state, scene, ts, present, dims, values, out):
+    s = state[0]
+    sample = np.zeros(8)
+    for k in range(ts.shape[0]):
+        for j in range(6):
+            sample[2 + j] = values[k, j]
+        ok = input_update(s, scene[0], ts[k], present[k], dims[k], sample, ts[k])
+        out[k, 0] = 1.0 if ok else 0.0
+        for j in range(6):
+            out[k, 1 + j] = s.u[j] if ok else 0.0
+        out[k, 7] = s.rejected
+        out[k, 8] = s.stale_ticks
+
+
+component = st.one_of(st.floats(-1.2, 1.2), st.sampled_from([math.nan, math.inf, 0.0, 1.0, -1.0]))
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.tuples(st.booleans(), st.sampled_from([3, 6, 6, 3, 4]),
+                          st.lists(component, min_size=6, max_size=6),
+                          st.sampled_from([0.01, 0.01, 0.3])), min_size=1, max_size=50))
+def test_input_stage_validates_deadbands_and_watches_like_the_reference(ticks):
+    tr = Trial()
+    tr.start(compile_controller(DirectController(), tr.layout))
+    stage = InputStage(SCENE_.input.deadband, SCENE_.input.timeout_s)
+    t = 0.0
+    ts, present, dims, values = [], [], [], []
+    for here, n, v, gap in ticks:
+        t += gap
+        ts.append(t)
+        present.append(here)
+        dims.append(n)
+        values.append(v)
+    got = np.zeros((len(ts), 9))
+    _inputs(tr.state, tr.scene, np.array(ts), np.array(present), np.array(dims, dtype=np.int64),
+            np.array(values), got)
+    for k in range(len(ts)):
+        samples = [(ts[k], tuple(values[k][:dims[k]]))] if present[k] else []
+        u, ok = stage.update(ts[k], samples)
+        assert bool(got[k, 0]) == ok
+        assert tuple(got[k, 1:1 + len(u)]) == (u if ok else (0.0,) * len(u))
+        assert (got[k, 7], got[k, 8]) == (stage.rejected, stage.stale_ticks)
+
+
+# --- safety stage -----------------------------------------------------------------------------
+
+@njit(cache=False)
+def _safety(state, scene, cmd):
+    return safety_apply(state[0], scene[0], cmd)
+
+
+wild = st.one_of(st.floats(-2.0, 2.0), st.sampled_from([math.nan, math.inf, -math.inf, 0.0,
+                                                        1e-7]))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(wild, min_size=7, max_size=7), st.floats(-0.1, 0.1), quats)
+def test_safety_stage_bounds_commands_like_the_reference(cmd, shift, q):
+    tr = Trial()
+    tr.start(compile_controller(DirectController(), tr.layout))
+    stage = SafetyStage(SCENE_.safety, DT)
+    cur = tr.world.ee_pose
+    current = Pose((cur.position[0] + shift, cur.position[1], cur.position[2]), q)
+    tr.state[0]["ee"] = (*current.position, *current.quat)
+    got = _safety(tr.state, tr.scene, tuple(float(c) for c in cmd))
+    want = stage.apply(Pose(tuple(cmd[:3]), tuple(cmd[3:])), current)
+    assert got == (*want.position, *want.quat)
+    assert (int(tr.state[0]["limited"]), int(tr.state[0]["rejected_commands"])) == \
+        (stage.limited, stage.rejected)
+
+
+# --- controllers ------------------------------------------------------------------------------
+
+@njit(cache=False)
+def _tick(prog, state, scene, obj, radius, kps, u, dims, out):
+    active, cmd = policy_tick(prog.mode, prog.cond_i, prog.cond_v, prog.scan_i, prog.scan_f,
+                              prog.groups, prog.trans, state[0], scene[0], obj[0], radius[0],
+                              kps[0], u, dims, 0.01)
+    for j in range(7):
+        out[j] = cmd[j]
+    return active
+
+
+CONTROLLERS = {
+    "pour": lambda: load_controller(ACTIVITIES / "pour.xml"),
+    "pour_paper": lambda: load_controller(ACTIVITIES / "pour_paper.xml"),
+    "direct": DirectController,
+    "sct": SCTController,
+}
+
+
+@pytest.mark.parametrize("name", list(CONTROLLERS))
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.floats(0.2, 0.8), st.floats(-0.5, 0.2), st.floats(0.12, 0.4),
+                          st.floats(0.0, 2.0), st.floats(-math.pi, math.pi),
+                          st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6),
+                          st.sampled_from([3, 6])), min_size=1, max_size=25))
+def test_controllers_tick_like_the_reference(name, states):
+    tr = Trial()
+    controller = CONTROLLERS[name]()
+    program = compile_controller(controller, tr.layout)
+    tr.start(program)
+    policy = controller.bind(tr.world)
+    bottle = tr.world.get("bottle")
+    out = np.zeros(7)
+    for x, y, z, tilt, azimuth, u, dims in states:
+        axis = (-math.sin(azimuth), math.cos(azimuth), 0.0)
+        bottle.pose = Pose((x, y, z), quat_from_axis_angle(axis, tilt))
+        tr.obj[0, 1] = (*bottle.pose.position, *bottle.pose.quat)
+        uu = tuple(u[:dims])
+        tick = policy.tick(uu, 0.01)
+        active = _tick(program.arrays, tr.state, tr.scene, tr.obj, tr.radius, tr.kps,
+                       np.array(u[:dims] + [0.0] * (6 - dims)), dims, out)
+        assert active == tick.active
+        assert tuple(out) == (*tick.command.position, *tick.command.quat)
+
+
+# --- devices ----------------------------------------------------------------------------------
+
+@njit(cache=False)
+def _axes(state, oper, t):
+    return device_axes(state[0], oper[0], t)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.lists(st.floats(-0.3, 0.3), min_size=3, max_size=3),
+                          st.floats(-1.0, 1.0), st.lists(st.floats(-0.2, 0.2), min_size=3,
+                                                         max_size=3),
+                          st.floats(-math.pi, math.pi), st.floats(0.0, 0.3)),
+                min_size=1, max_size=30))
+def test_modal_device_switches_modes_like_the_reference(intents):
+    tr = Trial("modal")
+    tr.start(compile_controller(DirectController(), tr.layout))
+    device = ModalDevice()
+    t = 0.0
+    for v, tilt, lean, heading, gap in intents:
+        t += gap
+        h = (math.cos(heading), math.sin(heading), 0.0)
+        s = tr.state[0]
+        s["i_v"], s["i_tilt"], s["i_lean"], s["i_toward"] = v, tilt, lean, h
+        got = _axes(tr.state, tr.oper, t)
+        want = device.axes(Intent(tuple(v), tilt, tuple(lean), h), t)
+        assert got[0] == (want is not None)
+        if want is not None:
+            assert got[1:] == want
+        assert (int(tr.state[0]["mode_switches"]), int(tr.state[0]["mode"])) == \
+            (device.mode_switches, device.mode)

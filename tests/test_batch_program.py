@@ -1,0 +1,139 @@
+"""Controllers compiled into the batch kernels' tables, and what cannot be compiled."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from phast.baselines.fsm import State, StateMachine, Transition
+from phast.baselines.sct import SCTController, pour_sct
+from phast.eval.batch.kernels.policy import (
+    DIRECT,
+    DISTANCE,
+    GT,
+    LE,
+    MACHINE,
+    PROJECT_TO_LINE,
+    ROTATE_ABOUT,
+    TILT,
+    TREE,
+)
+from phast.eval.batch.program import (
+    BatchUnsupported,
+    Layout,
+    compile_controller,
+    compile_machine,
+    compile_tree,
+)
+from phast.palette.base import Condition
+from phast.palette.conditions import Distance, Tilt
+from phast.palette.scans import Direct, ProjectToLine, RotateAbout
+from phast.runtime.controller import DirectController, TreeController, load_controller
+from phast.scene import load_scene
+from phast.tree import Phase, PhastTree
+
+ACTIVITIES = Path(__file__).resolve().parents[1] / "activities"
+
+
+LAYOUT = Layout.of(load_scene().build_world())
+
+
+def test_layout_of_the_default_world():
+    assert LAYOUT.objects == ("ee", "bottle", "cup")
+    assert LAYOUT.controlled == "bottle"
+    assert LAYOUT.keypoints[1] == ("base", "centre", "neck")
+    assert LAYOUT.keypoint("bottle", "neck") == 2
+
+
+def test_pour_paper_tables():
+    prog = compile_controller(load_controller(ACTIVITIES / "pour_paper.xml"), LAYOUT)
+    a = prog.arrays
+    assert prog.phase_names == ("translate", "rotate_base", "rotate_neck")
+    assert a.mode == TREE
+    # phases own [conditions) and [SCANs) ranges, in file order
+    assert a.groups[:, :4].tolist() == [[0, 2, 0, 1], [2, 4, 1, 2], [4, 5, 2, 3]]
+    assert a.cond_i[:, 0].tolist() == [DISTANCE, DISTANCE, TILT, DISTANCE, TILT]
+    assert a.cond_i[0, 1:3].tolist() == [1, 2]  # bottle, cup
+    assert a.cond_i[0, 3] == LE and a.cond_v[0] == 0.5
+    assert a.cond_i[2, 3] == GT and a.cond_v[2] == 30.0
+    assert a.scan_i[:, 0].tolist() == [PROJECT_TO_LINE, ROTATE_ABOUT, ROTATE_ABOUT]
+    assert a.scan_i[1, 3] == LAYOUT.keypoint("bottle", "base")
+    assert a.scan_i[2, 3] == LAYOUT.keypoint("bottle", "neck")
+    assert a.scan_f[1, 1] == pytest.approx(math.radians(30.0))
+    assert a.scan_f[1, 2] == pytest.approx(math.radians(150.0))
+
+
+def test_direct_is_one_unconditional_phase():
+    prog = compile_controller(DirectController(), LAYOUT)
+    assert prog.phase_names == ("direct",)
+    assert prog.arrays.groups[0, :4].tolist() == [0, 0, 0, 1]
+    assert prog.arrays.scan_i[0, 0] == DIRECT
+    assert prog.arrays.scan_f[0, :2].tolist() == [0.10, math.radians(30.0)]
+
+
+def test_sct_machine_tables():
+    prog = compile_controller(SCTController(), LAYOUT)
+    a = prog.arrays
+    machine = pour_sct()
+    assert a.mode == MACHINE and a.initial == 0
+    assert prog.phase_names == tuple(s.name for s in machine.states)
+    assert len(a.trans) == len(machine.transitions)
+    # the transitions out of each state, in the machine's order, with their targets
+    names = [s.name for s in machine.states]
+    for g, state in enumerate(machine.states):
+        out = machine.outgoing(state.name)
+        first, end = a.groups[g, 5], a.groups[g, 6]
+        assert [names[t] for t in a.trans[first:end, 0]] == [t.target for t in out]
+        for t, tr in zip(range(first, end), out, strict=True):
+            assert a.trans[t, 2] - a.trans[t, 1] == len(tr.guards)
+
+
+def test_hold_states_report_no_phase():
+    m = StateMachine("M", [State("wait", []), State("go", [Direct("d", object="bottle")])],
+                     [Transition("wait", "go", [Tilt("t", object="bottle", op="gt", value=1)])])
+    prog = compile_machine(m, LAYOUT)
+    assert prog.phase_names == ("go",)
+    assert prog.arrays.groups[:, 4].tolist() == [-1, 0]
+
+
+class _Custom(Condition):
+    ID = "Custom"
+
+    def compile(self, world):
+        return lambda: True
+
+
+class _SlowerLine(ProjectToLine):
+    """A subclass may change behaviour: not the built-in node."""
+
+
+def _tree(*phases: Phase) -> TreeController:
+    return TreeController(PhastTree("T", list(phases)))
+
+
+@pytest.mark.parametrize(("controller", "message"), [
+    (_tree(Phase("p", [_Custom("c")], [Direct("d", object="bottle")])), "not a built-in node"),
+    (_tree(Phase("p", [], [_SlowerLine("s", object="bottle", target="cup")])),
+     "not a built-in node"),
+    (_tree(Phase("p", [Distance("c", a="bottle", b="mug", op="lt", value=1)],
+                 [Direct("d", object="bottle")])), "'mug'"),
+    (_tree(Phase("p", [], [Direct("d", object="cup")])), "not on the controlled object"),
+    (_tree(Phase("p", [], [RotateAbout("r", object="bottle", point="cap", target="cup")])),
+     "keypoint 'cap'"),
+    (object(), "has no batch program"),
+])
+def test_what_the_kernels_cannot_run_is_refused_with_the_reason(controller, message):
+    with pytest.raises(BatchUnsupported, match=message):
+        compile_controller(controller, LAYOUT)
+
+
+def test_empty_tables_have_the_kernels_shapes():
+    prog = compile_tree(PhastTree("T", [Phase("p", [], [Direct("d", object="bottle")])]),
+                        LAYOUT)
+    a = prog.arrays
+    assert a.cond_i.shape == (0, 4) and a.cond_i.dtype == np.int64
+    assert a.trans.shape == (0, 3)
+    assert a.scan_f.shape == (1, 3) and a.scan_f.flags.c_contiguous

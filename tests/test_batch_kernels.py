@@ -127,7 +127,7 @@ def test_robot_follows_setpoints_like_the_kinematic_arm(moves):
 def _liquid(state, scene, poses, dts, table, out):
     s = state[0]
     for k in range(poses.shape[0]):
-        liquid_step(s, scene[0], poses[k], dts[k], table)
+        liquid_step(s, scene[0], poses, k, dts[k], table)
         out[k, 0] = s.in_bottle_ml
         out[k, 1] = s.poured_ml
         out[k, 2] = s.spilled_ml

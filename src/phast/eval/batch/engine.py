@@ -174,16 +174,33 @@ def _run_group(specs: Sequence[TrialSpec], program: Program,
     keypoints = np.zeros((n, n_obj, max(1, layout.max_keypoints), 3))
     noises: list[TrialNoise] = []
     interface = str(getattr(specs[0].policy, "interface", "assisted"))
+    # Trials share scenes, rates and presets: set each combination up once, copy it after.
+    setups: dict[tuple[int, float, float | None], int] = {}
+    operators: dict[tuple[int, int, float], int] = {}
+    distance: dict[int, float] = {}
     for i, spec in enumerate(specs):
         sc = _scene_of(spec)
-        world = sc.build_world()
         preset = _preset_of(spec)
         assert preset is not None
-        fill_scene(scene[i], sc, world, layout, spec.rate_hz, spec.duration_s, bank)
-        fill_objects(obj[i], radius[i], keypoints[i], world, layout)
+        key = (id(sc), spec.rate_hz, spec.duration_s)
+        first = setups.setdefault(key, i)
+        if first == i:
+            world = sc.build_world()
+            fill_scene(scene[i], sc, world, layout, spec.rate_hz, spec.duration_s, bank)
+            fill_objects(obj[i], radius[i], keypoints[i], world, layout)
+            distance[i] = start_distance(world)
+        else:
+            scene[i] = scene[first]
+            obj[i] = obj[first]
+            radius[i] = radius[first]
+            keypoints[i] = keypoints[first]
         dt = float(scene[i]["dt"])
-        fill_operator(oper[i], preset, sc, world, interface, dt, bank)
-        start_state(state[i], scene[i], oper[i], obj[i], program, start_distance(world))
+        op_first = operators.setdefault((id(preset), id(sc), dt), i)
+        if op_first == i:
+            fill_operator(oper[i], preset, sc, sc.build_world(), interface, dt, bank)
+        else:
+            oper[i] = oper[op_first]
+        start_state(state[i], scene[i], oper[i], obj[i], program, distance[first])
         noises.append(TrialNoise(preset, spec.seed, int(scene[i]["n_ticks"]) + 1, dt))
     surface, onset = bank.arrays()
     obs_ring = np.zeros((n, int(oper["see"].max()) + 1, OBS_FIELDS))
@@ -209,6 +226,8 @@ def _run_group(specs: Sequence[TrialSpec], program: Program,
         count = k_buf
         for i in live.tolist():
             z = noises[i]
+            if z.silent:
+                continue
             z.fill(k0, min(count, int(scene[i]["n_ticks"]) - k0), motor[i], signal[i],
                    decoder[i], tremor[i])
         kernels.run_chunk(arrays, live, k0, k0 + count, state, scene, oper, obj, radius,

@@ -75,6 +75,8 @@ class TrialNoise:
             self.direction = direction
             self.am_phase = rng.uniform(0.0, 2.0 * math.pi)
         self.drops = self._dropouts(p, seed, n, dt)
+        self.silent = not (self.motor or self.signal or self.decoder or self.tremor)
+        """No stream to draw per chunk (the ideal operator)."""
 
     @staticmethod
     def _dropouts(p: OperatorPreset, seed: int, n: int, dt: float) -> list[tuple[int, int]]:

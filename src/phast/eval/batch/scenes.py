@@ -10,6 +10,7 @@ one batch share a :class:`~phast.eval.batch.program.Layout` (object and keypoint
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -43,9 +44,14 @@ class TableBank:
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
         """Surface heights ``[shape, tilt, fill]`` (m) and onset tilts ``[shape, fill]`` (deg)."""
-        surface = np.array([np.asarray(_surface_table(s)) for s in self._shapes], dtype=float)
-        onset = np.array([np.asarray(_onset_table(s)) for s in self._shapes], dtype=float)
-        return surface, onset
+        tables = [_tables(s) for s in self._shapes]
+        return np.stack([t[0] for t in tables]), np.stack([t[1] for t in tables])
+
+
+@lru_cache(maxsize=64)
+def _tables(shape: BottleShape) -> tuple[np.ndarray, np.ndarray]:
+    return (np.asarray(_surface_table(shape), dtype=float),
+            np.asarray(_onset_table(shape), dtype=float))
 
 
 def trial_ticks(scene: Scene, rate_hz: float, duration_s: float | None) -> tuple[float, int, float]:

@@ -61,11 +61,11 @@ def pour_onset_deg(onset: np.ndarray, volume_ml: float, capacity_ml: float) -> f
 
 
 @njit(cache=True)
-def liquid_step(s: Record, sc: Record, bottle: np.ndarray, dt: float,
+def liquid_step(s: Record, sc: Record, obj: np.ndarray, c: int, dt: float,
                 table: np.ndarray) -> None:
-    """Advance the liquid of state ``s`` by ``dt`` with the bottle at pose ``bottle``
+    """Advance the liquid of state ``s`` by ``dt`` with the bottle at pose ``obj[c]``
     (``LiquidModel.step``; ``dt = 0`` only updates the tilt and the head)."""
-    w, x, y, z = bottle[3], bottle[4], bottle[5], bottle[6]
+    w, x, y, z = obj[c, 3], obj[c, 4], obj[c, 5], obj[c, 6]
     ax = 2.0 * (x * z + w * y)
     ay = 2.0 * (y * z - w * x)
     az = 1.0 - 2.0 * (x * x + y * y)
@@ -114,17 +114,17 @@ def liquid_step(s: Record, sc: Record, bottle: np.ndarray, dt: float,
     bw0 = b0 + w * tx + (y * tz - z * ty)
     bw1 = b1 + w * ty + (z * tx - x * tz)
     bw2 = b2 + w * tz + (x * ty - y * tx)
-    lip0 = bottle[0] + bw0 + hgt * ax + rn * bx
-    lip1 = bottle[1] + bw1 + hgt * ay + rn * by
-    lip2 = bottle[2] + bw2 + hgt * az + rn * bz
-    c = sc.cup_rim
+    lip0 = obj[c, 0] + bw0 + hgt * ax + rn * bx
+    lip1 = obj[c, 1] + bw1 + hgt * ay + rn * by
+    lip2 = obj[c, 2] + bw2 + hgt * az + rn * bz
+    rim = sc.cup_rim
     r2 = sc.cup_r * sc.cup_r
-    drop = lip2 - c[2]
+    drop = lip2 - rim[2]
     if drop < 0.0:
         s.has_landing = 0
-        dx = lip0 - c[0]
-        dy = lip1 - c[1]
-        inside = dx * dx + dy * dy < r2 and lip2 > c[2] - sc.cup_h
+        dx = lip0 - rim[0]
+        dy = lip1 - rim[1]
+        inside = dx * dx + dy * dy < r2 and lip2 > rim[2] - sc.cup_h
     else:
         vz = speed * az
         tf = (vz + math.sqrt(vz * vz + 2.0 * g * drop)) / g
@@ -133,8 +133,8 @@ def liquid_step(s: Record, sc: Record, bottle: np.ndarray, dt: float,
         s.has_landing = 1
         s.landing[0] = land0
         s.landing[1] = land1
-        dx = land0 - c[0]
-        dy = land1 - c[1]
+        dx = land0 - rim[0]
+        dy = land1 - rim[1]
         inside = dx * dx + dy * dy < r2
     s.into_cup = 1 if inside else 0
     if inside:

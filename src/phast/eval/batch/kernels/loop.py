@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit
 
 from phast.eval.batch.kernels.liquid import liquid_step
+from phast.eval.batch.kernels.mathlib import borrow
 from phast.eval.batch.kernels.operator import observe, operator_read
 from phast.eval.batch.kernels.policy import policy_tick
 from phast.eval.batch.kernels.robot import robot_step
@@ -35,14 +36,15 @@ _RIM_ANGLES = tuple(math.radians(a) for a in (-30.0, -15.0, 0.0, 15.0, 30.0, 180
 
 
 @njit(cache=True)
-def rim_clearance(pose: np.ndarray, half_h: float, radius: float, cup: np.ndarray,
+def rim_clearance(obj: np.ndarray, c: int, half_h: float, radius: float, cup: np.ndarray,
                   cup_r: float) -> float:
-    """Smallest distance from the cup's rim to the bottle's body (``rim_clearance_m``)."""
-    w, x, y, z = pose[3], pose[4], pose[5], pose[6]
+    """Smallest distance from the cup's rim to the body of the bottle ``obj[c]``
+    (``rim_clearance_m``)."""
+    w, x, y, z = obj[c, 3], obj[c, 4], obj[c, 5], obj[c, 6]
     ax = 2.0 * (x * z + w * y)
     ay = 2.0 * (y * z - w * x)
     az = 1.0 - 2.0 * (x * x + y * y)
-    p0, p1, p2 = pose[0], pose[1], pose[2]
+    p0, p1, p2 = obj[c, 0], obj[c, 1], obj[c, 2]
     face = math.atan2(p1 - cup[1], p0 - cup[0])
     bx, by, bz = p0 - half_h * ax, p1 - half_h * ay, p2 - half_h * az
     length = 2.0 * half_h
@@ -66,7 +68,7 @@ def start_trials(state: np.ndarray, scene: np.ndarray, obj: np.ndarray,
     """The liquid's first look at the bottle (``LiquidModel.look``) for every trial."""
     for i in range(state.shape[0]):
         sc = scene[i]
-        liquid_step(state[i], sc, obj[i, sc.controlled], 0.0, surface[sc.shape])
+        liquid_step(state[i], sc, obj[i], sc.controlled, 0.0, surface[sc.shape])
 
 
 @njit(cache=True)
@@ -112,13 +114,19 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
               n_drops: np.ndarray, surface: np.ndarray, onset: np.ndarray) -> int:
     """Advance the trials ``live`` (indices) from tick ``k0`` to at most ``k1``; returns how
     many of them are still running."""
-    sample = np.zeros(8)
-    noise = np.zeros(9)
-    zero_u = np.zeros(6)
+    sample = borrow(np.zeros(8))
+    noise = borrow(np.zeros(9))
+    zero_u = borrow(np.zeros(6))
     mode = prog.mode
-    cond_i, cond_v = prog.cond_i, prog.cond_v
-    scan_i, scan_f = prog.scan_i, prog.scan_f
-    groups, trans = prog.groups, prog.trans
+    cond_i, cond_v = borrow(prog.cond_i), borrow(prog.cond_v)
+    scan_i, scan_f = borrow(prog.scan_i), borrow(prog.scan_f)
+    groups, trans = borrow(prog.groups), borrow(prog.trans)
+    live, state, scene, oper = borrow(live), borrow(state), borrow(scene), borrow(oper)
+    obj, radius, keypoints = borrow(obj), borrow(radius), borrow(keypoints)
+    phase_time, obs_ring, send_ring = borrow(phase_time), borrow(obs_ring), borrow(send_ring)
+    motor, signal, decoder = borrow(motor), borrow(signal), borrow(decoder)
+    tremor, drops, n_drops = borrow(tremor), borrow(drops), borrow(n_drops)
+    surface, onset = borrow(surface), borrow(onset)
     running = 0
     for idx in range(live.shape[0]):
         i = live[idx]
@@ -133,7 +141,6 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
         obs = obs_ring[i]
         sent = send_ring[i]
         c = sc.controlled
-        bottle = o[c]
         table = surface[sc.shape]
         onset_table = onset[op.shape]
         dt = sc.dt
@@ -144,7 +151,7 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
             t = k * dt
             _noise(i, k - k0, s, op, motor, signal, decoder, tremor, k, noise)
             dropped = _dropped(i, s, k, drops, n_drops) if n_drops[i] > 0 else False
-            operator_read(s, op, k, t, obs, sent, bottle, noise, dropped, onset_table, sample)
+            operator_read(s, op, k, t, obs, sent, o, c, noise, dropped, onset_table, sample)
             ok = input_update(s, sc, t, sample[0] != 0.0, int(sample[1]), sample, t)
             if ok:
                 active, cmd = policy_tick(mode, cond_i, cond_v, scan_i, scan_f, groups, trans,
@@ -169,14 +176,15 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
                 s.reason = FAULT
                 s.done = 1
                 break
-            liquid_step(s, sc, bottle, dt, table)
+            liquid_step(s, sc, o, c, dt, table)
             phase_time[i, active + 1] += dt
+            b0, b1, b2 = o[c, 0], o[c, 1], o[c, 2]
             last = s.last_pos
-            dx, dy, dz = bottle[0] - last[0], bottle[1] - last[1], bottle[2] - last[2]
+            dx, dy, dz = b0 - last[0], b1 - last[1], b2 - last[2]
             s.path_m += math.sqrt(dx * dx + dy * dy + dz * dz)
-            last[0] = bottle[0]
-            last[1] = bottle[1]
-            last[2] = bottle[2]
+            last[0] = b0
+            last[1] = b1
+            last[2] = b2
             if ok:
                 u = s.u
                 if s.u_dims == 3:
@@ -187,14 +195,14 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
                         acc += u[j] * u[j]
                     s.effort += math.sqrt(acc) * dt
             cup = sc.cup_pos
-            hx, hy = bottle[0] - cup[0], bottle[1] - cup[1]
+            hx, hy = b0 - cup[0], b1 - cup[1]
             if hx * hx + hy * hy < sc.near_h2:
-                clear = rim_clearance(bottle, sc.half_h, sc.bottle_r, cup, sc.cup_r)
+                clear = rim_clearance(o, c, sc.half_h, sc.bottle_r, cup, sc.cup_r)
                 if clear < s.min_clear_m:
                     s.min_clear_m = clear
             tilt = s.tilt_deg
             if tilt > s.max_tilt_far_deg:
-                cx, cy, cz = bottle[0] - cup[0], bottle[1] - cup[1], bottle[2] - cup[2]
+                cx, cy, cz = b0 - cup[0], b1 - cup[1], b2 - cup[2]
                 d2 = cx * cx + cy * cy + cz * cz
                 if tilt > s.max_tilt_deg:
                     s.max_tilt_deg = tilt

@@ -20,6 +20,8 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import math
+from collections.abc import Callable
+from typing import TypeVar
 
 import llvmlite.binding as llvm
 import numpy as np
@@ -178,3 +180,34 @@ def quat_normalize(w: float, x: float, y: float,
                    z: float) -> tuple[float, float, float, float]:
     n = math.sqrt(w * w + x * x + y * y + z * z)
     return (w / n, x / n, y / n, z / n)
+
+
+def _borrow(typingctx, arr):  # type: ignore[no-untyped-def]
+    """The array ``arr`` without its reference count: a view that numba does not count.
+
+    Numba counts references to an array at every call that passes it on; each count is an
+    atomic operation, and a kernel tick passes arrays to a few dozen calls. A kernel borrows
+    the arrays it was given (the caller holds them for the whole call) so that its views and
+    calls cost no atomics. The view must not outlive the kernel call.
+    """
+    if not isinstance(arr, types.Array):
+        return None
+    sig = arr(arr)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        src = context.make_array(arr)(context, builder, value=args[0])
+        out = context.make_array(arr)(context, builder)
+        out.meminfo = cgutils.get_null_value(out.meminfo.type)
+        out.parent = cgutils.get_null_value(out.parent.type)
+        out.nitems = src.nitems
+        out.itemsize = src.itemsize
+        out.data = src.data
+        out.shape = src.shape
+        out.strides = src.strides
+        return out._getvalue()
+
+    return sig, codegen
+
+
+_T = TypeVar("_T")
+borrow: Callable[[_T], _T] = intrinsic(_borrow)  # type: ignore[assignment]

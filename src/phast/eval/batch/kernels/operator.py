@@ -28,31 +28,31 @@ O_CENTRE, O_AXIS, O_IN_BOTTLE, O_POURED, O_SPILLED, O_HEAD, O_FLOW, O_INTO_CUP, 
 
 
 @njit(cache=True)
-def observe(row: np.ndarray, s: Record, bottle: np.ndarray) -> None:
-    """What the operator sees now (``phast.inputs.operators.observe``), into ``row``."""
-    w, x, y, z = bottle[3], bottle[4], bottle[5], bottle[6]
-    row[0] = bottle[0]
-    row[1] = bottle[1]
-    row[2] = bottle[2]
-    row[3] = 2.0 * (x * z + w * y)
-    row[4] = 2.0 * (y * z - w * x)
-    row[5] = 1.0 - 2.0 * (x * x + y * y)
-    row[O_IN_BOTTLE] = s.in_bottle_ml
-    row[O_POURED] = s.poured_ml
-    row[O_SPILLED] = s.spilled_ml
-    row[O_HEAD] = s.head_m
-    row[O_FLOW] = s.flow_ml_s
-    row[O_INTO_CUP] = s.into_cup
-    row[O_HAS_LANDING] = s.has_landing
-    row[O_LANDING] = s.landing[0]
-    row[O_LANDING + 1] = s.landing[1]
+def observe(ring: np.ndarray, r: int, s: Record, obj: np.ndarray, c: int) -> None:
+    """What the operator sees now (``phast.inputs.operators.observe``) of the bottle
+    ``obj[c]``, into row ``r`` of ``ring`` (indexed, not sliced: no views on the hot path)."""
+    w, x, y, z = obj[c, 3], obj[c, 4], obj[c, 5], obj[c, 6]
+    ring[r, 0] = obj[c, 0]
+    ring[r, 1] = obj[c, 1]
+    ring[r, 2] = obj[c, 2]
+    ring[r, 3] = 2.0 * (x * z + w * y)
+    ring[r, 4] = 2.0 * (y * z - w * x)
+    ring[r, 5] = 1.0 - 2.0 * (x * x + y * y)
+    ring[r, O_IN_BOTTLE] = s.in_bottle_ml
+    ring[r, O_POURED] = s.poured_ml
+    ring[r, O_SPILLED] = s.spilled_ml
+    ring[r, O_HEAD] = s.head_m
+    ring[r, O_FLOW] = s.flow_ml_s
+    ring[r, O_INTO_CUP] = s.into_cup
+    ring[r, O_HAS_LANDING] = s.has_landing
+    ring[r, O_LANDING] = s.landing[0]
+    ring[r, O_LANDING + 1] = s.landing[1]
 
 
 @njit(cache=True)
-def _lean(obs: np.ndarray, h0: float, h1: float,
+def _lean(a0: float, a1: float, a2: float, h0: float, h1: float,
           gain: float) -> tuple[float, float, float]:
     """The rotation that removes the bottle's sideways lean (``PouringPlan._lean``)."""
-    a0, a1, a2 = obs[3], obs[4], obs[5]
     px, py = -h1, h0
     side = a0 * px + a1 * py
     dx, dy, dz = a0 - side * px, a1 - side * py, a2
@@ -79,13 +79,14 @@ def _intent(s: Record, vx: float, vy: float, vz: float, tilt: float,
 
 
 @njit(cache=True)
-def decide(s: Record, op: Record, obs: np.ndarray, now: float,
+def decide(s: Record, op: Record, ring: np.ndarray, r: int, now: float,
            onset: np.ndarray) -> float:
-    """The plan's decision at ``now`` (``PouringPlan.decide``): sets the intent, returns how
-    long a move-and-wait operator holds it (s)."""
+    """The plan's decision at ``now`` on the observation ``ring[r]`` (``PouringPlan.decide``):
+    sets the intent, returns how long a move-and-wait operator holds it (s)."""
     cc = op.cup_centre
-    hx = cc[0] - obs[0]
-    hy = cc[1] - obs[1]
+    c0, c1, c2 = ring[r, 0], ring[r, 1], ring[r, 2]
+    hx = cc[0] - c0
+    hy = cc[1] - c1
     n = hypot(hx, hy)
     h = s.toward
     if n > 1e-6:
@@ -96,25 +97,26 @@ def decide(s: Record, op: Record, obs: np.ndarray, now: float,
     g0 = cc[0] - back * h[0] + s.offset[0]
     g1 = cc[1] - back * h[1] + s.offset[1]
     g2 = cc[2] + op.stance_up_m
-    ex, ey, ez = g0 - obs[0], g1 - obs[1], g2 - obs[2]
+    ex, ey, ez = g0 - c0, g1 - c1, g2 - c2
     err = math.sqrt(ex * ex + ey * ey + ez * ez)
     if err < op.near_m:
         s.in_position = 1
     elif err > op.far_m:
         s.in_position = 0
-    flowing = obs[O_FLOW] > 0.0
-    lean = _lean(obs, h[0], h[1], op.lean_gain)
+    flow = ring[r, O_FLOW]
+    flowing = flow > 0.0
+    lean = _lean(ring[r, 3], ring[r, 4], ring[r, 5], h[0], h[1], op.lean_gain)
     w_full = op.nominal_rate
     since = now - s.last_decision
     elapsed = since if since > 0.0 else 0.0
     s.last_decision = now
-    if obs[O_POURED] >= op.target_ml:
+    if ring[r, O_POURED] >= op.target_ml:
         _intent(s, 0.0, 0.0, 0.0, -op.tilt_fast * w_full, lean, h)
         return 0.5
-    if flowing and not obs[O_INTO_CUP]:
-        if obs[O_HAS_LANDING]:
-            mx = obs[O_LANDING] - cc[0]
-            my = obs[O_LANDING + 1] - cc[1]
+    if flowing and not ring[r, O_INTO_CUP]:
+        if ring[r, O_HAS_LANDING]:
+            mx = ring[r, O_LANDING] - cc[0]
+            my = ring[r, O_LANDING + 1] - cc[1]
             o = s.offset[0] - 0.02 * mx
             o = -0.05 if o < -0.05 else o
             s.offset[0] = 0.05 if o > 0.05 else o
@@ -129,11 +131,11 @@ def decide(s: Record, op: Record, obs: np.ndarray, now: float,
         k = speed / err if err > 1e-9 else 0.0
         _intent(s, ex * k, ey * k, ez * k, 0.0, lean, h)
         return 0.95 * err / (1e-9 if speed < 1e-9 else speed)
-    a2 = obs[5]
+    a2 = ring[r, 5]
     a2 = a2 if a2 > -1.0 else -1.0
     a2 = a2 if a2 < 1.0 else 1.0
     tilt = math.acos(a2) * RAD_TO_DEG
-    onset_deg = pour_onset_deg(onset, obs[O_IN_BOTTLE], op.capacity_ml)
+    onset_deg = pour_onset_deg(onset, ring[r, O_IN_BOTTLE], op.capacity_ml)
     if not flowing:
         to_go = onset_deg - tilt
         if to_go > op.caution_deg:
@@ -143,7 +145,6 @@ def decide(s: Record, op: Record, obs: np.ndarray, now: float,
         rate = op.tilt_slow * w_full
         _intent(s, 0.0, 0.0, 0.0, rate, lean, h)
         return op.step_rad / rate
-    flow = obs[O_FLOW]
     if flow < op.flow_low_ml_s:
         m = s.margin_deg + op.margin_rate_deg_s * elapsed
         s.margin_deg = 10.0 if m > 10.0 else m
@@ -226,20 +227,20 @@ def _put(sample: np.ndarray, present: bool, modal: int, mode: int, x: float, y: 
 
 @njit(cache=True)
 def operator_read(s: Record, op: Record, k: int, t: float, obs_ring: np.ndarray,
-                  send_ring: np.ndarray, bottle: np.ndarray, noise: np.ndarray,
+                  send_ring: np.ndarray, obj: np.ndarray, c: int, noise: np.ndarray,
                   dropped: bool, onset: np.ndarray, out: np.ndarray) -> None:
     """The operator's reading at tick ``k`` (time ``t``): the sample that reaches the input
     stage now, written to ``out`` (present, dims, 6 components) (``SimulatedOperator.read``).
 
     ``noise`` holds this tick's additive noise (3), unit signal-dependent draws scaled (3)
-    and decoder noise (3).
+    and decoder noise (3). ``obj[c]`` is the bottle.
     """
     see = op.see
-    observe(obs_ring[k % (see + 1)], s, bottle)
-    seen = obs_ring[(k - see) % (see + 1)] if k >= see else obs_ring[0]
+    observe(obs_ring, k % (see + 1), s, obj, c)
+    seen = (k - see) % (see + 1) if k >= see else 0
     if op.move_wait:
         if t >= s.wait_until:
-            hold = decide(s, op, seen, t, onset)
+            hold = decide(s, op, obs_ring, seen, t, onset)
             s.hold_until = t + hold
             s.wait_until = s.hold_until + op.loop_delay_s + 0.1
         elif t >= s.hold_until:
@@ -248,12 +249,10 @@ def operator_read(s: Record, op: Record, k: int, t: float, obs_ring: np.ndarray,
                 s.i_lean[j] = 0.0
             s.i_tilt = 0.0
     elif k % op.every == 0:
-        decide(s, op, seen, t, onset)
+        decide(s, op, obs_ring, seen, t, onset)
     moving, x, y, z = device_axes(s, op, t)
-    send = op.send
-    sample = send_ring[k % (send + 1)] if send > 0 else out
     if not moving:
-        _put(sample, True, op.modal, s.mode, 0.0, 0.0, 0.0)
+        _put(out, True, op.modal, s.mode, 0.0, 0.0, 0.0)
     else:
         if op.decoding:
             a = op.decoder_alpha
@@ -269,11 +268,15 @@ def operator_read(s: Record, op: Record, k: int, t: float, obs_ring: np.ndarray,
         x = -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
         y = -1.0 if y < -1.0 else (1.0 if y > 1.0 else y)
         z = -1.0 if z < -1.0 else (1.0 if z > 1.0 else z)
-        _put(sample, not dropped, op.modal, s.mode, x, y, z)
+        _put(out, not dropped, op.modal, s.mode, x, y, z)
+    send = op.send
     if send > 0:
+        slot = k % (send + 1)
+        for j in range(8):
+            send_ring[slot, j] = out[j]
         if k < send:
             out[0] = 0.0
             return
-        sent = send_ring[(k - send) % (send + 1)]
+        slot = (k - send) % (send + 1)
         for j in range(8):
-            out[j] = sent[j]
+            out[j] = send_ring[slot, j]

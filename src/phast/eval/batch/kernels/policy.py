@@ -119,10 +119,10 @@ def _project_to_line(pose: Pose7, u: np.ndarray, dt: float, tx: float, ty: float
 
 
 @njit(cache=True)
-def _rotate_about(pose: Pose7, u: np.ndarray, dt: float, target: np.ndarray, rim_radius: float,
-                  kp: np.ndarray, rate: float, max_tilt: float) -> Pose7:
+def _rotate_about(pose: Pose7, u: np.ndarray, dt: float, lt0: float, lt1: float, lt2: float,
+                  rim_radius: float, px: float, py: float, pz: float, rate: float,
+                  max_tilt: float) -> Pose7:
     lo0, lo1, lo2 = pose[0], pose[1], pose[2]
-    lt0, lt1, lt2 = target[0], target[1], target[2]
     hx = lt0 - lo0
     hy = lt1 - lo1
     hn = math.sqrt(hx * hx + hy * hy)
@@ -167,7 +167,6 @@ def _rotate_about(pose: Pose7, u: np.ndarray, dt: float, target: np.ndarray, rim
             angle = room if room > 0.0 else 0.0
     if angle == 0.0:
         return pose
-    px, py, pz = kp[0], kp[1], kp[2]
     tx = 2.0 * (y * pz - z * py)
     ty = 2.0 * (z * px - x * pz)
     tz = 2.0 * (x * py - y * px)
@@ -192,8 +191,10 @@ def _scan(scan_i: np.ndarray, scan_f: np.ndarray, j: int, pose: Pose7, u: np.nda
     if kind == PROJECT_TO_LINE:
         return _project_to_line(pose, u, dt, obj[t, 0], obj[t, 1], obj[t, 2],
                                 scan_f[j, S_SPEED])
-    return _rotate_about(pose, u, dt, obj[t], radius[t],
-                         keypoints[scan_i[j, S_OBJECT], scan_i[j, S_KEYPOINT]],
+    o = scan_i[j, S_OBJECT]
+    kp = scan_i[j, S_KEYPOINT]
+    return _rotate_about(pose, u, dt, obj[t, 0], obj[t, 1], obj[t, 2], radius[t],
+                         keypoints[o, kp, 0], keypoints[o, kp, 1], keypoints[o, kp, 2],
                          scan_f[j, S_RATE], scan_f[j, S_MAX_TILT])
 
 

@@ -247,9 +247,9 @@ def test_safety_stage_bounds_commands_like_the_reference(cmd, shift, q):
 
 @njit(cache=False)
 def _tick(prog, state, scene, obj, radius, kps, u, dims, out):
-    active, cmd = policy_tick(prog.mode, prog.cond_i, prog.cond_v, prog.scan_i, prog.scan_f,
-                              prog.groups, prog.trans, state[0], scene[0], obj[0], radius[0],
-                              kps[0], u, dims, 0.01)
+    active, cmd = policy_tick(prog.mode, prog.feat_i, prog.cond_i, prog.cond_v, prog.scan_i,
+                              prog.scan_f, prog.groups, prog.trans, state[0], scene[0], obj[0],
+                              radius[0], kps[0], u, dims, 0.01, np.zeros(8))
     for j in range(7):
         out[j] = cmd[j]
     return active

@@ -55,10 +55,11 @@ def test_pour_paper_tables():
     assert a.mode == TREE
     # phases own [conditions) and [SCANs) ranges, in file order
     assert a.groups[:, :4].tolist() == [[0, 2, 0, 1], [2, 4, 1, 2], [4, 5, 2, 3]]
-    assert a.cond_i[:, 0].tolist() == [DISTANCE, DISTANCE, TILT, DISTANCE, TILT]
-    assert a.cond_i[0, 1:3].tolist() == [1, 2]  # bottle, cup
-    assert a.cond_i[0, 3] == LE and a.cond_v[0] == 0.5
-    assert a.cond_i[2, 3] == GT and a.cond_v[2] == 30.0
+    # two features (distance bottle–cup, the bottle's tilt), each computed once per tick
+    assert a.feat_i.tolist() == [[DISTANCE, 1, 2], [TILT, 1, -1]]
+    assert a.cond_i[:, 0].tolist() == [0, 0, 1, 0, 1]
+    assert a.cond_i[0, 1] == LE and a.cond_v[0] == 0.5
+    assert a.cond_i[2, 1] == GT and a.cond_v[2] == 30.0
     assert a.scan_i[:, 0].tolist() == [PROJECT_TO_LINE, ROTATE_ABOUT, ROTATE_ABOUT]
     assert a.scan_i[1, 3] == LAYOUT.keypoint("bottle", "base")
     assert a.scan_i[2, 3] == LAYOUT.keypoint("bottle", "neck")
@@ -134,6 +135,7 @@ def test_empty_tables_have_the_kernels_shapes():
     prog = compile_tree(PhastTree("T", [Phase("p", [], [Direct("d", object="bottle")])]),
                         LAYOUT)
     a = prog.arrays
-    assert a.cond_i.shape == (0, 4) and a.cond_i.dtype == np.int64
+    assert a.cond_i.shape == (0, 2) and a.cond_i.dtype == np.int64
+    assert a.feat_i.shape == (0, 3)
     assert a.trans.shape == (0, 3)
     assert a.scan_f.shape == (1, 3) and a.scan_f.flags.c_contiguous

@@ -2,10 +2,10 @@
 
 :func:`compile_controller` turns a controller into a :class:`Program` for a world
 :class:`Layout` (object and keypoint names → indices). Nodes become rows of tables —
-conditions ``(feature, objects, op, value)``, SCANs ``(kind, objects, keypoint, speed,
-rate, max tilt)`` — and the structure becomes *groups* owning ranges of those rows: a PHAST
-tree's phases (conditions, then SCANs), or a state machine's states (SCANs, and the
-transitions leaving it with their guards). The kernel
+features ``(kind, objects)`` (each distinct one once), conditions ``(feature, op, value)``,
+SCANs ``(kind, objects, keypoint, speed, rate, max tilt)`` — and the structure becomes
+*groups* owning ranges of those rows: a PHAST tree's phases (conditions, then SCANs), or a
+state machine's states (SCANs, and the transitions leaving it with their guards). The kernel
 (:mod:`phast.eval.batch.kernels.policy`) interprets the tables, so any tree or machine made
 of the built-in palette nodes runs without compiling new code.
 
@@ -82,16 +82,17 @@ class ProgramArrays(NamedTuple):
     """The tables the kernel reads (see the module docstring; column names in
     :mod:`phast.eval.batch.kernels.policy`).
 
-    ``cond_i`` ``[c] = (feature, object a, object b, op)``, ``cond_v`` ``[c]`` the threshold
-    (m or deg); ``scan_i`` ``[s] = (kind, object, target, keypoint)``, ``scan_f`` ``[s] =
-    (speed m/s, rate rad/s, max tilt rad)``; ``groups`` ``[g] = (first condition, end,
-    first SCAN, end, active phase, first transition, end)``; ``trans`` ``[t] = (target
-    group, first guard, end)``. ``mode`` is a tree or a machine, ``initial`` a machine's
-    first state.
+    ``feat_i`` ``[f] = (kind, object a, object b)`` (each feature once); ``cond_i`` ``[c] =
+    (feature, op)``, ``cond_v`` ``[c]`` the threshold (m or deg); ``scan_i`` ``[s] = (kind,
+    object, target, keypoint)``, ``scan_f`` ``[s] = (speed m/s, rate rad/s, max tilt rad)``;
+    ``groups`` ``[g] = (first condition, end, first SCAN, end, active phase, first transition,
+    end)``; ``trans`` ``[t] = (target group, first guard, end)``. ``mode`` is a tree or a
+    machine, ``initial`` a machine's first state.
     """
 
     mode: int
     initial: int
+    feat_i: np.ndarray
     cond_i: np.ndarray
     cond_v: np.ndarray
     scan_i: np.ndarray
@@ -113,7 +114,8 @@ class Program:
 class _Tables:
     def __init__(self, layout: Layout) -> None:
         self.layout = layout
-        self.conds: list[tuple[int, int, int, int, float]] = []
+        self.features: dict[tuple[int, int, int], int] = {}
+        self.conds: list[tuple[int, int, float]] = []
         self.scans: list[tuple[int, int, int, int, float, float, float]] = []
 
     def _object(self, node: Condition | Scan, port: str) -> int:
@@ -131,7 +133,8 @@ class _Tables:
             row = (TILT, self._object(c, "object"), -1)
         else:
             raise BatchUnsupported(f"condition {c.name!r} is a {c.ID}, not a built-in node")
-        self.conds.append((*row, _OPS[str(c.params["op"])], float(c.params["value"])))
+        feature = self.features.setdefault(row, len(self.features))
+        self.conds.append((feature, _OPS[str(c.params["op"])], float(c.params["value"])))
 
     def scan(self, s: Scan) -> None:
         kind = type(s)
@@ -160,11 +163,12 @@ class _Tables:
 
     def arrays(self, mode: int, initial: int, groups: list[tuple[int, ...]],
                trans: list[tuple[int, int, int]]) -> ProgramArrays:
-        c = np.array(self.conds, dtype=float).reshape(-1, 5)
+        c = np.array(self.conds, dtype=float).reshape(-1, 3)
         s = np.array(self.scans, dtype=float).reshape(-1, 7)
         return ProgramArrays(
             mode, initial,
-            np.ascontiguousarray(c[:, :4], dtype=np.int64), np.ascontiguousarray(c[:, 4]),
+            np.array(list(self.features), dtype=np.int64).reshape(-1, 3),
+            np.ascontiguousarray(c[:, :2], dtype=np.int64), np.ascontiguousarray(c[:, 2]),
             np.ascontiguousarray(s[:, :4], dtype=np.int64), np.ascontiguousarray(s[:, 4:]),
             np.array(groups, dtype=np.int64).reshape(-1, 7),
             np.array(trans, dtype=np.int64).reshape(-1, 3),

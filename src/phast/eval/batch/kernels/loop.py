@@ -118,7 +118,8 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
     noise = borrow(np.zeros(9))
     zero_u = borrow(np.zeros(6))
     mode = prog.mode
-    cond_i, cond_v = borrow(prog.cond_i), borrow(prog.cond_v)
+    feat_i, cond_i, cond_v = borrow(prog.feat_i), borrow(prog.cond_i), borrow(prog.cond_v)
+    fv = borrow(np.zeros(max(1, feat_i.shape[0])))
     scan_i, scan_f = borrow(prog.scan_i), borrow(prog.scan_f)
     groups, trans = borrow(prog.groups), borrow(prog.trans)
     live, state, scene, oper = borrow(live), borrow(state), borrow(scene), borrow(oper)
@@ -154,12 +155,12 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
             operator_read(s, op, k, t, obs, sent, o, c, noise, dropped, onset_table, sample)
             ok = input_update(s, sc, t, sample[0] != 0.0, int(sample[1]), sample, t)
             if ok:
-                active, cmd = policy_tick(mode, cond_i, cond_v, scan_i, scan_f, groups, trans,
-                                          s, sc, o, rad, kps, s.u, s.u_dims, dt)
+                active, cmd = policy_tick(mode, feat_i, cond_i, cond_v, scan_i, scan_f, groups,
+                                          trans, s, sc, o, rad, kps, s.u, s.u_dims, dt, fv)
                 command = safety_apply(s, sc, cmd)
             else:
-                active, cmd = policy_tick(mode, cond_i, cond_v, scan_i, scan_f, groups, trans,
-                                          s, sc, o, rad, kps, zero_u, 3, dt)
+                active, cmd = policy_tick(mode, feat_i, cond_i, cond_v, scan_i, scan_f, groups,
+                                          trans, s, sc, o, rad, kps, zero_u, 3, dt, fv)
                 s.held += 1
                 ee = s.ee
                 command = (ee[0], ee[1], ee[2], ee[3], ee[4], ee[5], ee[6])

@@ -1,9 +1,11 @@
 """Controllers compiled into the kernel: PHAST trees and guarded state machines.
 
 A controller arrives as the tables of a :class:`~phast.eval.batch.program.ProgramArrays` —
-conditions (a feature of the world compared with a threshold), SCANs (a kind and its ports),
+features (a distance between two objects, an object's tilt), conditions (a feature compared
+with a threshold), SCANs (a kind and its ports),
 groups (a tree's phases, or a machine's states) owning ranges of them, and a machine's
-transitions with their target and guards. Per tick:
+transitions with their target and guards. Per tick the features are computed once into an
+array and the conditions are comparisons on it; then:
 
 * a **tree** (DESIGN §3): the first phase whose conditions all hold is active; its SCANs
   compose, starting from the controlled object's current pose; no active phase is a hold;
@@ -42,7 +44,8 @@ Pose7 = tuple[float, float, float, float, float, float, float]
 
 
 # Columns of the program tables (see phast.eval.batch.program.ProgramArrays).
-C_KIND, C_A, C_B, C_OP = 0, 1, 2, 3
+F_KIND, F_A, F_B = 0, 1, 2
+C_FEATURE, C_OP = 0, 1
 S_KIND, S_OBJECT, S_TARGET, S_KEYPOINT = 0, 1, 2, 3
 S_SPEED, S_RATE, S_MAX_TILT = 0, 1, 2
 G_COND, G_COND_END, G_SCAN, G_SCAN_END, G_ACTIVE, G_TRANS, G_TRANS_END = range(7)
@@ -50,29 +53,43 @@ T_TARGET, T_GUARD, T_GUARD_END = 0, 1, 2
 
 
 @njit(cache=True)
-def condition_holds(cond_i: np.ndarray, cond_v: np.ndarray, c: int, obj: np.ndarray) -> bool:
-    """Condition ``c``: its feature of the world compared with its threshold."""
-    a = cond_i[c, C_A]
-    if cond_i[c, C_KIND] == DISTANCE:
-        b = cond_i[c, C_B]
-        dx = obj[a, 0] - obj[b, 0]
-        dy = obj[a, 1] - obj[b, 1]
-        dz = obj[a, 2] - obj[b, 2]
-        x = math.sqrt(dx * dx + dy * dy + dz * dz)
-    else:
-        qx = obj[a, 4]
-        qy = obj[a, 5]
-        cz = 1.0 - 2.0 * (qx * qx + qy * qy)
-        x = math.acos(1.0 if cz > 1.0 else (-1.0 if cz < -1.0 else cz)) * RAD_TO_DEG
-    v = cond_v[c]
-    op = cond_i[c, C_OP]
-    if op == LT:
-        return x < v
-    if op == LE:
-        return x <= v
-    if op == GT:
-        return x > v
-    return x >= v
+def features(feat_i: np.ndarray, obj: np.ndarray, out: np.ndarray) -> None:
+    """The value of every feature the conditions compare, for the world ``obj`` now
+    (``Distance.measure``: metres between origins; ``Tilt.measure``: degrees)."""
+    for f in range(feat_i.shape[0]):
+        a = feat_i[f, F_A]
+        if feat_i[f, F_KIND] == DISTANCE:
+            b = feat_i[f, F_B]
+            dx = obj[a, 0] - obj[b, 0]
+            dy = obj[a, 1] - obj[b, 1]
+            dz = obj[a, 2] - obj[b, 2]
+            out[f] = math.sqrt(dx * dx + dy * dy + dz * dz)
+        else:
+            qx = obj[a, 4]
+            qy = obj[a, 5]
+            cz = 1.0 - 2.0 * (qx * qx + qy * qy)
+            out[f] = math.acos(1.0 if cz > 1.0 else (-1.0 if cz < -1.0 else cz)) * RAD_TO_DEG
+
+
+@njit(cache=True)
+def _all_hold(cond_i: np.ndarray, cond_v: np.ndarray, first: int, end: int,
+              fv: np.ndarray) -> bool:
+    """Whether conditions ``first .. end - 1`` all hold on the feature values ``fv``."""
+    for c in range(first, end):
+        x = fv[cond_i[c, C_FEATURE]]
+        v = cond_v[c]
+        op = cond_i[c, C_OP]
+        if op == LT:
+            held = x < v
+        elif op == LE:
+            held = x <= v
+        elif op == GT:
+            held = x > v
+        else:
+            held = x >= v
+        if not held:
+            return False
+    return True
 
 
 @njit(cache=True)
@@ -199,33 +216,27 @@ def _scan(scan_i: np.ndarray, scan_f: np.ndarray, j: int, pose: Pose7, u: np.nda
 
 
 @njit(cache=True)
-def _all_hold(cond_i: np.ndarray, cond_v: np.ndarray, first: int, end: int,
-              obj: np.ndarray) -> bool:
-    for c in range(first, end):  # noqa: SIM110 (a loop compiles leaner than all())
-        if not condition_holds(cond_i, cond_v, c, obj):
-            return False
-    return True
-
-
-@njit(cache=True)
-def policy_tick(mode: int, cond_i: np.ndarray, cond_v: np.ndarray, scan_i: np.ndarray,
-                scan_f: np.ndarray, groups: np.ndarray, trans: np.ndarray, s: Record,
-                sc: Record, obj: np.ndarray, radius: np.ndarray, keypoints: np.ndarray,
-                u: np.ndarray, dims: int, dt: float) -> tuple[int, Pose7]:
-    """One controller tick: the active phase (``-1`` none) and the end-effector command."""
+def policy_tick(mode: int, feat_i: np.ndarray, cond_i: np.ndarray, cond_v: np.ndarray,
+                scan_i: np.ndarray, scan_f: np.ndarray, groups: np.ndarray, trans: np.ndarray,
+                s: Record, sc: Record, obj: np.ndarray, radius: np.ndarray,
+                keypoints: np.ndarray, u: np.ndarray, dims: int, dt: float,
+                fv: np.ndarray) -> tuple[int, Pose7]:
+    """One controller tick: the active phase (``-1`` none) and the end-effector command
+    (``fv`` is scratch space for the feature values)."""
+    features(feat_i, obj, fv)
     c = sc.controlled
     pose = (obj[c, 0], obj[c, 1], obj[c, 2], obj[c, 3], obj[c, 4], obj[c, 5], obj[c, 6])
     group = -1
     if mode == TREE:
         for g in range(groups.shape[0]):
-            if _all_hold(cond_i, cond_v, groups[g, G_COND], groups[g, G_COND_END], obj):
+            if _all_hold(cond_i, cond_v, groups[g, G_COND], groups[g, G_COND_END], fv):
                 group = g
                 break
         active = group
     else:
         cur = s.current
         for tr in range(groups[cur, G_TRANS], groups[cur, G_TRANS_END]):
-            if _all_hold(cond_i, cond_v, trans[tr, T_GUARD], trans[tr, T_GUARD_END], obj):
+            if _all_hold(cond_i, cond_v, trans[tr, T_GUARD], trans[tr, T_GUARD_END], fv):
                 cur = trans[tr, T_TARGET]
                 s.current = cur
                 s.fired += 1

@@ -29,6 +29,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("tree files and analysis", ("phast.formats", "phast.analysis")),
     ("robots", ("phast.robots",)),
     ("simulations", ("phast.sim",)),
+    ("kernels", ("phast.kernels",)),
     ("tasks", ("phast.tasks",)),
     ("input", ("phast.inputs", "phast.devices")),
     ("baselines", ("phast.baselines",)),

@@ -16,12 +16,12 @@ from typing import Any
 
 import pytest
 
+from phast.controller import TreeController
 from phast.eval import TrialSpec, plan, run_spec
 from phast.eval.batch import BATCH, REFERENCE, run_batch, unsupported_reason
 from phast.eval.sweep import resolve_baselines, resolve_operators, resolve_trees
 from phast.palette.conditions import Distance
 from phast.palette.scans import ProjectToLine
-from phast.runtime.controller import TreeController
 from phast.scene import Scene, scene_from_dict
 from phast.tree import Phase, PhastTree
 

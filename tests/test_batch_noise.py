@@ -7,11 +7,12 @@ import pytest
 from numba import njit
 from scipy.signal import lfilter
 
-from phast.eval.batch.kernels.loop import _noise
-from phast.eval.batch.layout import OPERATOR, STATE
 from phast.eval.batch.noise import TrialNoise, noise_constants
 from phast.inputs.noise import first_order_alpha
-from phast.inputs.operators import PRESETS, OperatorPreset, draw_noise
+from phast.inputs.operators import draw_noise
+from phast.inputs.presets import PRESETS, OperatorPreset
+from phast.kernels.loop import _noise
+from phast.kernels.records import OPERATOR, STATE
 
 
 @njit(cache=False)
@@ -38,11 +39,11 @@ def chunked(preset: OperatorPreset, seed: int, n: int, dt: float, chunk: int) ->
     return out, z.drops
 
 
-@pytest.mark.parametrize("name", list(PRESETS))
+@pytest.mark.parametrize("name", PRESETS.names())
 @pytest.mark.parametrize(("seed", "n", "chunk"), [(0, 1201, 100), (12345, 6001, 500),
                                                   (99, 333, 1)])
 def test_chunks_reproduce_the_whole_trials_noise(name, seed, n, chunk):
-    preset = PRESETS[name]
+    preset = PRESETS.get(name)
     dt = 0.01
     ref = draw_noise(preset, seed, n, dt)
     rows, drops = chunked(preset, seed, n, dt, chunk)
@@ -58,7 +59,7 @@ def test_chunks_reproduce_the_whole_trials_noise(name, seed, n, chunk):
 
 
 def test_a_noisy_preset_is_really_compared():
-    rows, _ = chunked(PRESETS["tremor"], 4, 500, 0.01, 64)
+    rows, _ = chunked(PRESETS.get("tremor"), 4, 500, 0.01, 64)
     assert np.abs(rows[:, 0:3]).max() > 0.05 and np.abs(rows[:, 3:6]).max() > 0.0
 
 

@@ -8,9 +8,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from phast.baselines.direct import DirectController
 from phast.baselines.fsm import State, StateMachine, Transition
+from phast.baselines.registry import load_controller
 from phast.baselines.sct import SCTController, pour_sct
-from phast.eval.batch.kernels.policy import (
+from phast.controller import TreeController
+from phast.eval.batch.program import (
+    BatchUnsupported,
+    Layout,
+    compile_controller,
+    compile_machine,
+    compile_tree,
+)
+from phast.kernels.policy import (
     DIRECT,
     DISTANCE,
     GT,
@@ -21,17 +31,9 @@ from phast.eval.batch.kernels.policy import (
     TILT,
     TREE,
 )
-from phast.eval.batch.program import (
-    BatchUnsupported,
-    Layout,
-    compile_controller,
-    compile_machine,
-    compile_tree,
-)
 from phast.palette.base import Condition
 from phast.palette.conditions import Distance, Tilt
 from phast.palette.scans import Direct, ProjectToLine, RotateAbout
-from phast.runtime.controller import DirectController, TreeController, load_controller
 from phast.scene import load_scene
 from phast.tree import Phase, PhastTree
 

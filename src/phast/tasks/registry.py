@@ -3,7 +3,8 @@
 Each entry is a :class:`~phast.tasks.base.Task` subclass. Built in, named lazily: ``pour``
 (:mod:`phast.tasks.pour`), ``serve`` (:mod:`phast.tasks.serve`) and ``pour_choice``
 (:mod:`phast.tasks.pour_choice`). Add your own with ``TASKS.add("serve", ServeTask)`` or
-``TASKS.add("serve", "mypackage.serve:ServeTask")``.
+``TASKS.add("serve", "mypackage.serve:ServeTask")``. :data:`COMPILED_TASKS` holds the tasks'
+compiled forms for the batch evaluator (``pour``: :mod:`phast.tasks.pour_compiled`).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from phast.catalog import Catalog, EntryUnavailable, UnknownName
 from phast.tasks.base import TaskError
 
 if TYPE_CHECKING:
+    from phast.kernels.task import CompiledTask
     from phast.scene.model import Scene
     from phast.tasks.base import Task
 
@@ -23,6 +25,12 @@ TASKS: Catalog[type[Task]] = Catalog("task", {
     "pour_choice": "phast.tasks.pour_choice:PourChoiceTask",
 })
 """Task name → task class."""
+
+COMPILED_TASKS: Catalog[CompiledTask] = Catalog("compiled task", {
+    "pour": "phast.tasks.pour_compiled:POUR_COMPILED",
+})
+"""Task name → the task's compiled form for the batch kernels (docs/design.md §17); a task
+without one runs on the reference engine only."""
 
 
 def task_class(scene: Scene) -> type[Task]:

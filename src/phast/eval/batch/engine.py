@@ -1,22 +1,25 @@
 """The batch engine: many kinematic trials stepped at once by compiled kernels.
 
 :func:`run_batch` takes trial specs (:class:`~phast.eval.trials.TrialSpec`) and returns
-their ``trials.csv`` rows in the same order, each exactly the row the reference engine
+their ``trials.csv`` rows in the same order, each the row the reference engine
 (:func:`~phast.eval.trials.run_spec`) gives for that spec. Specs the kernels cannot run
-(:func:`unsupported_reason`: another simulation, an input source that is not a simulated
-operator preset, a controller or node that is not built in) and trials the kernels gave up
-on (a robot fault) run on the reference engine; :class:`BatchRun` says which ran where.
+(:func:`unsupported_reason`: another robot, an input that is not an operator preset, a
+controller or node that is not built in, a task without a compiled form) and trials the
+kernels gave up on (a robot fault) run on the reference engine; :class:`BatchRun` says which
+ran where and why.
 
 How a group of specs with the same controller runs:
 
-1. every trial gets its scene, operator and state records and its world arrays
-   (:mod:`~phast.eval.batch.scenes`, :mod:`~phast.eval.batch.operators`,
-   :mod:`~phast.eval.batch.layout`);
+1. every trial gets its records — the trial's (:mod:`~phast.eval.batch.scenes`), the
+   operator's (:mod:`~phast.eval.batch.operators`), the loop's state and the task's own,
+   filled by the task's compiled form from the reference task object of the trial
+   (:data:`~phast.tasks.registry.COMPILED_TASKS`) — and its world arrays;
 2. time advances in chunks of ``chunk_ticks``: the noise of the chunk is drawn for the
    trials still running (:class:`~phast.eval.batch.noise.TrialNoise`), then
-   :func:`~phast.eval.batch.kernels.loop.run_chunk` steps them; finished trials drop out
-   of the live list;
-3. the final states become rows (:mod:`~phast.eval.batch.rows`).
+   :func:`~phast.kernels.loop.run_chunk` steps them; finished trials drop out of the live
+   list;
+3. the final states become rows (:mod:`~phast.eval.batch.rows`): the task object reports its
+   outcome and metrics from the end state.
 
 Memory is bounded by ``max_trials × chunk_ticks`` noise rows and the delay rings, whatever
 the trial length; larger groups run as several batches.
@@ -31,22 +34,29 @@ from typing import Any
 
 import numpy as np
 
-from phast.eval.batch.kernels import loop as kernels
-from phast.eval.batch.layout import FAULT, OBS_FIELDS, OPERATOR, SAMPLE_FIELDS, SCENE, STATE, Record
+from phast.catalog import EntryUnavailable, UnknownName
 from phast.eval.batch.noise import TrialNoise
 from phast.eval.batch.operators import fill_operator
 from phast.eval.batch.program import BatchUnsupported, Layout, Program, compile_controller
 from phast.eval.batch.rows import batch_row, trial_result
-from phast.eval.batch.scenes import (
-    TableBank,
-    fill_objects,
-    fill_scene,
-    start_distance,
-    trial_ticks,
-)
+from phast.eval.batch.scenes import fill_objects, fill_trial, trial_ticks
 from phast.eval.trials import TrialSpec, run_spec
-from phast.inputs.operators import PRESETS, OperatorPreset
+from phast.inputs.presets import PRESETS, OperatorPreset
+from phast.kernels.loop import run_chunk
+from phast.kernels.records import (
+    ENDED_BY_TASK,
+    FAULT,
+    OPERATOR,
+    SAMPLE_FIELDS,
+    STATE,
+    TRIAL,
+    Record,
+)
+from phast.kernels.task import CompiledTask, DataBank
+from phast.runtime.trial import check_duration_s, check_rate_hz
 from phast.scene import Scene, load_scene
+from phast.tasks.base import Task, TaskError
+from phast.tasks.registry import COMPILED_TASKS, task_class
 
 DEFAULT_CHUNK_TICKS = 500
 """Ticks per chunk (5 s at 100 Hz): the noise buffers hold this many rows per trial."""
@@ -55,6 +65,7 @@ DEFAULT_MAX_TRIALS = 1024
 
 BATCH = "batch"
 REFERENCE = "reference"
+ENGINES = (BATCH, REFERENCE)
 
 
 @dataclass
@@ -82,37 +93,55 @@ def _scene_of(spec: TrialSpec) -> Scene:
     return _DEFAULT_SCENE[0]
 
 
-def _preset_of(spec: TrialSpec) -> OperatorPreset | None:
+def _preset_of(spec: TrialSpec) -> OperatorPreset:
     op: Any = spec.operator
     if isinstance(op, OperatorPreset):
         return op
-    if isinstance(op, str):
+    if isinstance(op, str) and op in PRESETS:
         return PRESETS.get(op)
-    return None
+    raise BatchUnsupported(f"input {op!r} is not a simulated operator preset")
 
 
-def _prepare(spec: TrialSpec, programs: dict[tuple[int, Layout], Program]) -> Program:
-    """The spec's program, or :class:`BatchUnsupported` with the reason."""
+@dataclass(frozen=True)
+class _Prepared:
+    program: Program
+    task: type[Task]
+    compiled: CompiledTask
+
+
+def _compiled_form(task: type[Task]) -> CompiledTask:
+    try:
+        form = COMPILED_TASKS.get(task.NAME)
+    except (UnknownName, EntryUnavailable):
+        raise BatchUnsupported(f"the task {task.NAME!r} has no compiled form") from None
+    if getattr(form, "TASK", None) is not task:
+        raise BatchUnsupported(f"the compiled form of {task.NAME!r} is not that of "
+                               f"{task.__name__}")
+    return form
+
+
+def _prepare(spec: TrialSpec, cache: dict[tuple[int, int, Layout], _Prepared]) -> _Prepared:
+    """What the kernels need to run ``spec``, or :class:`BatchUnsupported` with the reason."""
     if spec.sim != "kinematic":
-        raise BatchUnsupported(f"the {spec.sim!r} simulation runs on the reference engine")
-    if _preset_of(spec) is None:
-        raise BatchUnsupported(f"input {spec.operator!r} is not a simulated operator preset")
+        raise BatchUnsupported(f"the {spec.sim!r} robot runs on the reference engine")
+    _preset_of(spec)
     if spec.policy is None:
         raise BatchUnsupported("the spec has no controller")
-    rate = spec.rate_hz
-    if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0.0):
-        raise BatchUnsupported(f"rate {rate!r} Hz is not a positive number")
-    if spec.duration_s is not None and not (math.isfinite(spec.duration_s)
-                                            and spec.duration_s > 0.0):
-        raise BatchUnsupported(f"duration {spec.duration_s!r} s is not a positive number")
-    world = _scene_of(spec).build_world()
-    if world.grasped is None or not world.has("cup"):
-        raise BatchUnsupported("the scene is not a pour with a grasped bottle and a cup")
+    problem = check_rate_hz(spec.rate_hz) or check_duration_s(spec.duration_s)
+    if problem:
+        raise BatchUnsupported(problem)
+    scene = _scene_of(spec)
+    try:
+        task = task_class(scene)
+    except TaskError as exc:
+        raise BatchUnsupported(str(exc)) from None
+    world = scene.build_world()
     layout = Layout.of(world)
-    key = (id(spec.policy), layout)
-    if key not in programs:
-        programs[key] = compile_controller(spec.policy, layout)
-    return programs[key]
+    key = (id(spec.policy), id(task), layout)
+    if key not in cache:
+        cache[key] = _Prepared(compile_controller(spec.policy, layout), task,
+                               _compiled_form(task))
+    return cache[key]
 
 
 def unsupported_reason(spec: TrialSpec) -> str | None:
@@ -132,21 +161,19 @@ def run_batch(specs: Sequence[TrialSpec], *, chunk_ticks: int = DEFAULT_CHUNK_TI
     rows: list[dict[str, Any] | None] = [None] * len(specs)
     engines = [REFERENCE] * len(specs)
     reasons: dict[int, str] = {}
-    programs: dict[tuple[int, Layout], Program] = {}
-    groups: dict[int, list[int]] = {}
-    by_id: dict[int, Program] = {}
+    cache: dict[tuple[int, int, Layout], _Prepared] = {}
+    groups: dict[int, tuple[_Prepared, list[int]]] = {}
     for i, spec in enumerate(specs):
         try:
-            program = _prepare(spec, programs)
+            prepared = _prepare(spec, cache)
         except BatchUnsupported as exc:
             reasons[i] = str(exc)
             continue
-        groups.setdefault(id(program), []).append(i)
-        by_id[id(program)] = program
-    for pid, members in groups.items():
+        groups.setdefault(id(prepared), (prepared, []))[1].append(i)
+    for prepared, members in groups.values():
         for at in range(0, len(members), max_trials):
             part = members[at:at + max_trials]
-            done = _run_group([specs[i] for i in part], by_id[pid], chunk_ticks)
+            done = _run_group([specs[i] for i in part], prepared, chunk_ticks)
             for i, row in zip(part, done, strict=True):
                 if row is None:
                     reasons[i] = "the kinematic state became invalid in the batch kernels"
@@ -159,53 +186,68 @@ def run_batch(specs: Sequence[TrialSpec], *, chunk_ticks: int = DEFAULT_CHUNK_TI
     return BatchRun([r for r in rows if r is not None], engines, reasons)
 
 
-def _run_group(specs: Sequence[TrialSpec], program: Program,
+def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
                chunk_ticks: int) -> list[dict[str, Any] | None]:
-    """Run trials that share a controller; ``None`` for a trial the kernels gave up on."""
+    """Run trials that share a controller and a task; ``None`` for a trial the kernels gave
+    up on."""
+    program, compiled = prepared.program, prepared.compiled
     n = len(specs)
     layout = program.layout
     n_obj = len(layout.objects)
-    bank = TableBank()
-    scene = np.zeros(n, SCENE)
+    bank = DataBank()
+    trial = np.zeros(n, TRIAL)
     oper = np.zeros(n, OPERATOR)
     state = np.zeros(n, STATE)
+    task_params = np.zeros(n, compiled.PARAMS)
+    task_state = np.zeros(n, compiled.STATE)
     obj = np.zeros((n, n_obj, 7))
     radius = np.zeros((n, n_obj))
     keypoints = np.zeros((n, n_obj, max(1, layout.max_keypoints), 3))
     noises: list[TrialNoise] = []
-    interface = str(getattr(specs[0].policy, "interface", "assisted"))
+    tasks: list[Task] = []
+    interface = str(specs[0].policy.interface)  # type: ignore[union-attr]
     # Trials share scenes, rates and presets: set each combination up once, copy it after.
-    setups: dict[tuple[int, float, float | None], int] = {}
-    operators: dict[tuple[int, int, float], int] = {}
-    distance: dict[int, float] = {}
+    firsts: dict[tuple[int, float, float | None], int] = {}
+    by_scene: dict[tuple[int, float, float | None], Task] = {}
+    operators: dict[tuple[int, float], int] = {}
+    plans: dict[tuple[int, int], int] = {}
     for i, spec in enumerate(specs):
         sc = _scene_of(spec)
         preset = _preset_of(spec)
-        assert preset is not None
         key = (id(sc), spec.rate_hz, spec.duration_s)
-        first = setups.setdefault(key, i)
+        first = firsts.setdefault(key, i)
         if first == i:
             world = sc.build_world()
-            fill_scene(scene[i], sc, world, layout, spec.rate_hz, spec.duration_s, bank)
+            fill_trial(trial[i], sc, world, layout, spec.rate_hz, spec.duration_s)
             fill_objects(obj[i], radius[i], keypoints[i], world, layout)
-            distance[i] = start_distance(world)
+            task = prepared.task(sc, world)
+            task.start()
+            by_scene[key] = task
         else:
-            scene[i] = scene[first]
+            trial[i] = trial[first]
             obj[i] = obj[first]
             radius[i] = radius[first]
             keypoints[i] = keypoints[first]
-        dt = float(scene[i]["dt"])
-        op_first = operators.setdefault((id(preset), id(sc), dt), i)
+        task = by_scene[key]
+        tasks.append(task)
+        plan_first = plans.setdefault((id(sc), id(preset)), i)
+        if plan_first == i:
+            compiled.fill(task_params[i], task_state[i], task, dict(preset.plan), bank)
+        else:
+            task_params[i] = task_params[plan_first]
+            task_state[i] = task_state[plan_first]
+        dt = float(trial[i]["dt"])
+        op_first = operators.setdefault((id(preset), dt), i)
         if op_first == i:
-            fill_operator(oper[i], preset, sc, sc.build_world(), interface, dt, bank)
+            fill_operator(oper[i], preset, interface, dt)
         else:
             oper[i] = oper[op_first]
-        start_state(state[i], scene[i], oper[i], obj[i], program, distance[first])
-        noises.append(TrialNoise(preset, spec.seed, int(scene[i]["n_ticks"]) + 1, dt))
-    surface, onset = bank.arrays()
-    obs_ring = np.zeros((n, int(oper["see"].max()) + 1, OBS_FIELDS))
+        start_state(state[i], trial[i], obj[i], program)
+        noises.append(TrialNoise(preset, spec.seed, int(trial[i]["n_ticks"]) + 1, dt))
+    data = bank.array()
+    obs_ring = np.zeros((n, int(oper["see"].max()) + 1, compiled.OBS_FIELDS))
     send_ring = np.zeros((n, int(oper["send"].max()) + 1, SAMPLE_FIELDS))
-    k_buf = int(min(chunk_ticks, scene["n_ticks"].max()))
+    k_buf = int(min(chunk_ticks, trial["n_ticks"].max()))
 
     def buffer(flag: str) -> np.ndarray:
         return np.zeros((n, k_buf if oper[flag].any() else 1, 3))
@@ -218,7 +260,6 @@ def _run_group(specs: Sequence[TrialSpec], program: Program,
         if z.drops:
             drops[i, :len(z.drops)] = z.drops
     phase_time = np.zeros((n, len(program.phase_names) + 1))
-    kernels.start_trials(state, scene, obj, surface)
     live = np.arange(n, dtype=np.int64)
     k0 = 0
     arrays = program.arrays
@@ -228,11 +269,11 @@ def _run_group(specs: Sequence[TrialSpec], program: Program,
             z = noises[i]
             if z.silent:
                 continue
-            z.fill(k0, min(count, int(scene[i]["n_ticks"]) - k0), motor[i], signal[i],
+            z.fill(k0, min(count, int(trial[i]["n_ticks"]) - k0), motor[i], signal[i],
                    decoder[i], tremor[i])
-        kernels.run_chunk(arrays, live, k0, k0 + count, state, scene, oper, obj, radius,
-                          keypoints, phase_time, obs_ring, send_ring, motor, signal, decoder,
-                          tremor, drops, n_drops, surface, onset)
+        run_chunk(arrays, live, k0, k0 + count, state, trial, oper, task_params, task_state,
+                  data, obj, radius, keypoints, phase_time, obs_ring, send_ring, motor, signal,
+                  decoder, tremor, drops, n_drops)
         live = live[state["done"][live] == 0]
         k0 += count
     out: list[dict[str, Any] | None] = []
@@ -241,31 +282,28 @@ def _run_group(specs: Sequence[TrialSpec], program: Program,
         if int(s["reason"]) == FAULT:
             out.append(None)
             continue
-        result = trial_result(spec, program, s, phase_time[i], float(scene[i]["dt"]),
-                              float(scene[i]["target_ml"]))
+        ended = int(s["reason"]) == ENDED_BY_TASK
+        outcome, metrics = compiled.result(tasks[i], task_params[i], task_state[i], ended,
+                                           float(s["end_s"]))
+        result = trial_result(spec, program, prepared.task, s, phase_time[i],
+                              float(trial[i]["dt"]), bool(trial[i]["limit_is_duration"]),
+                              outcome, metrics)
         out.append(batch_row(spec, result))
     return out
 
 
-def start_state(s: Record, sc: Record, op: Record, obj: np.ndarray, program: Program,
-                 distance_m: float) -> None:
-    """A trial's state at its start (what ``run_trial`` and the components' ``reset`` /
-    ``start`` set)."""
+def start_state(s: Record, sc: Record, obj: np.ndarray, program: Program) -> None:
+    """A trial's loop state at its start (what ``run_trial`` and the parts' ``connect`` /
+    ``reset`` / ``start`` set)."""
     s["ee"] = sc["ee_start"]
     s["target"] = sc["ee_start"]
     s["previous"] = sc["ee_start"]
-    s["volume_m3"] = sc["volume0_m3"]
-    s["in_bottle_ml"] = sc["in_bottle0_ml"]
     s["t_u"] = -math.inf
     s["current"] = program.arrays.initial
-    s["toward"] = (1.0, 0.0, 0.0)
-    s["margin_deg"] = op["margin0_deg"]
     s["i_toward"] = (1.0, 0.0, 0.0)
     s["hold_until"] = -1.0
     s["wait_until"] = -1.0
     s["switch_until"] = -math.inf
-    s["dist_at_max_m"] = distance_m
-    s["min_clear_m"] = math.inf
     s["last_pos"] = obj[int(sc["controlled"]), :3]
 
 

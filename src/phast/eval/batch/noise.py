@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from phast.inputs.noise import first_order_alpha
-from phast.inputs.operators import OperatorPreset
+from phast.inputs.presets import OperatorPreset
 
 
 def _gen(seed: int, stream: int) -> np.random.Generator:

@@ -6,7 +6,7 @@ features ``(kind, objects)`` (each distinct one once), conditions ``(feature, op
 SCANs ``(kind, objects, keypoint, speed, rate, max tilt)`` — and the structure becomes
 *groups* owning ranges of those rows: a PHAST tree's phases (conditions, then SCANs), or a
 state machine's states (SCANs, and the transitions leaving it with their guards). The kernel
-(:mod:`phast.eval.batch.kernels.policy`) interprets the tables, so any tree or machine made
+(:mod:`phast.kernels.policy`) interprets the tables, so any tree or machine made
 of the built-in palette nodes runs without compiling new code.
 
 What the kernels cannot run raises :class:`BatchUnsupported` with the reason: a node type
@@ -23,9 +23,11 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from phast.baselines.direct import DirectController
 from phast.baselines.fsm import StateMachine
 from phast.baselines.sct import SCTController
-from phast.eval.batch.kernels.policy import (
+from phast.controller import TreeController
+from phast.kernels.policy import (
     DIRECT,
     DISTANCE,
     GE,
@@ -41,7 +43,6 @@ from phast.eval.batch.kernels.policy import (
 from phast.palette.base import Condition, Scan
 from phast.palette.conditions import Distance, Tilt
 from phast.palette.scans import Direct, ProjectToLine, RotateAbout
-from phast.runtime.controller import DirectController, TreeController
 from phast.tree import PhastTree
 from phast.world import World
 
@@ -80,7 +81,7 @@ class Layout:
 
 class ProgramArrays(NamedTuple):
     """The tables the kernel reads (see the module docstring; column names in
-    :mod:`phast.eval.batch.kernels.policy`).
+    :mod:`phast.kernels.policy`).
 
     ``feat_i`` ``[f] = (kind, object a, object b)`` (each feature once); ``cond_i`` ``[c] =
     (feature, op)``, ``cond_v`` ``[c]`` the threshold (m or deg); ``scan_i`` ``[s] = (kind,

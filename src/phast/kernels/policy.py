@@ -7,7 +7,7 @@ groups (a tree's phases, or a machine's states) owning ranges of them, and a mac
 transitions with their target and guards. Per tick the features are computed once into an
 array and the conditions are comparisons on it; then:
 
-* a **tree** (DESIGN §3): the first phase whose conditions all hold is active; its SCANs
+* a **tree** (docs/design.md §3): the first phase whose conditions all hold is active; its SCANs
   compose, starting from the controlled object's current pose; no active phase is a hold;
 * a **machine** (:mod:`phast.baselines.fsm`): the first transition out of the current
   state whose guards all hold fires; the (new) state's SCANs compose.
@@ -24,14 +24,14 @@ import math
 import numpy as np
 from numba import njit
 
-from phast.eval.batch.kernels.mathlib import (
-    pose_compose,
+from phast.kernels.mathlib import (
+    composed,
+    hamilton,
     quat_axis_angle,
-    quat_mul,
-    quat_normalize,
-    quat_rotate,
+    rotated,
+    unit_quat,
 )
-from phast.eval.batch.layout import Record
+from phast.kernels.records import Record
 
 TREE, MACHINE = 0, 1
 DISTANCE, TILT = 0, 1
@@ -111,8 +111,8 @@ def _direct(pose: Pose7, u: np.ndarray, dims: int, dt: float, speed: float,
     else:
         s = 1.0 / angle
         dw, dx, dy, dz = quat_axis_angle(r0 * s, r1 * s, r2 * s, angle)
-    w, x, y, z = quat_mul(dw, dx, dy, dz, pose[3], pose[4], pose[5], pose[6])
-    w, x, y, z = quat_normalize(w, x, y, z)
+    w, x, y, z = hamilton(dw, dx, dy, dz, pose[3], pose[4], pose[5], pose[6])
+    w, x, y, z = unit_quat(w, x, y, z)
     return (px, py, pz, w, x, y, z)
 
 
@@ -191,9 +191,9 @@ def _rotate_about(pose: Pose7, u: np.ndarray, dt: float, lt0: float, lt1: float,
     pv1 = lo1 + py + w * ty + (z * tx - x * tz)
     pv2 = lo2 + pz + w * tz + (x * ty - y * tx)
     rw, rqx, rqy, rqz = quat_axis_angle(rx, ry, rz, angle)
-    o0, o1, o2 = quat_rotate(rw, rqx, rqy, rqz, lo0 - pv0, lo1 - pv1, lo2 - pv2)
-    nw, nx, ny, nz = quat_mul(rw, rqx, rqy, rqz, w, x, y, z)
-    nw, nx, ny, nz = quat_normalize(nw, nx, ny, nz)
+    o0, o1, o2 = rotated(rw, rqx, rqy, rqz, lo0 - pv0, lo1 - pv1, lo2 - pv2)
+    nw, nx, ny, nz = hamilton(rw, rqx, rqy, rqz, w, x, y, z)
+    nw, nx, ny, nz = unit_quat(nw, nx, ny, nz)
     return (pv0 + o0, pv1 + o1, pv2 + o2, nw, nx, ny, nz)
 
 
@@ -247,6 +247,6 @@ def policy_tick(mode: int, feat_i: np.ndarray, cond_i: np.ndarray, cond_v: np.nd
         for j in range(groups[group, G_SCAN], groups[group, G_SCAN_END]):
             pose = _scan(scan_i, scan_f, j, pose, u, dims, dt, obj, radius, keypoints)
     if sc.command_composed:
-        pose = pose_compose(pose[0], pose[1], pose[2], pose[3], pose[4], pose[5], pose[6],
+        pose = composed(pose[0], pose[1], pose[2], pose[3], pose[4], pose[5], pose[6],
                             sc.grasp_inv)
     return active, pose

@@ -9,9 +9,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
 
-from phast.eval.batch.kernels.mathlib import hypot, py_square, quat_mul, quat_rotate
 from phast.geometry import quat_mul as ref_mul
 from phast.geometry import quat_rotate as ref_rotate
+from phast.kernels.mathlib import hamilton, hypot, py_square, rotated
 
 finite = st.floats(allow_nan=False, allow_infinity=False)
 
@@ -66,5 +66,5 @@ def test_square_is_cpythons_pow_not_a_product():
 @given(st.lists(st.floats(-2.0, 2.0), min_size=11, max_size=11))
 def test_quaternion_helpers_match_geometry(v):
     q = tuple(v[:4])
-    assert quat_rotate(*q, *v[4:7]) == ref_rotate(q, tuple(v[4:7]))
-    assert quat_mul(*q, *v[7:11]) == ref_mul(q, tuple(v[7:11]))
+    assert rotated(*q, *v[4:7]) == ref_rotate(q, tuple(v[4:7]))
+    assert hamilton(*q, *v[7:11]) == ref_mul(q, tuple(v[7:11]))

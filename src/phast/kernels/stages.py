@@ -8,7 +8,7 @@ import math
 import numpy as np
 from numba import njit
 
-from phast.eval.batch.layout import Record
+from phast.kernels.records import Record
 
 
 @njit(cache=True)

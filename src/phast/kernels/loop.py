@@ -1,11 +1,15 @@
-"""The closed loop for a batch of trials (``phast.runtime.trial``), one time chunk at a time.
+"""The closed loop for a batch of trials (:mod:`phast.runtime.loop`), one time chunk at a time.
 
-:func:`run_chunk` advances every live trial from tick ``k0`` to tick ``k1`` (or to its
-end): per tick the operator's noise, its reading, the input stage, the controller, the
-safety stage, the arm, the liquid, the metrics and the end conditions, in the reference
-loop's order. Trials run one after another inside the chunk (each trial's state stays in
-the cache); a trial that ends is marked ``done`` and skipped from then on. The chunk's
-noise arrays hold ticks ``k0 .. k1 - 1``, so memory does not grow with the trial length.
+:func:`run_chunk` advances every live trial from tick ``k0`` to tick ``k1`` (or to its end):
+per tick the operator's noise, its reading (the task's perception and plan through the hooks
+of :mod:`phast.kernels.task`), the input stage, the controller, the safety stage, the arm,
+the task's step and the loop's metrics, in the reference loop's order. Trials run one after
+another inside the chunk (each trial's state stays in the cache); a trial that ends is
+marked ``done`` and skipped from then on. The chunk's noise arrays hold ticks
+``k0 .. k1 - 1``, so memory does not grow with the trial length.
+
+The arrays a chunk is given are *borrowed* (:func:`~phast.kernels.mathlib.borrow`): the
+caller holds them for the call, and the kernel's views and calls then count no references.
 """
 
 from __future__ import annotations
@@ -15,60 +19,13 @@ import math
 import numpy as np
 from numba import njit
 
-from phast.eval.batch.kernels.liquid import liquid_step
-from phast.eval.batch.kernels.mathlib import borrow
-from phast.eval.batch.kernels.operator import observe, operator_read
-from phast.eval.batch.kernels.policy import policy_tick
-from phast.eval.batch.kernels.robot import robot_step
-from phast.eval.batch.kernels.stages import input_update, safety_apply
-from phast.eval.batch.layout import (
-    AFTER_LIMIT,
-    BOTTLE_EMPTY,
-    DURATION_OVER,
-    FAULT,
-    TARGET_REACHED,
-    TIME_LIMIT,
-    TOO_MUCH_SPILLED,
-    Record,
-)
-
-_RIM_ANGLES = tuple(math.radians(a) for a in (-30.0, -15.0, 0.0, 15.0, 30.0, 180.0))
-
-
-@njit(cache=True)
-def rim_clearance(obj: np.ndarray, c: int, half_h: float, radius: float, cup: np.ndarray,
-                  cup_r: float) -> float:
-    """Smallest distance from the cup's rim to the body of the bottle ``obj[c]``
-    (``rim_clearance_m``)."""
-    w, x, y, z = obj[c, 3], obj[c, 4], obj[c, 5], obj[c, 6]
-    ax = 2.0 * (x * z + w * y)
-    ay = 2.0 * (y * z - w * x)
-    az = 1.0 - 2.0 * (x * x + y * y)
-    p0, p1, p2 = obj[c, 0], obj[c, 1], obj[c, 2]
-    face = math.atan2(p1 - cup[1], p0 - cup[0])
-    bx, by, bz = p0 - half_h * ax, p1 - half_h * ay, p2 - half_h * az
-    length = 2.0 * half_h
-    best = math.inf
-    for off in _RIM_ANGLES:
-        qx = cup[0] + cup_r * math.cos(face + off) - bx
-        qy = cup[1] + cup_r * math.sin(face + off) - by
-        qz = cup[2] - bz
-        s = qx * ax + qy * ay + qz * az
-        s = 0.0 if s < 0.0 else (length if s > length else s)
-        dx, dy, dz = qx - s * ax, qy - s * ay, qz - s * az
-        d = dx * dx + dy * dy + dz * dz
-        if d < best:
-            best = d
-    return math.sqrt(best) - radius
-
-
-@njit(cache=True)
-def start_trials(state: np.ndarray, scene: np.ndarray, obj: np.ndarray,
-                 surface: np.ndarray) -> None:
-    """The liquid's first look at the bottle (``LiquidModel.look``) for every trial."""
-    for i in range(state.shape[0]):
-        sc = scene[i]
-        liquid_step(state[i], sc, obj[i], sc.controlled, 0.0, surface[sc.shape])
+from phast.kernels.mathlib import borrow
+from phast.kernels.operator import operator_read
+from phast.kernels.policy import policy_tick
+from phast.kernels.records import ENDED_BY_TASK, FAULT, TICKS_USED_UP, Record
+from phast.kernels.robot import robot_step
+from phast.kernels.stages import input_update, safety_apply
+from phast.kernels.task import task_step
 
 
 @njit(cache=True)
@@ -107,13 +64,15 @@ def _dropped(i: int, s: Record, k: int, drops: np.ndarray, n_drops: np.ndarray) 
 
 @njit(cache=True)
 def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # type: ignore[no-untyped-def]
-              scene: np.ndarray, oper: np.ndarray, obj: np.ndarray, radius: np.ndarray,
+              trial: np.ndarray, oper: np.ndarray, task_params: np.ndarray,
+              task_state: np.ndarray, data: np.ndarray, obj: np.ndarray, radius: np.ndarray,
               keypoints: np.ndarray, phase_time: np.ndarray, obs_ring: np.ndarray,
               send_ring: np.ndarray, motor: np.ndarray, signal: np.ndarray,
               decoder: np.ndarray, tremor: np.ndarray, drops: np.ndarray,
-              n_drops: np.ndarray, surface: np.ndarray, onset: np.ndarray) -> int:
+              n_drops: np.ndarray) -> int:
     """Advance the trials ``live`` (indices) from tick ``k0`` to at most ``k1``; returns how
-    many of them are still running."""
+    many of them are still running. ``prog`` is the controller's
+    :class:`~phast.eval.batch.program.ProgramArrays`."""
     sample = borrow(np.zeros(8))
     noise = borrow(np.zeros(9))
     zero_u = borrow(np.zeros(6))
@@ -122,28 +81,28 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
     fv = borrow(np.zeros(max(1, feat_i.shape[0])))
     scan_i, scan_f = borrow(prog.scan_i), borrow(prog.scan_f)
     groups, trans = borrow(prog.groups), borrow(prog.trans)
-    live, state, scene, oper = borrow(live), borrow(state), borrow(scene), borrow(oper)
+    live, state, trial, oper = borrow(live), borrow(state), borrow(trial), borrow(oper)
+    task_params, task_state, data = borrow(task_params), borrow(task_state), borrow(data)
     obj, radius, keypoints = borrow(obj), borrow(radius), borrow(keypoints)
     phase_time, obs_ring, send_ring = borrow(phase_time), borrow(obs_ring), borrow(send_ring)
     motor, signal, decoder = borrow(motor), borrow(signal), borrow(decoder)
     tremor, drops, n_drops = borrow(tremor), borrow(drops), borrow(n_drops)
-    surface, onset = borrow(surface), borrow(onset)
     running = 0
     for idx in range(live.shape[0]):
         i = live[idx]
         s = state[i]
         if s.done:
             continue
-        sc = scene[i]
+        sc = trial[i]
         op = oper[i]
+        tp = task_params[i]
+        ts = task_state[i]
         o = obj[i]
         rad = radius[i]
         kps = keypoints[i]
         obs = obs_ring[i]
         sent = send_ring[i]
         c = sc.controlled
-        table = surface[sc.shape]
-        onset_table = onset[op.shape]
         dt = sc.dt
         n_ticks = sc.n_ticks
         end = k1 if k1 < n_ticks else n_ticks
@@ -152,7 +111,7 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
             t = k * dt
             _noise(i, k - k0, s, op, motor, signal, decoder, tremor, k, noise)
             dropped = _dropped(i, s, k, drops, n_drops) if n_drops[i] > 0 else False
-            operator_read(s, op, k, t, obs, sent, o, c, noise, dropped, onset_table, sample)
+            operator_read(s, op, tp, ts, k, t, obs, sent, o, c, noise, dropped, data, sample)
             ok = input_update(s, sc, t, sample[0] != 0.0, int(sample[1]), sample, t)
             if ok:
                 active, cmd = policy_tick(mode, feat_i, cond_i, cond_v, scan_i, scan_f, groups,
@@ -177,7 +136,7 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
                 s.reason = FAULT
                 s.done = 1
                 break
-            liquid_step(s, sc, o, c, dt, table)
+            over = task_step(tp, ts, o, c, dt, data)
             phase_time[i, active + 1] += dt
             b0, b1, b2 = o[c, 0], o[c, 1], o[c, 2]
             last = s.last_pos
@@ -195,31 +154,9 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
                     for j in range(1, 6):
                         acc += u[j] * u[j]
                     s.effort += math.sqrt(acc) * dt
-            cup = sc.cup_pos
-            hx, hy = b0 - cup[0], b1 - cup[1]
-            if hx * hx + hy * hy < sc.near_h2:
-                clear = rim_clearance(o, c, sc.half_h, sc.bottle_r, cup, sc.cup_r)
-                if clear < s.min_clear_m:
-                    s.min_clear_m = clear
-            tilt = s.tilt_deg
-            if tilt > s.max_tilt_far_deg:
-                cx, cy, cz = b0 - cup[0], b1 - cup[1], b2 - cup[2]
-                d2 = cx * cx + cy * cy + cz * cz
-                if tilt > s.max_tilt_deg:
-                    s.max_tilt_deg = tilt
-                    s.dist_at_max_m = math.sqrt(d2)
-                if d2 > sc.far2:
-                    s.max_tilt_far_deg = tilt
-            if s.poured_ml >= sc.target_ml:
-                within = t + dt <= sc.time_limit_s + 1e-9
-                spill_ok = s.spilled_ml <= sc.max_spill_fraction * s.left_ml + 1e-9
-                s.reason = (TARGET_REACHED if within and spill_ok else
-                            TOO_MUCH_SPILLED if within else AFTER_LIMIT)
-                s.done = 1
-                k += 1
-                break
-            if s.in_bottle_ml <= 0.0:
-                s.reason = BOTTLE_EMPTY
+            if over:
+                s.reason = ENDED_BY_TASK
+                s.end_s = t + dt
                 s.done = 1
                 k += 1
                 break
@@ -227,10 +164,8 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
         s.k = k
         if not s.done and k >= n_ticks:
             s.done = 1
-            s.reason = TIME_LIMIT if sc.limit_is_duration else DURATION_OVER
+            s.reason = TICKS_USED_UP
+            s.end_s = k * dt
         if not s.done:
             running += 1
     return running
-
-
-__all__ = ["observe", "rim_clearance", "run_chunk", "start_trials"]

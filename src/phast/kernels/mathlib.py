@@ -136,7 +136,7 @@ def hypot(x: float, y: float) -> float:
 
 
 @njit(cache=True)
-def quat_rotate(w: float, x: float, y: float, z: float, vx: float, vy: float,
+def rotated(w: float, x: float, y: float, z: float, vx: float, vy: float,
                 vz: float) -> tuple[float, float, float]:
     """``q v q*`` (:func:`phast.geometry.quat_rotate`)."""
     tx = 2.0 * (y * vz - z * vy)
@@ -148,7 +148,7 @@ def quat_rotate(w: float, x: float, y: float, z: float, vx: float, vy: float,
 
 
 @njit(cache=True)
-def quat_mul(aw: float, ax: float, ay: float, az: float, bw: float, bx: float, by: float,
+def hamilton(aw: float, ax: float, ay: float, az: float, bw: float, bx: float, by: float,
              bz: float) -> tuple[float, float, float, float]:
     """Hamilton product ``a ⊗ b`` (:func:`phast.geometry.quat_mul`)."""
     return (aw * bw - ax * bx - ay * by - az * bz,
@@ -158,11 +158,11 @@ def quat_mul(aw: float, ax: float, ay: float, az: float, bw: float, bx: float, b
 
 
 @njit(cache=True)
-def pose_compose(px: float, py: float, pz: float, qw: float, qx: float, qy: float, qz: float,
+def composed(px: float, py: float, pz: float, qw: float, qx: float, qy: float, qz: float,
                  b: np.ndarray) -> tuple[float, float, float, float, float, float, float]:
     """``a ∘ b`` with ``b`` a 7-array (:func:`phast.geometry.pose_compose`)."""
-    rx, ry, rz = quat_rotate(qw, qx, qy, qz, b[0], b[1], b[2])
-    w, x, y, z = quat_mul(qw, qx, qy, qz, b[3], b[4], b[5], b[6])
+    rx, ry, rz = rotated(qw, qx, qy, qz, b[0], b[1], b[2])
+    w, x, y, z = hamilton(qw, qx, qy, qz, b[3], b[4], b[5], b[6])
     return (px + rx, py + ry, pz + rz, w, x, y, z)
 
 
@@ -176,7 +176,7 @@ def quat_axis_angle(ax: float, ay: float, az: float,
 
 
 @njit(cache=True)
-def quat_normalize(w: float, x: float, y: float,
+def unit_quat(w: float, x: float, y: float,
                    z: float) -> tuple[float, float, float, float]:
     n = math.sqrt(w * w + x * x + y * y + z * z)
     return (w / n, x / n, y / n, z / n)

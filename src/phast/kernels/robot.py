@@ -13,8 +13,8 @@ import math
 import numpy as np
 from numba import njit
 
-from phast.eval.batch.kernels.mathlib import pose_compose
-from phast.eval.batch.layout import Record
+from phast.kernels.mathlib import composed
+from phast.kernels.records import Record
 
 
 @njit(cache=True)
@@ -121,7 +121,7 @@ def place_ee(s: Record, sc: Record, obj: np.ndarray) -> None:
     for j in range(7):
         obj[0, j] = ee[j]
     if sc.grasped:
-        pose = pose_compose(ee[0], ee[1], ee[2], ee[3], ee[4], ee[5], ee[6], sc.grasp)
+        pose = composed(ee[0], ee[1], ee[2], ee[3], ee[4], ee[5], ee[6], sc.grasp)
         c = sc.controlled
         for j in range(7):
             obj[c, j] = pose[j]

@@ -1,5 +1,5 @@
-"""Each batch kernel against the reference component it reproduces, on random states:
-the kinematic arm, the liquid, the input and safety stages, the controllers, the devices."""
+"""Each kernel against the reference component it reproduces, on random states: the
+kinematic arm, the input and safety stages, the controllers, the modal input interface."""
 
 from __future__ import annotations
 
@@ -12,32 +12,28 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
 
+from phast.baselines.direct import DirectController
+from phast.baselines.registry import load_controller
 from phast.baselines.sct import SCTController
 from phast.eval.batch.engine import start_state
-from phast.eval.batch.kernels.liquid import liquid_step, pour_onset_deg
-from phast.eval.batch.kernels.operator import device_axes
-from phast.eval.batch.kernels.policy import policy_tick
-from phast.eval.batch.kernels.robot import robot_step
-from phast.eval.batch.kernels.stages import input_update, safety_apply
-from phast.eval.batch.layout import OPERATOR, SCENE, STATE
 from phast.eval.batch.operators import fill_operator
 from phast.eval.batch.program import Layout, compile_controller
-from phast.eval.batch.scenes import TableBank, fill_objects, fill_scene
+from phast.eval.batch.scenes import fill_objects, fill_trial
 from phast.geometry import Pose, quat_from_axis_angle, quat_mul, quat_normalize
-from phast.inputs.devices import Intent, ModalDevice
-from phast.inputs.operators import PRESETS
-from phast.runtime.controller import DirectController, load_controller
+from phast.inputs.interfaces import ModalInterface
+from phast.inputs.presets import PRESETS
+from phast.kernels.operator import device_axes
+from phast.kernels.policy import policy_tick
+from phast.kernels.records import OPERATOR, STATE, TRIAL
+from phast.kernels.robot import robot_step
+from phast.kernels.stages import input_update, safety_apply
 from phast.runtime.input_stage import InputStage
 from phast.runtime.safety import SafetyStage
-from phast.runtime.trial import make_liquid
 from phast.scene import load_scene
 from phast.sim.kinematic import KinematicRobot
-from phast.sim.liquid import BottleShape
-from phast.sim.liquid import pour_onset_deg as ref_onset
+from phast.tasks.base import Intent
 
 ACTIVITIES = Path(__file__).resolve().parents[1] / "activities"
-
-
 SCENE_ = load_scene()
 DT = 0.01
 
@@ -49,21 +45,19 @@ class Trial:
         world = SCENE_.build_world()
         self.world = world
         self.layout = Layout.of(world)
-        self.bank = TableBank()
-        self.scene = np.zeros(1, SCENE)
+        self.trial = np.zeros(1, TRIAL)
         self.oper = np.zeros(1, OPERATOR)
         self.state = np.zeros(1, STATE)
         n = len(self.layout.objects)
         self.obj = np.zeros((1, n, 7))
         self.radius = np.zeros((1, n))
         self.kps = np.zeros((1, n, self.layout.max_keypoints, 3))
-        fill_scene(self.scene[0], SCENE_, world, self.layout, 100.0, None, self.bank)
+        fill_trial(self.trial[0], SCENE_, world, self.layout, 100.0, None)
         fill_objects(self.obj[0], self.radius[0], self.kps[0], world, self.layout)
-        fill_operator(self.oper[0], PRESETS["ideal"], SCENE_, world, interface, DT, self.bank)
-        self.surface, self.onset = self.bank.arrays()
+        fill_operator(self.oper[0], PRESETS.get("ideal"), interface, DT)
 
     def start(self, program) -> None:
-        start_state(self.state[0], self.scene[0], self.oper[0], self.obj[0], program, 0.0)
+        start_state(self.state[0], self.trial[0], self.obj[0], program)
 
 
 def _unit_quat(v: list[float]) -> tuple[float, float, float, float]:
@@ -98,7 +92,7 @@ def test_robot_follows_setpoints_like_the_kinematic_arm(moves):
     tr = Trial()
     world = tr.world
     robot = KinematicRobot.from_scene(SCENE_)
-    robot.reset(world)
+    robot.connect(world)
     targets = []
     pose = world.ee_pose
     for dx, dy, dz, q, hold in moves:
@@ -111,7 +105,7 @@ def test_robot_follows_setpoints_like_the_kinematic_arm(moves):
         targets.append((*pose.position, *pose.quat))
     tr.start(compile_controller(DirectController(), tr.layout))
     got = np.zeros((len(targets), 14))
-    _robot(tr.state, tr.scene, tr.obj, np.array(targets), got)
+    _robot(tr.state, tr.trial, tr.obj, np.array(targets), got)
     for k, t in enumerate(targets):
         robot.command(Pose(tuple(t[:3]), tuple(t[3:])))
         robot.step(DT)
@@ -119,54 +113,6 @@ def test_robot_follows_setpoints_like_the_kinematic_arm(moves):
         assert tuple(got[k, :7]) == want
         b = world.get("bottle").pose
         assert tuple(got[k, 7:]) == (*b.position, *b.quat)
-
-
-# --- liquid -----------------------------------------------------------------------------------
-
-@njit(cache=False)
-def _liquid(state, scene, poses, dts, table, out):
-    s = state[0]
-    for k in range(poses.shape[0]):
-        liquid_step(s, scene[0], poses, k, dts[k], table)
-        out[k, 0] = s.in_bottle_ml
-        out[k, 1] = s.poured_ml
-        out[k, 2] = s.spilled_ml
-        out[k, 3] = s.head_m
-        out[k, 4] = s.tilt_deg
-        out[k, 5] = s.flow_ml_s
-        out[k, 6] = s.into_cup
-        out[k, 7] = s.landing[0] if s.has_landing else math.nan
-        out[k, 8] = s.left_ml
-
-
-@settings(max_examples=60, deadline=None)
-@given(st.lists(st.tuples(st.floats(0.3, 0.7), st.floats(-0.4, 0.0), st.floats(0.1, 0.35),
-                          st.floats(0.0, 3.1), st.floats(-math.pi, math.pi),
-                          st.sampled_from([0.0, 0.01, 0.02])), min_size=1, max_size=60))
-def test_liquid_pours_and_spills_like_the_liquid_model(steps):
-    tr = Trial()
-    model = make_liquid(SCENE_, tr.world)
-    tr.start(compile_controller(DirectController(), tr.layout))
-    poses, dts = [], []
-    for x, y, z, tilt, azimuth, dt in steps:
-        axis = (-math.sin(azimuth), math.cos(azimuth), 0.0)
-        poses.append((x, y, z, *quat_from_axis_angle(axis, tilt)))
-        dts.append(dt)
-    got = np.zeros((len(poses), 9))
-    _liquid(tr.state, tr.scene, np.array(poses), np.array(dts), tr.surface[0], got)
-    for k, (p, dt) in enumerate(zip(poses, dts, strict=True)):
-        model.step(Pose(p[:3], p[3:]), dt)
-        want = (model.in_bottle_ml, model.poured_ml, model.spilled_ml, model.head_m,
-                model.tilt_deg, model.flow_ml_s, float(model.into_cup),
-                math.nan if model.landing is None else model.landing[0], model.left_ml)
-        assert tuple(got[k]) == pytest.approx(want, rel=0, abs=0, nan_ok=True)
-
-
-def test_onset_table_lookup():
-    tr = Trial()
-    shape = BottleShape(SCENE_.bottle.radius_m, SCENE_.bottle.height_m, SCENE_.bottle.neck_radius_m)
-    for ml in (-5.0, 0.0, 1.0, 149.9, 400.0, 750.0, 846.0, 2000.0):
-        assert pour_onset_deg(tr.onset[0], ml, shape.capacity_ml) == ref_onset(shape, ml)
 
 
 # --- input stage ------------------------------------------------------------------------------
@@ -206,7 +152,7 @@ def test_input_stage_validates_deadbands_and_watches_like_the_reference(ticks):
         dims.append(n)
         values.append(v)
     got = np.zeros((len(ts), 9))
-    _inputs(tr.state, tr.scene, np.array(ts), np.array(present), np.array(dims, dtype=np.int64),
+    _inputs(tr.state, tr.trial, np.array(ts), np.array(present), np.array(dims, dtype=np.int64),
             np.array(values), got)
     for k in range(len(ts)):
         samples = [(ts[k], tuple(values[k][:dims[k]]))] if present[k] else []
@@ -236,7 +182,7 @@ def test_safety_stage_bounds_commands_like_the_reference(cmd, shift, q):
     cur = tr.world.ee_pose
     current = Pose((cur.position[0] + shift, cur.position[1], cur.position[2]), q)
     tr.state[0]["ee"] = (*current.position, *current.quat)
-    got = _safety(tr.state, tr.scene, tuple(float(c) for c in cmd))
+    got = _safety(tr.state, tr.trial, tuple(float(c) for c in cmd))
     want = stage.apply(Pose(tuple(cmd[:3]), tuple(cmd[3:])), current)
     assert got == (*want.position, *want.quat)
     assert (int(tr.state[0]["limited"]), int(tr.state[0]["rejected_commands"])) == \
@@ -283,13 +229,13 @@ def test_controllers_tick_like_the_reference(name, states):
         tr.obj[0, 1] = (*bottle.pose.position, *bottle.pose.quat)
         uu = tuple(u[:dims])
         tick = policy.tick(uu, 0.01)
-        active = _tick(program.arrays, tr.state, tr.scene, tr.obj, tr.radius, tr.kps,
+        active = _tick(program.arrays, tr.state, tr.trial, tr.obj, tr.radius, tr.kps,
                        np.array(u[:dims] + [0.0] * (6 - dims)), dims, out)
         assert active == tick.active
         assert tuple(out) == (*tick.command.position, *tick.command.quat)
 
 
-# --- devices ----------------------------------------------------------------------------------
+# --- input interfaces ----------------------------------------------------------------------------------
 
 @njit(cache=False)
 def _axes(state, oper, t):
@@ -305,7 +251,7 @@ def _axes(state, oper, t):
 def test_modal_device_switches_modes_like_the_reference(intents):
     tr = Trial("modal")
     tr.start(compile_controller(DirectController(), tr.layout))
-    device = ModalDevice()
+    device = ModalInterface()
     t = 0.0
     for v, tilt, lean, heading, gap in intents:
         t += gap

@@ -1,0 +1,61 @@
+"""Compiled kernels: the closed loop of a kinematic trial for many trials at once (numba).
+
+The batch evaluator (:mod:`phast.eval.batch`, docs/design.md §17) runs its trials here.
+Each kernel is the compiled form of a reference component, operation for operation, so the
+two give the same numbers: the kinematic arm (:mod:`~phast.kernels.robot`), the liquid
+(:mod:`~phast.kernels.liquid`), the input and safety stages (:mod:`~phast.kernels.stages`),
+controllers as tables (:mod:`~phast.kernels.policy`), the simulated operator's interface,
+noise and delays (:mod:`~phast.kernels.operator`) and the loop (:mod:`~phast.kernels.loop`).
+The loop is generic: a task joins through the hooks of :mod:`~phast.kernels.task`, which its
+compiled form implements for its own record type. Trials are rows of structured arrays
+(:mod:`~phast.kernels.records`); nothing here knows Python objects.
+
+Kernels are compiled once and cached on disk. Numba's cache notices a change to the file of
+a cached function but not to the files of the functions it calls, so the cache lives in a
+directory named after a digest of this package's sources, the tasks' (whose compiled forms
+the loop calls) and numba's version: changing any of them compiles afresh. Where no such
+directory can be written, a temporary one serves this process. ``NUMBA_CACHE_DIR``, when
+set, is respected.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from pathlib import Path
+
+import numba
+from numba.core import config
+
+
+def _digest() -> str:
+    here = Path(__file__).resolve().parent
+    h = hashlib.sha256(numba.__version__.encode())
+    for path in [*sorted(here.glob("*.py")), *sorted((here.parent / "tasks").glob("*.py"))]:
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _writable(path: str) -> bool:
+    try:
+        os.makedirs(path, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError:
+        return False
+    return True
+
+
+def _cache_dir() -> str:
+    name = f"numba-{_digest()}"
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(Path.home(), ".cache")
+    path = os.path.join(base, "phast", name)
+    if _writable(path):
+        return path
+    return tempfile.mkdtemp(prefix=f"phast-{name}-")
+
+
+if not config.CACHE_DIR:  # type: ignore[attr-defined]
+    config.CACHE_DIR = _cache_dir()  # type: ignore[attr-defined]

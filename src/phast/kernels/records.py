@@ -1,0 +1,102 @@
+"""The per-trial records the kernels read and write (numpy structured dtypes).
+
+A batch of N trials is a handful of arrays with one row per trial:
+
+:data:`TRIAL`
+    what the trial's scene and configuration fix: the period and tick count, the grasp, the
+    limits of the kinematic arm and of the safety and input stages. One row per trial, so
+    every trial may have its own scene (randomised scenes).
+:data:`OPERATOR`
+    the simulated operator's delays, noise and input interface (one row per trial: virtual
+    participants drawn from distributions get one each).
+:data:`STATE`
+    what changes while the trial runs: the arm, the input and safety stages, the
+    controller's state, the operator's intent, interface and noise filters, the loop's
+    metrics.
+
+A task adds a record of its own constants and one of its state (its compiled form,
+:mod:`phast.kernels.task`). The world's objects are arrays indexed ``[trial, object]``
+(poses ``(x, y, z, qw, qx, qy, qz)``, radii, keypoints in the body frame), so conditions and
+SCANs name objects by index. Units are SI (m, s, rad) unless a field's name says otherwise.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+Record = Any
+"""One row of a structured array of these dtypes, as the kernels see it (field access by
+attribute); typed loosely because numpy's stubs know no fields."""
+
+F8 = "f8"
+I8 = "i8"
+
+TRIAL = np.dtype([
+    ("dt", F8),
+    ("n_ticks", I8),
+    ("time_limit_s", F8),
+    ("limit_is_duration", I8),  # 1: running out of ticks is the "time limit" reason
+    ("controlled", I8),  # object index of the controlled object
+    ("grasped", I8),  # 1 when an object is grasped (the controlled object follows the ee)
+    ("grasp", F8, (7,)),  # the grasped object's pose in the ee frame
+    ("command_composed", I8),  # 1: the ee command is pose ∘ grasp⁻¹ (not the pose itself)
+    ("grasp_inv", F8, (7,)),
+    ("ee_start", F8, (7,)),
+    # kinematic arm
+    ("max_speed", F8), ("max_accel", F8), ("max_rate", F8), ("max_ang_accel", F8),
+    # safety stage
+    ("max_step_m", F8), ("max_half_rad", F8), ("ws_lo", F8, (3,)), ("ws_hi", F8, (3,)),
+    # input stage
+    ("deadband", F8), ("timeout_s", F8),
+], align=True)
+
+OPERATOR = np.dtype([
+    ("see", I8),  # observation delay, ticks
+    ("send", I8),  # uplink delay, ticks
+    ("every", I8),  # ticks between decisions
+    ("move_wait", I8),
+    ("loop_delay_s", F8),
+    # noise
+    ("motor", I8), ("motor_filtered", I8), ("motor_a", F8), ("motor_c", F8),
+    ("motor_scale", F8), ("motor_sigma", F8),
+    ("tremor", I8),
+    ("signal", I8), ("signal_noise", F8),
+    ("decoder", I8), ("decoder_phi", F8), ("decoder_drive", F8), ("decoder_sigma", F8),
+    ("decoding", I8), ("decoder_alpha", F8),
+    # input interface
+    ("modal", I8), ("k_v", F8), ("k_w", F8), ("switch_time_s", F8), ("dominance", F8),
+    ("min_demand", F8),
+], align=True)
+
+STATE = np.dtype([
+    ("k", I8),
+    ("done", I8),
+    ("reason", I8),
+    ("end_s", F8),
+    # kinematic arm
+    ("ee", F8, (7,)), ("target", F8, (7,)), ("previous", F8, (7,)),
+    ("velocity", F8, (3,)), ("omega", F8, (3,)),
+    # input stage
+    ("u", F8, (6,)), ("u_dims", I8), ("has_u", I8), ("t_u", F8), ("accepted", I8),
+    ("rejected", I8), ("stale_ticks", I8),
+    # safety stage
+    ("limited", I8), ("rejected_commands", I8),
+    # controller
+    ("current", I8), ("fired", I8),
+    # operator: intent (v, tilt, lean, toward) and move-and-wait
+    ("i_v", F8, (3,)), ("i_tilt", F8), ("i_lean", F8, (3,)), ("i_toward", F8, (3,)),
+    ("hold_until", F8), ("wait_until", F8),
+    # operator: interface and noise filters
+    ("mode", I8), ("next_mode", I8), ("switch_until", F8), ("mode_switches", I8),
+    ("lp", F8, (3,)), ("motor_z", F8, (3,)), ("decoder_z", F8, (3,)), ("drop_next", I8),
+    # the loop's metrics
+    ("held", I8), ("path_m", F8), ("effort", F8), ("last_pos", F8, (3,)),
+], align=True)
+
+SAMPLE_FIELDS = 8
+"""A sample: present (0/1), dims (3 or 6), then 6 components."""
+
+# How a trial ended (``STATE.reason``).
+RUNNING, ENDED_BY_TASK, TICKS_USED_UP, FAULT = range(4)

@@ -1,0 +1,382 @@
+"""Pouring, compiled: the pouring task's form for the batch kernels (docs/design.md §17).
+
+It implements the hooks of :mod:`phast.kernels.task` for the records below, operation for
+operation as :mod:`phast.tasks.pour` does in Python:
+
+* ``task_step`` — the liquid (:func:`phast.kernels.liquid.liquid_step`), the smallest rim
+  clearance (:func:`phast.tasks.pour.rim_clearance_m`), the largest tilts; the trial is over
+  when the cup holds the target or the bottle is empty (``PourTask.step``);
+* ``task_perceive`` — what the operator sees: the bottle's centre and axis, the fill, the
+  stream and where it lands (``PourTask.perceive``), as a row of :data:`OBS_FIELDS` numbers;
+* ``task_decide`` — the operator's plan (``PouringPlan.decide``).
+
+:data:`POUR_COMPILED` fills a trial's records from the reference task object of the trial
+(after its ``start()``: the liquid's first look, the first distance) and from the plan with
+the operator's settings, and hands the end state back to that object, which reports the
+outcome and the metrics as it always does. :data:`phast.tasks.registry.COMPILED_TASKS`
+names it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from numba import types
+from numba.extending import overload, register_jitable
+
+from phast.kernels.liquid import liquid_step, onset_deg
+from phast.kernels.mathlib import hypot
+from phast.kernels.records import Record
+from phast.kernels.task import DataBank, task_decide, task_perceive, task_step
+from phast.palette.scans import NOMINAL_RATE_DEG_S, NOMINAL_SPEED_M_S
+from phast.sim.liquid import _onset_table, _surface_table
+from phast.tasks.pour import PourTask
+
+F8 = "f8"
+I8 = "i8"
+
+PARAMS = np.dtype([
+    # the liquid (phast.sim.liquid.LiquidModel)
+    ("bottle_h", F8), ("neck_r", F8), ("capacity_m3", F8), ("outflow_k", F8),
+    ("cup_capacity_ml", F8), ("cup_rim", F8, (3,)), ("cup_r", F8), ("cup_h", F8),
+    ("base_offset", F8, (3,)), ("gravity", F8), ("surface_at", I8), ("onset_at", I8),
+    # the task's end and metrics
+    ("target_ml", F8), ("far2", F8), ("near_h2", F8), ("half_h", F8), ("bottle_r", F8),
+    ("cup_pos", F8, (3,)),
+    # the operator's plan (PouringPlan, with the operator's settings)
+    ("plan_cup", F8, (3,)), ("plan_target_ml", F8), ("stance_back_m", F8),
+    ("stance_up_m", F8), ("near_m", F8), ("far_m", F8), ("slow_m", F8),
+    ("flow_low_ml_s", F8), ("flow_high_ml_s", F8), ("tilt_fast", F8), ("tilt_slow", F8),
+    ("caution_deg", F8), ("margin_rate_deg_s", F8), ("track_deg", F8), ("lean_gain", F8),
+    ("plan_onset_at", I8), ("plan_capacity_ml", F8), ("nominal_speed", F8),
+    ("nominal_rate", F8), ("step_rad", F8),
+], align=True)
+"""A trial's constants: the liquid's, the end rule's and metrics', the plan's (SI; ml)."""
+
+STATE = np.dtype([
+    # the liquid
+    ("volume_m3", F8), ("in_bottle_ml", F8), ("poured_ml", F8), ("spilled_ml", F8),
+    ("left_ml", F8), ("flow_ml_s", F8), ("head_m", F8), ("tilt_deg", F8),
+    ("landing", F8, (2,)), ("has_landing", I8), ("into_cup", I8),
+    # metrics
+    ("max_tilt_deg", F8), ("dist_at_max_m", F8), ("max_tilt_far_deg", F8),
+    ("min_clear_m", F8),
+    # the plan's state
+    ("in_position", I8), ("offset", F8, (2,)), ("last_decision", F8), ("toward", F8, (3,)),
+    ("margin_deg", F8),
+], align=True)
+"""A trial's state: the liquid, the metrics, the plan's own state."""
+
+OBS_FIELDS = 15
+"""An observation: centre (3), axis (3), in bottle, poured, spilled, head, flow, into cup,
+has landing, landing (2)."""
+O_IN_BOTTLE, O_POURED, O_SPILLED, O_HEAD, O_FLOW, O_INTO_CUP, O_HAS_LANDING, O_LANDING = \
+    6, 7, 8, 9, 10, 11, 12, 13
+
+_RIM_ANGLES = tuple(math.radians(a) for a in (-30.0, -15.0, 0.0, 15.0, 30.0, 180.0))
+RAD_TO_DEG = 180.0 / math.pi
+DEG_TO_RAD = math.pi / 180.0
+
+
+def _ours(ts: Any) -> bool:
+    return isinstance(ts, types.Record) and ts.dtype == STATE
+
+
+# --- the task's step ------------------------------------------------------------------------
+
+@register_jitable
+def rim_clearance(obj: np.ndarray, c: int, half_h: float, radius: float, cup: np.ndarray,
+                  cup_r: float) -> float:
+    """Smallest distance from the cup's rim to the body of the bottle ``obj[c]``
+    (:func:`phast.tasks.pour.rim_clearance_m`)."""
+    w, x, y, z = obj[c, 3], obj[c, 4], obj[c, 5], obj[c, 6]
+    ax = 2.0 * (x * z + w * y)
+    ay = 2.0 * (y * z - w * x)
+    az = 1.0 - 2.0 * (x * x + y * y)
+    p0, p1, p2 = obj[c, 0], obj[c, 1], obj[c, 2]
+    face = math.atan2(p1 - cup[1], p0 - cup[0])
+    bx, by, bz = p0 - half_h * ax, p1 - half_h * ay, p2 - half_h * az
+    length = 2.0 * half_h
+    best = math.inf
+    for off in _RIM_ANGLES:
+        qx = cup[0] + cup_r * math.cos(face + off) - bx
+        qy = cup[1] + cup_r * math.sin(face + off) - by
+        qz = cup[2] - bz
+        s = qx * ax + qy * ay + qz * az
+        s = 0.0 if s < 0.0 else (length if s > length else s)
+        dx, dy, dz = qx - s * ax, qy - s * ay, qz - s * az
+        d = dx * dx + dy * dy + dz * dz
+        if d < best:
+            best = d
+    return math.sqrt(best) - radius
+
+
+@overload(task_step)
+def _task_step(tp, ts, obj, c, dt, data):  # type: ignore[no-untyped-def]
+    if not _ours(ts):
+        return None
+
+    def step(tp, ts, obj, c, dt, data):  # type: ignore[no-untyped-def]
+        liquid_step(tp, ts, obj, c, dt, data)
+        cup = tp.cup_pos
+        p0, p1, p2 = obj[c, 0], obj[c, 1], obj[c, 2]
+        hx, hy = p0 - cup[0], p1 - cup[1]
+        if hx * hx + hy * hy < tp.near_h2:
+            clear = rim_clearance(obj, c, tp.half_h, tp.bottle_r, cup, tp.cup_r)
+            if clear < ts.min_clear_m:
+                ts.min_clear_m = clear
+        tilt = ts.tilt_deg
+        if tilt > ts.max_tilt_far_deg:
+            cx, cy, cz = p0 - cup[0], p1 - cup[1], p2 - cup[2]
+            d2 = cx * cx + cy * cy + cz * cz
+            if tilt > ts.max_tilt_deg:
+                ts.max_tilt_deg = tilt
+                ts.dist_at_max_m = math.sqrt(d2)
+            if d2 > tp.far2:
+                ts.max_tilt_far_deg = tilt
+        return ts.poured_ml >= tp.target_ml or ts.in_bottle_ml <= 0.0
+
+    return step
+
+
+# --- what the operator sees -----------------------------------------------------------------
+
+@overload(task_perceive)
+def _task_perceive(tp, ts, obj, c, ring, r):  # type: ignore[no-untyped-def]
+    if not _ours(ts):
+        return None
+
+    def perceive(tp, ts, obj, c, ring, r):  # type: ignore[no-untyped-def]
+        w, x, y, z = obj[c, 3], obj[c, 4], obj[c, 5], obj[c, 6]
+        ring[r, 0] = obj[c, 0]
+        ring[r, 1] = obj[c, 1]
+        ring[r, 2] = obj[c, 2]
+        ring[r, 3] = 2.0 * (x * z + w * y)
+        ring[r, 4] = 2.0 * (y * z - w * x)
+        ring[r, 5] = 1.0 - 2.0 * (x * x + y * y)
+        ring[r, O_IN_BOTTLE] = ts.in_bottle_ml
+        ring[r, O_POURED] = ts.poured_ml
+        ring[r, O_SPILLED] = ts.spilled_ml
+        ring[r, O_HEAD] = ts.head_m
+        ring[r, O_FLOW] = ts.flow_ml_s
+        ring[r, O_INTO_CUP] = ts.into_cup
+        ring[r, O_HAS_LANDING] = ts.has_landing
+        ring[r, O_LANDING] = ts.landing[0]
+        ring[r, O_LANDING + 1] = ts.landing[1]
+
+    return perceive
+
+
+# --- what the operator wants ----------------------------------------------------------------
+
+@register_jitable
+def _lean(a0: float, a1: float, a2: float, h0: float, h1: float,
+          gain: float) -> tuple[float, float, float]:
+    """The rotation that removes the bottle's sideways lean (``PouringPlan._lean``)."""
+    px, py = -h1, h0
+    side = a0 * px + a1 * py
+    dx, dy, dz = a0 - side * px, a1 - side * py, a2
+    n = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if n < 1e-6 or abs(side) < 1e-3:
+        return (0.0, 0.0, 0.0)
+    dx, dy, dz = dx / n, dy / n, dz / n
+    return (gain * (a1 * dz - a2 * dy), gain * (a2 * dx - a0 * dz), gain * (a0 * dy - a1 * dx))
+
+
+@register_jitable
+def _intent(s: Record, vx: float, vy: float, vz: float, tilt: float,
+            lean: tuple[float, float, float], h: np.ndarray) -> None:
+    s.i_v[0] = vx
+    s.i_v[1] = vy
+    s.i_v[2] = vz
+    s.i_tilt = tilt
+    s.i_lean[0] = lean[0]
+    s.i_lean[1] = lean[1]
+    s.i_lean[2] = lean[2]
+    s.i_toward[0] = h[0]
+    s.i_toward[1] = h[1]
+    s.i_toward[2] = h[2]
+
+
+@register_jitable
+def decide(tp: Record, ts: Record, s: Record, ring: np.ndarray, r: int, now: float,
+           data: np.ndarray) -> float:
+    """The plan's decision at ``now`` on the observation ``ring[r]`` (``PouringPlan.decide``):
+    sets the intent in ``s``, returns how long a move-and-wait operator holds it (s)."""
+    cc = tp.plan_cup
+    c0, c1, c2 = ring[r, 0], ring[r, 1], ring[r, 2]
+    hx = cc[0] - c0
+    hy = cc[1] - c1
+    n = hypot(hx, hy)
+    h = ts.toward
+    if n > 1e-6:
+        h[0] = hx / n
+        h[1] = hy / n
+        h[2] = 0.0
+    back = tp.stance_back_m
+    g0 = cc[0] - back * h[0] + ts.offset[0]
+    g1 = cc[1] - back * h[1] + ts.offset[1]
+    g2 = cc[2] + tp.stance_up_m
+    ex, ey, ez = g0 - c0, g1 - c1, g2 - c2
+    err = math.sqrt(ex * ex + ey * ey + ez * ez)
+    if err < tp.near_m:
+        ts.in_position = 1
+    elif err > tp.far_m:
+        ts.in_position = 0
+    flow = ring[r, O_FLOW]
+    flowing = flow > 0.0
+    lean = _lean(ring[r, 3], ring[r, 4], ring[r, 5], h[0], h[1], tp.lean_gain)
+    w_full = tp.nominal_rate
+    since = now - ts.last_decision
+    elapsed = since if since > 0.0 else 0.0
+    ts.last_decision = now
+    if ring[r, O_POURED] >= tp.plan_target_ml:
+        _intent(s, 0.0, 0.0, 0.0, -tp.tilt_fast * w_full, lean, h)
+        return 0.5
+    if flowing and not ring[r, O_INTO_CUP]:
+        if ring[r, O_HAS_LANDING]:
+            mx = ring[r, O_LANDING] - cc[0]
+            my = ring[r, O_LANDING + 1] - cc[1]
+            o = ts.offset[0] - 0.02 * mx
+            o = -0.05 if o < -0.05 else o
+            ts.offset[0] = 0.05 if o > 0.05 else o
+            o = ts.offset[1] - 0.02 * my
+            o = -0.05 if o < -0.05 else o
+            ts.offset[1] = 0.05 if o > 0.05 else o
+        _intent(s, 0.0, 0.0, 0.0, -tp.tilt_slow * w_full, lean, h)
+        return 0.3
+    if not (ts.in_position or flowing):
+        q = err / tp.slow_m
+        speed = tp.nominal_speed * (q if q < 1.0 else 1.0)
+        k = speed / err if err > 1e-9 else 0.0
+        _intent(s, ex * k, ey * k, ez * k, 0.0, lean, h)
+        return 0.95 * err / (1e-9 if speed < 1e-9 else speed)
+    a2 = ring[r, 5]
+    a2 = a2 if a2 > -1.0 else -1.0
+    a2 = a2 if a2 < 1.0 else 1.0
+    tilt = math.acos(a2) * RAD_TO_DEG
+    onset = onset_deg(data, tp.plan_onset_at, ring[r, O_IN_BOTTLE], tp.plan_capacity_ml)
+    if not flowing:
+        to_go = onset - tilt
+        if to_go > tp.caution_deg:
+            rate = tp.tilt_fast * w_full
+            _intent(s, 0.0, 0.0, 0.0, rate, lean, h)
+            return (to_go - 0.5 * tp.caution_deg) * DEG_TO_RAD / rate
+        rate = tp.tilt_slow * w_full
+        _intent(s, 0.0, 0.0, 0.0, rate, lean, h)
+        return tp.step_rad / rate
+    if flow < tp.flow_low_ml_s:
+        m = ts.margin_deg + tp.margin_rate_deg_s * elapsed
+        ts.margin_deg = 10.0 if m > 10.0 else m
+    elif flow > tp.flow_high_ml_s:
+        m = ts.margin_deg - tp.margin_rate_deg_s * elapsed
+        ts.margin_deg = 0.0 if m < 0.0 else m
+    error = onset + ts.margin_deg - tilt
+    e = error / tp.track_deg
+    e = e if e < 1.0 else 1.0
+    e = e if e > -1.0 else -1.0
+    rate = e * tp.tilt_slow * w_full
+    _intent(s, 0.0, 0.0, 0.0, rate, lean, h)
+    return abs(error) * DEG_TO_RAD / abs(rate) if rate != 0.0 else 0.0
+
+
+@overload(task_decide)
+def _task_decide(tp, ts, s, ring, r, now, data):  # type: ignore[no-untyped-def]
+    if not _ours(ts):
+        return None
+
+    def plan(tp, ts, s, ring, r, now, data):  # type: ignore[no-untyped-def]
+        return decide(tp, ts, s, ring, r, now, data)
+
+    return plan
+
+
+# --- the Python side ------------------------------------------------------------------------
+
+class PourCompiled:
+    """The pouring task's :class:`~phast.kernels.task.CompiledTask`."""
+
+    TASK = PourTask
+    PARAMS = PARAMS
+    STATE = STATE
+    OBS_FIELDS = OBS_FIELDS
+
+    def fill(self, tp: Record, ts: Record, task: PourTask, plan_settings: Mapping[str, float],
+             bank: DataBank) -> None:
+        liquid = task.liquid
+        shape = liquid.shape
+        tp["bottle_h"] = shape.height_m
+        tp["neck_r"] = shape.neck_radius_m
+        tp["capacity_m3"] = liquid._cap
+        tp["outflow_k"] = liquid._k
+        tp["cup_capacity_ml"] = liquid._cup_cap_ml
+        tp["cup_rim"] = liquid.cup.rim_centre
+        tp["cup_r"] = liquid.cup.radius_m
+        tp["cup_h"] = liquid.cup.height_m
+        tp["base_offset"] = liquid.base_offset
+        tp["gravity"] = liquid.gravity
+        tp["surface_at"] = bank.offset(("surface", shape), lambda: _surface_table(shape))
+        tp["onset_at"] = bank.offset(("onset", shape), lambda: _onset_table(shape))
+        tp["target_ml"] = task.target_ml
+        tp["far2"] = task._far2
+        tp["near_h2"] = task._near_h2
+        tp["half_h"] = task._half_h
+        tp["bottle_r"] = task._radius
+        tp["cup_pos"] = task._cup_pos
+        plan = task.operator_plan(plan_settings)
+        tp["plan_cup"] = plan.cup_centre
+        tp["plan_target_ml"] = plan.target_ml
+        tp["stance_back_m"] = plan.stance_back_m
+        for key in ("stance_up_m", "near_m", "far_m", "slow_m", "flow_low_ml_s",
+                    "flow_high_ml_s", "tilt_fast", "tilt_slow", "caution_deg",
+                    "margin_rate_deg_s", "track_deg", "lean_gain"):
+            tp[key] = getattr(plan, key)
+        tp["plan_onset_at"] = bank.offset(("onset", plan.bottle),
+                                          lambda: _onset_table(plan.bottle))
+        tp["plan_capacity_ml"] = plan.bottle.capacity_ml
+        tp["nominal_speed"] = NOMINAL_SPEED_M_S
+        tp["nominal_rate"] = math.radians(NOMINAL_RATE_DEG_S)
+        tp["step_rad"] = math.radians(2.0)
+        # The state after the task's start(): the liquid's first look, the first distance.
+        ts["volume_m3"] = liquid.volume_m3
+        ts["in_bottle_ml"] = liquid.in_bottle_ml
+        ts["poured_ml"] = liquid.poured_ml
+        ts["spilled_ml"] = liquid.spilled_ml
+        ts["left_ml"] = liquid.left_ml
+        ts["flow_ml_s"] = liquid.flow_ml_s
+        ts["head_m"] = liquid.head_m
+        ts["tilt_deg"] = liquid.tilt_deg
+        ts["has_landing"] = liquid.landing is not None
+        if liquid.landing is not None:
+            ts["landing"] = liquid.landing
+        ts["into_cup"] = liquid.into_cup
+        ts["max_tilt_deg"] = task._max_tilt
+        ts["dist_at_max_m"] = task._dist_at_max
+        ts["max_tilt_far_deg"] = task._max_tilt_far
+        ts["min_clear_m"] = task._min_clear
+        ts["in_position"] = plan.in_position
+        ts["offset"] = plan.offset
+        ts["last_decision"] = plan._last_decision
+        ts["toward"] = plan._toward
+        ts["margin_deg"] = plan.margin_deg
+
+    def result(self, task: PourTask, tp: Record, ts: Record, ended: bool,
+               end_s: float) -> tuple[tuple[bool, str] | None, dict[str, Any]]:
+        liquid = task.liquid
+        liquid.volume_m3 = float(ts["volume_m3"])
+        liquid.in_bottle_ml = float(ts["in_bottle_ml"])
+        liquid.poured_ml = float(ts["poured_ml"])
+        liquid.spilled_ml = float(ts["spilled_ml"])
+        liquid.left_ml = float(ts["left_ml"])
+        task._max_tilt = float(ts["max_tilt_deg"])
+        task._dist_at_max = float(ts["dist_at_max_m"])
+        task._max_tilt_far = float(ts["max_tilt_far_deg"])
+        task._min_clear = float(ts["min_clear_m"])
+        return (task.outcome(end_s) if ended else None), task.metrics()
+
+
+POUR_COMPILED = PourCompiled()
+"""The pouring task's compiled form."""

@@ -18,8 +18,9 @@ import pytest
 
 from phast.controller import TreeController
 from phast.eval import TrialSpec, plan, run_spec
-from phast.eval.batch import BATCH, REFERENCE, run_batch, unsupported_reason
+from phast.eval.batch import run_batch, unsupported_reason
 from phast.eval.sweep import resolve_baselines, resolve_operators, resolve_trees
+from phast.eval.trials import BATCH, REFERENCE
 from phast.palette.conditions import Distance
 from phast.palette.scans import ProjectToLine
 from phast.scene import Scene, scene_from_dict
@@ -40,6 +41,8 @@ def row_problems(ref: dict[str, Any], got: dict[str, Any]) -> list[str]:
     out = []
     for key, want in ref.items():
         have = got.get(key)
+        if key == "engine":
+            continue
         if key == "phase_time_s":
             if set(want) != set(have):
                 out.append(f"phases {sorted(want)} vs {sorted(have)}")

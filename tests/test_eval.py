@@ -120,6 +120,8 @@ def test_results_of_another_setup_are_not_mixed(tmp_path):
     ["--rate", "-5"],
     ["--frobnicate"],
     ["--trees"],
+    ["--engine", "gpu"],
+    ["--batch-size", "0"],
 ])
 def test_usage_errors_exit_2_with_a_message(args, tmp_path, capsys):
     try:

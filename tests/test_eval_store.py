@@ -21,7 +21,7 @@ COLUMNS = Columns.for_task(PourTask)
 
 def test_the_columns_are_the_loops_and_the_tasks():
     assert COLUMNS.names == (
-        "controller", "operator", "trial", "seed", "sim", "success", "reason", "time_s",
+        "controller", "operator", "trial", "seed", "sim", "engine", "success", "reason", "time_s",
         "poured_ml", "spilled_ml", "left_bottle_ml", "spill_pct", "path_m", "mode_switches",
         "input_effort", "no_phase_s", "rejected_inputs", "held_ticks", "max_tilt_deg",
         "max_tilt_far_deg", "phase_time_s")
@@ -36,6 +36,15 @@ def test_rows_round_trip_through_the_csv(tmp_path):
     assert dropped == 0 and rows == [row]
     with open(tmp_path / "t.csv", newline="") as f:
         assert tuple(next(csv.reader(f))) == COLUMNS.names
+
+
+def test_a_batch_of_rows_is_written_at_once_and_keys_once(tmp_path):
+    rows = [run_spec(_spec(seed)) for seed in (1, 2, 3)]
+    with ResultStore(tmp_path / "t.csv", COLUMNS) as store:
+        assert store.extend(rows[:2]) == 2
+        assert store.extend(rows) == 1  # the first two are there already
+    again, dropped = read_rows(tmp_path / "t.csv", COLUMNS)
+    assert dropped == 0 and again == rows
 
 
 def test_a_cut_short_last_line_is_dropped_and_the_rest_kept(tmp_path):

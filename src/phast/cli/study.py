@@ -22,6 +22,7 @@ from phast.cli.common import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, fail, variad
 from phast.eval.executors import ExecutorError, TrialFailed
 from phast.eval.outcome import DEFAULT_BASELINES, EvalOptions
 from phast.eval.sweep import DEFAULT_TREES, EvalError, run_eval
+from phast.eval.trials import BATCH, ENGINES
 from phast.inputs.registry import PRESETS
 from phast.robots.registry import ROBOTS
 
@@ -94,6 +95,13 @@ def eval_(
         metavar="S", help="trial length (default: the scene's time limit)")] = None,
     no_figures: Annotated[bool, typer.Option("--no-figures",
                                              help="skip figures and the report")] = False,
+    engine: Annotated[str, typer.Option(
+        metavar="ENGINE", help=f"{' or '.join(ENGINES)}: batch steps many kinematic trials at "
+        "once in compiled kernels (trials it cannot run go to the reference engine); "
+        "reference runs each trial alone. Both give the same rows.")] = BATCH,
+    batch_size: Annotated[int | None, typer.Option(
+        min=1, metavar="N", help="trials per batch (default: from the trial and worker "
+        "counts)")] = None,
 ) -> None:
     """A simulated user study: every controller × operator preset × trial in the closed loop.
 
@@ -104,8 +112,11 @@ def eval_(
         trees=_split(trees), baselines=_split([baselines]) or [],
         operators=_split(operators), trials=trials, sim=sim, seed=seed, workers=workers,
         dask=dask, out=out, scene=scene, rate_hz=rate, duration_s=duration,
-        figures=not no_figures,
+        figures=not no_figures, engine=engine, batch_size=batch_size,
     )
+    if engine not in ENGINES:
+        fail(f"--engine: unknown engine {engine!r} (choose from {', '.join(ENGINES)})",
+             EXIT_USAGE)
     if operators is not None and not opts.operators:
         fail("--operators needs at least one preset", EXIT_USAGE)
     previous = _stop_on_sigterm()
@@ -131,7 +142,12 @@ def eval_(
         done = f"{outcome.ran} trials run"
         if outcome.skipped:
             done += f", {outcome.skipped} already in {outcome.out / 'trials.csv'}"
+        where = ", ".join(f"{n} on the {e} engine" for e, n in outcome.engines.items())
+        if where:
+            done += f" ({where})"
         print(f"{done}; results in {outcome.out}/ (report.html, summary.json, trials.csv)")
+        for reason, n in outcome.fallbacks.items():
+            print(f"note: {n} trials ran on the reference engine: {reason}")
         for note in outcome.notes:
             print(f"note: {note}")
     raise typer.Exit(EXIT_OK)

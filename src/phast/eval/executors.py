@@ -1,14 +1,20 @@
 """Where trials run: in this process, in local worker processes, or on a Dask cluster.
 
-:func:`execute` hands each :class:`~phast.eval.trials.TrialSpec` to a trial function and
-calls ``on_row`` in this process, in the order trials *finish*, as soon as each does. Only
-the specs and the rows cross process boundaries; a trial's numbers depend on its spec alone,
-so the executor and the worker count change the order rows arrive in, never their content.
+:func:`execute_units` hands each :class:`~phast.eval.work.WorkUnit` — a batch of trials for
+the batch engine, one trial for the reference engine — to :func:`~phast.eval.work.run_unit`
+and calls ``on_result`` in this process, in the order units *finish*, as soon as each does.
+A unit is the unit of work everywhere: a worker process runs one unit at a time, a Dask task
+is one unit. Only the units and their rows cross process boundaries; a trial's numbers
+depend on its spec alone, so the executor and the worker count change the order rows
+arrive in, never their content. :func:`execute` is the same for plain trials (each spec a
+reference unit, one row per call of ``on_row``).
 
 Local workers are started with the ``spawn`` method: a fresh interpreter per worker,
 nothing inherited from this process (its threads, open files, the progress display), the
-same on every platform. At most a few trials per worker are in flight, so an interrupted
-sweep stops quickly and loses only the trials that were running.
+same on every platform. For the batch engine each worker loads the compiled kernels as it
+starts (:func:`~phast.eval.work.load_batch_kernels`), while this process plans the units. At most a few
+units per worker are in flight, so an interrupted sweep stops quickly and loses only the
+units that were running.
 """
 
 from __future__ import annotations
@@ -20,23 +26,31 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from functools import partial
 from typing import Any
 
-from phast.eval.trials import TrialFn, TrialSpec, run_spec
+from phast.eval.trials import BATCH, TrialFn, TrialSpec, run_spec
+from phast.eval.work import UnitResult, WorkUnit, load_batch_kernels, run_unit
 
 RowSink = Callable[[dict[str, Any]], None]
+UnitSink = Callable[[WorkUnit, UnitResult], None]
 DASK_CONNECT_TIMEOUT_S = 10.0
 """How long to try reaching a Dask scheduler before giving up."""
 
 
 class TrialFailed(RuntimeError):
-    """A trial raised instead of returning a row (a bug, not a failed pour)."""
+    """A trial raised instead of returning a row (a bug, not a failed pour); for a batch,
+    ``spec`` is its first trial and ``batch`` how many it holds."""
 
-    def __init__(self, spec: TrialSpec, error: BaseException) -> None:
-        super().__init__(f"trial {spec.controller} × {spec.operator} #{spec.trial} "
-                         f"(seed {spec.seed}) raised {type(error).__name__}: {error}")
+    def __init__(self, spec: TrialSpec, error: BaseException, batch: int = 1) -> None:
+        what = (f"trial {spec.controller} × {spec.operator} #{spec.trial} (seed {spec.seed})"
+                if batch == 1 else
+                f"a batch of {batch} trials from {spec.controller} × {spec.operator} "
+                f"#{spec.trial} (seed {spec.seed})")
+        super().__init__(f"{what} raised {type(error).__name__}: {error}")
         self.spec = spec
         self.error = error
+        self.batch = batch
 
 
 class ExecutorError(RuntimeError):
@@ -45,56 +59,80 @@ class ExecutorError(RuntimeError):
 
 def execute(specs: Sequence[TrialSpec], on_row: RowSink, *, workers: int = 1,
             dask: str | None = None, trial_fn: TrialFn = run_spec) -> int:
-    """Run every spec; returns how many rows were delivered."""
-    if not specs:
+    """Run every spec on the reference engine; returns how many rows were delivered."""
+    def each(unit: WorkUnit, result: UnitResult) -> None:
+        for row in result.rows:
+            on_row(row)
+
+    units = [WorkUnit("reference", (s,)) for s in specs]
+    return execute_units(units, each, workers=workers, dask=dask, trial_fn=trial_fn)
+
+
+def execute_units(units: Sequence[WorkUnit], on_result: UnitSink, *, workers: int = 1,
+                  dask: str | None = None, trial_fn: TrialFn = run_spec) -> int:
+    """Run every unit; returns how many rows were delivered."""
+    if not units:
         return 0
+    fn = partial(run_unit, trial_fn=trial_fn)
     if dask is not None:
-        return _dask(specs, on_row, dask, trial_fn)
+        return _dask(units, on_result, dask, fn)
     if workers <= 1:
-        return _serial(specs, on_row, trial_fn)
-    return _processes(specs, on_row, workers, trial_fn)
+        return _serial(units, on_result, fn)
+    warm = any(u.engine == BATCH for u in units)
+    return _processes(units, on_result, workers, fn, warm)
 
 
-def _serial(specs: Sequence[TrialSpec], on_row: RowSink, trial_fn: TrialFn) -> int:
-    for spec in specs:
-        try:
-            row = trial_fn(spec)
-        except Exception as exc:
-            raise TrialFailed(spec, exc) from exc
-        on_row(row)
-    return len(specs)
+def _failed(unit: WorkUnit, exc: BaseException) -> TrialFailed:
+    return TrialFailed(unit.specs[0], exc, len(unit.specs))
 
 
-def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the main process, which stops the sweep cleanly."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _processes(specs: Sequence[TrialSpec], on_row: RowSink, workers: int,
-               trial_fn: TrialFn) -> int:
-    ctx = multiprocessing.get_context("spawn")
-    window = 4 * workers
+def _serial(units: Sequence[WorkUnit], on_result: UnitSink,
+            fn: Callable[[WorkUnit], UnitResult]) -> int:
     done = 0
-    pending: dict[Future[dict[str, Any]], TrialSpec] = {}
-    it = iter(specs)
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_ignore_sigint)
+    for unit in units:
+        try:
+            result = fn(unit)
+        except Exception as exc:
+            raise _failed(unit, exc) from exc
+        on_result(unit, result)
+        done += len(result.rows)
+    return done
+
+
+def _start_worker(warm: bool) -> None:
+    """Workers leave Ctrl-C to the main process, which stops the sweep cleanly; for the
+    batch engine they load the kernels before their first unit."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if warm:
+        load_batch_kernels()
+
+
+def _processes(units: Sequence[WorkUnit], on_result: UnitSink, workers: int,
+               fn: Callable[[WorkUnit], UnitResult], warm: bool) -> int:
+    ctx = multiprocessing.get_context("spawn")
+    window = (2 if warm else 4) * workers
+    done = 0
+    pending: dict[Future[UnitResult], WorkUnit] = {}
+    it = iter(units)
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_start_worker,
+                               initargs=(warm,))
     try:
-        for spec in it:
-            pending[pool.submit(trial_fn, spec)] = spec
+        for unit in it:
+            pending[pool.submit(fn, unit)] = unit
             if len(pending) >= window:
                 break
         while pending:
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
             for fut in finished:
-                spec = pending.pop(fut)
+                unit = pending.pop(fut)
                 try:
-                    row = fut.result()
+                    result = fut.result()
                 except Exception as exc:
-                    raise TrialFailed(spec, exc) from exc
-                on_row(row)
-                done += 1
-            for spec in it:
-                pending[pool.submit(trial_fn, spec)] = spec
+                    raise _failed(unit, exc) from exc
+                on_result(unit, result)
+                done += len(result.rows)
+            for unit in it:
+                pending[pool.submit(fn, unit)] = unit
                 if len(pending) >= window:
                     break
     except BaseException:
@@ -105,7 +143,7 @@ def _processes(specs: Sequence[TrialSpec], on_row: RowSink, workers: int,
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:
-    """Stop at once: the trials that are running are abandoned (they are not in the results,
+    """Stop at once: the units that are running are abandoned (they are not in the results,
     a rerun runs them). Workers still starting up would otherwise keep the process alive."""
     for proc in list(getattr(pool, "_processes", {}).values()):
         if proc.is_alive():
@@ -113,7 +151,8 @@ def _stop(pool: ProcessPoolExecutor) -> None:
     pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _dask(specs: Sequence[TrialSpec], on_row: RowSink, address: str, trial_fn: TrialFn) -> int:
+def _dask(units: Sequence[WorkUnit], on_result: UnitSink, address: str,
+          fn: Callable[[WorkUnit], UnitResult]) -> int:
     try:
         from distributed import Client, as_completed
     except ImportError as exc:  # pragma: no cover - dask is a declared dependency
@@ -124,26 +163,26 @@ def _dask(specs: Sequence[TrialSpec], on_row: RowSink, address: str, trial_fn: T
         raise ExecutorError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
     try:
         threads = sum(client.nthreads().values()) or 1
-        window = max(16, 4 * threads)
-        it = iter(specs)
-        owner: dict[Any, TrialSpec] = {}
+        window = max(16, 4 * threads) if units[0].engine != BATCH else max(4, 2 * threads)
+        it = iter(units)
+        owner: dict[Any, WorkUnit] = {}
 
-        def submit(spec: TrialSpec) -> Any:
-            fut = client.submit(trial_fn, spec, pure=False)
-            owner[fut.key] = spec
+        def submit(unit: WorkUnit) -> Any:
+            fut = client.submit(fn, unit, pure=False)
+            owner[fut.key] = unit
             return fut
 
-        first = [submit(s) for _, s in zip(range(window), it, strict=False)]
+        first = [submit(u) for _, u in zip(range(window), it, strict=False)]
         queue = as_completed(first, loop=client.loop)
         done = 0
         for fut in queue:
-            spec = owner.pop(fut.key)
+            unit = owner.pop(fut.key)
             try:
-                row = fut.result()
+                result = fut.result()
             except Exception as exc:
-                raise TrialFailed(spec, exc) from exc
-            on_row(row)
-            done += 1
+                raise _failed(unit, exc) from exc
+            on_result(unit, result)
+            done += len(result.rows)
             nxt = next(it, None)
             if nxt is not None:
                 queue.add(submit(nxt))

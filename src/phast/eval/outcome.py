@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from phast.eval.trials import TrialFn, run_spec
+from phast.eval.trials import BATCH, TrialFn, run_spec
 from phast.observers.trace import Trace
 from phast.scene.model import Scene
 from phast.tasks.base import Task
@@ -18,7 +18,14 @@ DEFAULT_BASELINES = ("direct",)
 
 @dataclass
 class EvalOptions:
-    """The options of ``phast eval`` (``None`` means the default)."""
+    """The options of ``phast eval`` (``None`` means the default).
+
+    ``engine``: ``"batch"`` runs the trials the batch kernels can run there and the others on
+    the reference engine; ``"reference"`` runs every trial on the reference engine.
+    ``batch_size``: trials per batch (default: chosen from the trial and worker counts).
+    ``trial_fn`` replaces the reference engine's trial function (tests); a sweep with one of
+    its own runs every trial through it.
+    """
 
     trees: Sequence[str] | None = None
     baselines: Sequence[str] = DEFAULT_BASELINES
@@ -34,12 +41,19 @@ class EvalOptions:
     duration_s: float | None = None
     figures: bool = True
     progress: bool | None = None
+    engine: str = BATCH
+    batch_size: int | None = None
     trial_fn: TrialFn = run_spec
 
 
 @dataclass
 class EvalOutcome:
-    """What a sweep produced: its rows, its summary, and what its figures are drawn from."""
+    """What a sweep produced: its rows, its summary, and what its figures are drawn from.
+
+    ``engine`` is the engine asked for, ``engines`` how many of the rows ran on each, and
+    ``fallbacks`` why trials of this run went to the reference engine instead of the batch
+    engine (reason → trials).
+    """
 
     out: Path
     summary: list[dict[str, Any]]
@@ -55,3 +69,6 @@ class EvalOutcome:
     figures: list[Path] = field(default_factory=list)
     traces: dict[str, tuple[dict[str, Any], Trace]] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    engine: str = BATCH
+    engines: dict[str, int] = field(default_factory=dict)
+    fallbacks: dict[str, int] = field(default_factory=dict)

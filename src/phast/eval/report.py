@@ -56,6 +56,17 @@ def summary_table(summary: list[dict[str, Any]], columns: Sequence[SummaryColumn
     return f"<table>{head}{''.join(rows)}</table>"
 
 
+def engines_paragraph(outcome: EvalOutcome) -> str:
+    """Where the trials ran: how many on each engine, and why any went to the reference
+    engine when the batch engine was asked for."""
+    counts = ", ".join(f"{n} on the {_e(e)} engine" for e, n in outcome.engines.items())
+    text = f"<p>Engines (asked: <code>{_e(outcome.engine)}</code>): {counts or 'none'}."
+    if outcome.fallbacks:
+        text += " On the reference engine because: " + "; ".join(
+            f"{_e(reason)} ({n} trials)" for reason, n in outcome.fallbacks.items()) + "."
+    return text + " Both engines give the same rows (docs/design.md §17).</p>"
+
+
 def authoring_tables(a: dict[str, Any]) -> str:
     if not a or "error" in a:
         return f"<p>{_e(a.get('error', 'not computed'))}</p>" if a else ""
@@ -107,7 +118,7 @@ def write_study_report(outcome: EvalOutcome, opts: EvalOptions) -> Path:
             f"{opts.seed}, simulation <code>{_e(opts.sim)}</code> at {opts.rate_hz:g} Hz. "
             "Trial <i>i</i> has the same seed, hence the same operator noise, for every "
             "controller. Files: <code>trials.csv</code>, <code>summary.json</code>, "
-            "<code>authoring.json</code>.</p>"]
+            "<code>authoring.json</code>.</p>", engines_paragraph(outcome)]
     if "success_rate.png" in figs:
         body.append("<h2>Does PHAST help?</h2><img src='success_rate.png' alt='success rate'>")
     if checks:

@@ -62,7 +62,8 @@ def summarize(rows: Iterable[Mapping[str, Any]], controllers: Sequence[str] | No
     ``median_time_s`` over successful trials (``None`` when none succeeded; failed trials
     end at the time limit and would only measure it), ``median_time_all_s`` over all; then
     the task's own figures (:meth:`~phast.tasks.base.Task.aggregate`: for pouring, mean
-    volumes in ml and spill in percent of what left the bottle), then the loop's.
+    volumes in ml and spill in percent of what left the bottle), then the loop's, the reasons
+    trials ended and the engines they ran on (``engines``: engine → trials).
     """
     groups: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
     for row in rows:
@@ -94,6 +95,8 @@ def summarize(rows: Iterable[Mapping[str, Any]], controllers: Sequence[str] | No
                 "mean_input_effort": _r(_mean([float(r["input_effort"]) for r in g]), 4),
                 "mean_no_phase_s": _r(_mean([float(r["no_phase_s"]) for r in g]), 3),
                 "reasons": dict(sorted(_count(str(r["reason"]) for r in g).items())),
+                "engines": dict(sorted(_count(str(r.get("engine", "reference"))
+                                              for r in g).items())),
             })
     return out
 

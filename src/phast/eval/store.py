@@ -1,19 +1,20 @@
 """``trials.csv``: its columns, rows appended and flushed one by one, read back to resume a sweep.
 
 The columns (:class:`Columns`) are the loop's and the task's: the trial (controller,
-operator, trial, seed, sim), its outcome (success, reason, time), the task's outcome metrics
-(pouring: poured, spilled, left the bottle, spill %), the input's and the loop's (path, mode
-switches, effort, time without a phase, rejected inputs, held ticks), the task's other metric
-columns (pouring: largest tilts) and the time per phase. Nothing in a row depends on the
-machine or the worker count (no wall-clock times), so the same sweep gives the same rows
-anywhere.
+operator, trial, seed, sim, and the engine it ran on), its outcome (success, reason, time),
+the task's outcome metrics (pouring: poured, spilled, left the bottle, spill %), the
+input's and the loop's (path, mode switches, effort, time without a phase, rejected inputs,
+held ticks), the task's other metric columns (pouring: largest tilts) and the time per phase.
+Nothing in a row depends on the machine or the worker count (no wall-clock times), so the
+same sweep gives the same rows anywhere; the two engines give the same rows but for the
+``engine`` column.
 
-Every finished trial is written as one complete line and flushed at once, so a sweep that is
-interrupted (Ctrl-C, a killed process, a lost machine) keeps every trial that finished. On
-opening, an existing file is read: complete rows are kept (their keys are the finished
-trials), a last line cut short by the interruption is dropped, and the file is rewritten
-only if something had to be dropped. A file whose header is not this sweep's is refused
-rather than mixed.
+Every finished trial is written as one complete line and flushed at once (a finished batch's
+trials together), so a sweep that is interrupted (Ctrl-C, a killed process, a lost machine)
+keeps every trial that finished. On opening, an existing file is read: complete rows are kept
+(their keys are the finished trials), a last line cut short by the interruption is dropped,
+and the file is rewritten only if something had to be dropped. A file whose header is not
+this sweep's is refused rather than mixed.
 """
 
 from __future__ import annotations
@@ -30,7 +31,8 @@ from typing import Any
 
 from phast.tasks.base import Task
 
-TRIAL_COLUMNS = ("controller", "operator", "trial", "seed", "sim", "success", "reason", "time_s")
+TRIAL_COLUMNS = ("controller", "operator", "trial", "seed", "sim", "engine", "success", "reason",
+                 "time_s")
 LOOP_COLUMNS = ("path_m", "mode_switches", "input_effort", "no_phase_s", "rejected_inputs",
                 "held_ticks")
 PHASE_COLUMN = "phase_time_s"
@@ -200,6 +202,24 @@ class ResultStore:
         self.keys.add(key)
         self.rows.append(dict(row))
         return True
+
+    def extend(self, rows: Iterable[Mapping[str, Any]]) -> int:
+        """Write rows (a finished batch) as complete lines and flush once; keys already
+        present are not written twice. Returns how many were written."""
+        if self._f is None:
+            self.open()
+        assert self._f is not None
+        lines = []
+        for row in rows:
+            key = (row["controller"], row["operator"], row["seed"])
+            if key in self.keys:
+                continue
+            lines.append(_line(self.columns.format(row)))
+            self.keys.add(key)
+            self.rows.append(dict(row))
+        self._f.write("".join(lines))
+        self._f.flush()
+        return len(lines)
 
     def close(self) -> None:
         if self._f is not None:

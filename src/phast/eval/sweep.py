@@ -28,11 +28,12 @@ from phast.baselines.authoring import authoring_for
 from phast.baselines.registry import BASELINES, make_baseline
 from phast.controller import Controller, ControllerError, TreeController
 from phast.diagnostics import TreeFileError
-from phast.eval.executors import ProgressView, execute
+from phast.eval.executors import ProgressView, execute_units
 from phast.eval.outcome import EvalOptions, EvalOutcome
 from phast.eval.stats import summarize
 from phast.eval.store import Columns, ResultStore, StoreError
-from phast.eval.trials import TrialSpec, result_row, trial_seed
+from phast.eval.trials import ENGINES, REFERENCE, TrialSpec, result_row, run_spec, trial_seed
+from phast.eval.work import UnitResult, WorkUnit, plan_units
 from phast.formats.btcpp import dump_tree, load_tree
 from phast.inputs.registry import PRESETS
 from phast.observers.trace import Trace, TraceObserver
@@ -163,7 +164,10 @@ def _check_sweep_file(out: Path, meta: dict[str, Any]) -> None:
                 "changed since); use another --out directory")
 
 
-def _write_sweep_file(out: Path, meta: dict[str, Any]) -> None:
+def _write_sweep_file(out: Path, meta: dict[str, Any]) -> dict[str, Any]:
+    """Write ``sweep.json``: ``meta`` merged into what is there (controllers' fingerprints;
+    counts of ``reference_because``, why trials asked of the batch engine ran on the
+    reference engine, add up over resumed runs). Returns what was written."""
     path = out / "sweep.json"
     old: dict[str, Any] = {}
     if path.exists():
@@ -171,9 +175,14 @@ def _write_sweep_file(out: Path, meta: dict[str, Any]) -> None:
             old = json.loads(path.read_text(encoding="utf-8"))
         except ValueError:
             old = {}
-    merged = dict(meta)
+    merged = {**old, **meta}
     merged["controllers"] = {**old.get("controllers", {}), **meta["controllers"]}
+    because = dict(old.get("reference_because", {}))
+    for reason, n in meta.get("reference_because", {}).items():
+        because[reason] = because.get(reason, 0) + n
+    merged["reference_because"] = because
     path.write_text(json.dumps(merged, indent=2) + "\n", encoding="utf-8")
+    return merged
 
 
 # --- the sweep ----------------------------------------------------------------------------
@@ -182,6 +191,10 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     """Run (or resume) the sweep ``opts`` describes and write every output file."""
     if opts.trials < 1:
         raise EvalError("--trials must be at least 1")
+    if opts.engine not in ENGINES:
+        raise EvalError(f"unknown engine {opts.engine!r} (choose from {', '.join(ENGINES)})")
+    if opts.batch_size is not None and opts.batch_size < 1:
+        raise EvalError("--batch-size must be at least 1")
     if opts.workers is not None and opts.workers < 1:
         raise EvalError("--workers must be at least 1")
     problem = check_rate_hz(opts.rate_hz)
@@ -233,19 +246,37 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     todo = [s for s in specs if not store.has(s.key)]
     workers = opts.workers if opts.workers is not None else (os.cpu_count() or 1)
     workers = max(1, min(workers, len(todo))) if todo else 1
+    engine = opts.engine if opts.trial_fn is run_spec else REFERENCE
+    units = plan_units(todo, engine, workers=workers, size=opts.batch_size)
+    fallbacks = dict(units.fallbacks)
     with store, ProgressView(len(todo), len(specs) - len(todo), live=opts.progress) as view:
-        def sink(row: dict[str, Any]) -> None:
-            store.append(row)
-            view.update(row)
+        def sink(unit: WorkUnit, result: UnitResult) -> None:
+            store.extend(result.rows)
+            for row in result.rows:
+                view.update(row)
+            for reason, n in result.fallbacks.items():
+                fallbacks[reason] = fallbacks.get(reason, 0) + n
 
-        ran = execute(todo, sink, workers=workers, dask=opts.dask, trial_fn=opts.trial_fn)
+        try:
+            ran = execute_units(units.units, sink, workers=workers, dask=opts.dask,
+                                trial_fn=opts.trial_fn)
+        finally:
+            _write_sweep_file(out, {**meta, "seed": opts.seed, "engine": opts.engine,
+                                    "reference_because": fallbacks})
     keys = {s.key for s in specs}
     rows = [r for r in store.rows if (r["controller"], r["operator"], r["seed"]) in keys]
+    engines: dict[str, int] = {}
+    for r in rows:
+        engines[r["engine"]] = engines.get(r["engine"], 0) + 1
+    written = _write_sweep_file(out, {**meta, "seed": opts.seed, "engine": opts.engine,
+                                      "trials_by_engine": dict(sorted(engines.items()))})
     names = [n for n, _ in controllers]
     summary = summarize(rows, names, operators, task)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     outcome = EvalOutcome(out, summary, rows, ran, len(specs) - len(todo), store.dropped,
-                          names, operators, scene, task)
+                          names, operators, scene, task, engine=opts.engine,
+                          engines=dict(sorted(engines.items())),
+                          fallbacks=dict(written.get("reference_because", {})))
     default = load_tree(_default_tree(DEFAULT_TREES[0])).tree
     outcome.authoring = authoring_for({n: c.tree for n, c, _ in trees}, default)
     (out / "authoring.json").write_text(json.dumps(outcome.authoring, indent=2) + "\n",
@@ -279,7 +310,8 @@ def typical_traces(specs: Sequence[TrialSpec], rows: Sequence[dict[str, Any]],
         if spec is None:
             continue
         row, trace = trace_spec(spec)
-        if row != pick:
+        if {k: v for k, v in row.items() if k != "engine"} != \
+                {k: v for k, v in pick.items() if k != "engine"}:
             notes.append(f"rerunning {name} × {op} trial {pick['trial']} for its timeline gave "
                          "a different result from the sweep's row")
         out[name] = (row, trace)

@@ -21,6 +21,13 @@ from phast.runtime.trial import TrialConfig, run_trial
 from phast.scene.model import Scene
 from phast.tasks.registry import TASKS
 
+BATCH = "batch"
+REFERENCE = "reference"
+ENGINES = (BATCH, REFERENCE)
+"""The engines a trial runs on: ``batch``, many kinematic trials at once in compiled kernels
+(:mod:`phast.eval.batch`), and ``reference``, :func:`run_trial` (the specification); both give
+the same row (docs/design.md §17). A row's ``engine`` column says which it ran on."""
+
 TrialFn = Callable[["TrialSpec"], dict[str, Any]]
 """What a sweep calls once per trial: a spec in, a row (see :class:`~phast.eval.store.Columns`)
 out."""
@@ -68,8 +75,9 @@ class TrialSpec:
                            time_ticks=False, **kw)
 
 
-def result_row(spec: TrialSpec, r: TrialResult) -> dict[str, Any]:
-    """The ``trials.csv`` row of a trial's result (the columns of its task)."""
+def result_row(spec: TrialSpec, r: TrialResult, engine: str = REFERENCE) -> dict[str, Any]:
+    """The ``trials.csv`` row of a trial's result (the columns of its task), run on
+    ``engine``."""
     task = TASKS.get(r.task)
     row: dict[str, Any] = {
         "controller": spec.controller,
@@ -77,6 +85,7 @@ def result_row(spec: TrialSpec, r: TrialResult) -> dict[str, Any]:
         "trial": spec.trial,
         "seed": spec.seed,
         "sim": spec.sim,
+        "engine": engine,
         "success": bool(r.success),
         "reason": r.reason,
         "time_s": float(r.time_s),

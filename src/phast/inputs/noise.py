@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.signal import lfilter
 
 
 def first_order_alpha(cutoff_hz: float, dt: float) -> float:
@@ -33,6 +32,8 @@ def lowpass_white(rng: np.random.Generator, n: int, dt: float, sigma: float,
         return sigma * x
     # y_k = (1 − a) y_{k−1} + a x_k has variance a / (2 − a) for unit white input; the
     # filter starts at rest.
+    from scipy.signal import lfilter  # here: importing scipy.signal costs about a second
+
     y = lfilter([a], [1.0, -(1.0 - a)], x, axis=0)
     return y * (sigma / math.sqrt(a / (2.0 - a)))
 
@@ -50,6 +51,8 @@ def ar1(rng: np.random.Generator, n: int, dt: float, sigma: float, tau_s: float,
     eps = rng.standard_normal((n, dims))
     drive = math.sqrt(1.0 - phi * phi) * sigma * eps
     drive[0] = sigma * eps[0]
+    from scipy.signal import lfilter
+
     return lfilter([1.0], [1.0, -phi], drive, axis=0)
 
 

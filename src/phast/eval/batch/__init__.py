@@ -3,29 +3,22 @@ kernels (:mod:`phast.kernels`), giving the reference engine's rows (docs/design.
 :mod:`phast.eval.batch.engine`).
 
 :func:`run_batch` runs specs and returns a :class:`BatchRun` (rows in spec order, the
-engine of each); :func:`unsupported_reason` says why a spec needs the reference engine;
+engine of each); :func:`support` and :func:`unsupported_reason` say why specs need the
+reference engine; :func:`warm_up` loads the kernels;
 :func:`compile_controller` and :class:`Program` are the controller compiler.
 """
 
-from phast.eval.batch.engine import (
-    BATCH,
-    ENGINES,
-    REFERENCE,
-    BatchRun,
-    run_batch,
-    unsupported_reason,
-)
+from phast.eval.batch.engine import BatchRun, run_batch, support, unsupported_reason, warm_up
 from phast.eval.batch.program import BatchUnsupported, Layout, Program, compile_controller
 
 __all__ = [
-    "BATCH",
-    "ENGINES",
-    "REFERENCE",
     "BatchRun",
     "BatchUnsupported",
     "Layout",
     "Program",
     "compile_controller",
     "run_batch",
+    "support",
     "unsupported_reason",
+    "warm_up",
 ]

@@ -40,7 +40,7 @@ from phast.eval.batch.operators import fill_operator
 from phast.eval.batch.program import BatchUnsupported, Layout, Program, compile_controller
 from phast.eval.batch.rows import batch_row, trial_result
 from phast.eval.batch.scenes import fill_objects, fill_trial, trial_ticks
-from phast.eval.trials import TrialSpec, run_spec
+from phast.eval.trials import BATCH, REFERENCE, TrialSpec, run_spec
 from phast.inputs.presets import PRESETS, OperatorPreset
 from phast.kernels.loop import run_chunk
 from phast.kernels.records import (
@@ -62,11 +62,6 @@ DEFAULT_CHUNK_TICKS = 500
 """Ticks per chunk (5 s at 100 Hz): the noise buffers hold this many rows per trial."""
 DEFAULT_MAX_TRIALS = 1024
 """Trials stepped together at most; larger groups run as consecutive batches."""
-
-BATCH = "batch"
-REFERENCE = "reference"
-ENGINES = (BATCH, REFERENCE)
-
 
 @dataclass
 class BatchRun:
@@ -146,11 +141,36 @@ def _prepare(spec: TrialSpec, cache: dict[tuple[int, int, Layout], _Prepared]) -
 
 def unsupported_reason(spec: TrialSpec) -> str | None:
     """Why ``spec`` must run on the reference engine, or ``None`` if the kernels can run it."""
-    try:
-        _prepare(spec, {})
-    except BatchUnsupported as exc:
-        return str(exc)
-    return None
+    return support([spec])[0]
+
+
+def support(specs: Sequence[TrialSpec]) -> list[str | None]:
+    """For each spec, why it must run on the reference engine, or ``None`` if the kernels
+    can run it (controllers are compiled once per controller, scene and task)."""
+    cache: dict[tuple[int, int, Layout], _Prepared] = {}
+    verdicts: dict[tuple[Any, ...], str | None] = {}
+    out: list[str | None] = []
+    for spec in specs:
+        key = (id(spec.policy), id(spec.scene), spec.sim, spec.operator, spec.rate_hz,
+               spec.duration_s)
+        if key not in verdicts:
+            try:
+                _prepare(spec, cache)
+            except BatchUnsupported as exc:
+                verdicts[key] = str(exc)
+            else:
+                verdicts[key] = None
+        out.append(verdicts[key])
+    return out
+
+
+def warm_up() -> None:
+    """Load the kernels (compiling them if the disk cache has none yet): one trial of one
+    tick of the default scene, so that the first batch of a sweep runs at full speed."""
+    from phast.baselines.direct import DirectController
+
+    run_batch([TrialSpec("warm-up", "ideal", 0, 0, duration_s=0.01,
+                         policy=DirectController())])
 
 
 def run_batch(specs: Sequence[TrialSpec], *, chunk_ticks: int = DEFAULT_CHUNK_TICKS,

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from phast.eval.batch.program import Program
-from phast.eval.trials import TrialSpec, result_row
+from phast.eval.trials import BATCH, TrialSpec, result_row
 from phast.kernels.records import ENDED_BY_TASK, Record
 from phast.runtime.result import TrialResult
 from phast.tasks.base import Task
@@ -64,4 +64,4 @@ def trial_result(spec: TrialSpec, program: Program, task: type[Task], s: Record,
 
 def batch_row(spec: TrialSpec, result: TrialResult) -> dict[str, Any]:
     """The ``trials.csv`` row of a batch trial."""
-    return result_row(spec, result)
+    return result_row(spec, result, BATCH)

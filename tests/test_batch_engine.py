@@ -21,6 +21,7 @@ from phast.eval import TrialSpec, plan, run_spec
 from phast.eval.batch import run_batch, unsupported_reason
 from phast.eval.sweep import resolve_baselines, resolve_operators, resolve_trees
 from phast.eval.trials import BATCH, REFERENCE
+from phast.inputs.presets import PRESETS, OperatorPreset
 from phast.palette.conditions import Distance
 from phast.palette.scans import ProjectToLine
 from phast.scene import Scene, scene_from_dict
@@ -141,6 +142,31 @@ def test_scenes_that_differ_per_trial_in_one_batch():
     assert "duration over" in reasons  # the shorter duration was honoured
     report = differences(specs, run.rows)
     assert not report, "\n".join(report)
+
+
+def test_virtual_participants_with_their_own_plans_in_one_batch():
+    """Operators drawn as participants: their own delays, noise and plan settings, each a
+    row of the batch's operator and task records."""
+    people = [
+        OperatorPreset("p_slow", "a slow, careful participant", reaction_s=0.45,
+                       motor_sigma=0.05, signal_noise=0.08,
+                       plan=(("stance_margin_m", 0.03), ("tilt_slow", 0.2), ("caution_deg", 12.0))),
+        OperatorPreset("p_bold", "a quick participant with a tremor", reaction_s=0.15,
+                       tremor_amplitude=0.1, plan=(("tilt_fast", 1.0), ("margin_deg", 4.0))),
+        OperatorPreset("p_bci", "a decoder with drop-outs", reaction_s=0.25, decoder_sigma=0.25,
+                       decoder_cutoff_hz=3.0, dropout_rate_hz=0.4, plan=(("near_m", 0.03),)),
+    ]
+    for p in people:
+        PRESETS.add(p.name, p)
+    try:
+        specs = plan(_controllers(), [p.name for p in people] + ["joystick"], 3, 77)
+        run = run_batch(specs, chunk_ticks=300)
+        assert run.engines == [BATCH] * len(specs), run.reasons
+        report = differences(specs, run.rows)
+        assert not report, "\n".join(report)
+    finally:
+        for p in people:
+            PRESETS.remove(p.name)
 
 
 def test_chunk_and_batch_sizes_do_not_change_rows():

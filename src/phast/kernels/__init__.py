@@ -13,9 +13,10 @@ compiled form implements for its own record type. Trials are rows of structured 
 Kernels are compiled once and cached on disk. Numba's cache notices a change to the file of
 a cached function but not to the files of the functions it calls, so the cache lives in a
 directory named after a digest of this package's sources, the tasks' (whose compiled forms
-the loop calls) and numba's version: changing any of them compiles afresh. Where no such
-directory can be written, a temporary one serves this process. ``NUMBA_CACHE_DIR``, when
-set, is respected.
+the loop calls) and numba's version: changing any of them compiles afresh. It is under the
+user's cache directory, else under the temporary directory (shared by the user's processes,
+so that worker processes load what one of them compiled), else a fresh temporary directory.
+``NUMBA_CACHE_DIR``, when set, is respected.
 """
 
 from __future__ import annotations
@@ -49,11 +50,14 @@ def _writable(path: str) -> bool:
 
 
 def _cache_dir() -> str:
+    """The user's cache directory, else one in the temporary directory that every process of
+    this user shares, else a fresh one for this process."""
     name = f"numba-{_digest()}"
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(Path.home(), ".cache")
-    path = os.path.join(base, "phast", name)
-    if _writable(path):
-        return path
+    for path in (os.path.join(base, "phast", name),
+                 os.path.join(tempfile.gettempdir(), f"phast-{getattr(os, 'getuid', lambda: 0)()}-{name}")):
+        if _writable(path):
+            return path
     return tempfile.mkdtemp(prefix=f"phast-{name}-")
 
 

@@ -4,6 +4,7 @@ kinematic arm, the input and safety stages, the controllers, the modal input int
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -13,11 +14,12 @@ from hypothesis import strategies as st
 from numba import njit
 
 from phast.baselines.direct import DirectController
+from phast.baselines.fsm import StateMachine, tree_to_fsm
 from phast.baselines.registry import load_controller
 from phast.baselines.sct import SCTController
 from phast.eval.batch.engine import start_state
 from phast.eval.batch.operators import fill_operator
-from phast.eval.batch.program import Layout, compile_controller
+from phast.eval.batch.program import Layout, compile_controller, compile_machine
 from phast.eval.batch.scenes import fill_objects, fill_trial
 from phast.geometry import Pose, quat_from_axis_angle, quat_mul, quat_normalize
 from phast.inputs.interfaces import ModalInterface
@@ -201,11 +203,32 @@ def _tick(prog, state, scene, obj, radius, kps, u, dims, out):
     return active
 
 
+@dataclass(frozen=True)
+class _Machine:
+    """A state machine as a controller (the kernels compile any machine of built-in nodes)."""
+
+    machine: StateMachine
+    name: str = "machine"
+    interface: str = "assisted"
+
+    def bind(self, world):
+        return self.machine.compile(world)
+
+
+def _paper_machine() -> _Machine:
+    """``pour_paper`` translated to a machine: it has a hold state where the tree has a gap."""
+    tree = load_controller(ACTIVITIES / "pour_paper.xml").tree
+    machine = tree_to_fsm(tree, wiring="adjacent")
+    assert any(s.hold for s in machine.states)
+    return _Machine(machine)
+
+
 CONTROLLERS = {
     "pour": lambda: load_controller(ACTIVITIES / "pour.xml"),
     "pour_paper": lambda: load_controller(ACTIVITIES / "pour_paper.xml"),
     "direct": DirectController,
     "sct": SCTController,
+    "paper_machine": _paper_machine,
 }
 
 
@@ -218,7 +241,10 @@ CONTROLLERS = {
 def test_controllers_tick_like_the_reference(name, states):
     tr = Trial()
     controller = CONTROLLERS[name]()
-    program = compile_controller(controller, tr.layout)
+    if isinstance(controller, _Machine):
+        program = compile_machine(controller.machine, tr.layout)
+    else:
+        program = compile_controller(controller, tr.layout)
     tr.start(program)
     policy = controller.bind(tr.world)
     bottle = tr.world.get("bottle")

@@ -18,13 +18,14 @@ import pytest
 
 from phast.controller import TreeController
 from phast.eval import TrialSpec, plan, run_spec
-from phast.eval.batch import run_batch, unsupported_reason
+from phast.eval.batch import run_batch, support, unsupported_reason
 from phast.eval.sweep import resolve_baselines, resolve_operators, resolve_trees
 from phast.eval.trials import BATCH, REFERENCE
 from phast.inputs.presets import PRESETS, OperatorPreset
 from phast.palette.conditions import Distance
 from phast.palette.scans import ProjectToLine
-from phast.scene import Scene, scene_from_dict
+from phast.scene import Scene, load_scene, scene_from_dict
+from phast.scene.file import scene_beside
 from phast.tree import Phase, PhastTree
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -69,21 +70,67 @@ def differences(specs: list[TrialSpec], batch_rows: list[dict[str, Any]]) -> lis
     return report
 
 
+POURING = ("pour", "pour_paper")
+"""The shipped trees of the default (pouring) scene; the other activities bring their scene."""
+BASELINES = ("direct", "sct")
+
+
 def _controllers() -> list[tuple[str, Any]]:
-    trees = resolve_trees(SHIPPED)
-    return [(n, c) for n, c, _ in trees] + resolve_baselines(["direct", "sct"])
+    """The pouring trees and both baselines, on the default scene."""
+    trees = resolve_trees([t for t in SHIPPED if Path(t).stem in POURING])
+    return [(n, c) for n, c, _ in trees] + resolve_baselines(list(BASELINES))
+
+
+def _fits(controller: Any, scene: Scene) -> bool:
+    try:
+        controller.bind(scene.build_world())
+    except ValueError:
+        return False
+    return True
+
+
+def _activities(trials: int, seed: int) -> list[TrialSpec]:
+    """Every other shipped tree on its own scene (``activities/NAME.toml``) with the baselines
+    that can run there (the state machine pours into a ``cup``: not among ``pour_choice``'s
+    three cups, where ``phast eval`` refuses it), every operator preset."""
+    specs: list[TrialSpec] = []
+    for tree in SHIPPED:
+        if Path(tree).stem in POURING:
+            continue
+        scene_file = scene_beside(tree)
+        assert scene_file is not None, tree
+        scene = load_scene(scene_file)
+        controllers = [(n, c) for n, c, _ in resolve_trees([tree])]
+        controllers += [(n, c) for n, c in resolve_baselines(list(BASELINES))
+                        if _fits(c, scene)]
+        assert [n for n, _ in controllers][:2] == [Path(tree).stem, "direct"], controllers
+        specs += plan(controllers, resolve_operators(None), trials, seed, scene=scene)
+    return specs
+
+
+def test_the_activities_cover_every_shipped_tree():
+    stems = {Path(t).stem for t in SHIPPED}
+    covered = {s.controller for s in _activities(1, 0)} | set(POURING)
+    assert stems <= covered and {"serve", "pour_choice"} <= stems
+    assert {(s.controller, s.scene.task) for s in _activities(1, 0)  # type: ignore[union-attr]
+            if s.controller == "sct"} == {("sct", "serve")}
 
 
 def _differential(trials: int, seed: int) -> None:
     specs = plan(_controllers(), resolve_operators(None), trials, seed)
-    run = run_batch(specs, chunk_ticks=250)
-    ran_elsewhere = {(s.controller, run.reasons.get(i)) for i, s in enumerate(specs)
-                     if run.engines[i] != BATCH}
-    # The shipped pouring trees and both baselines are built-in nodes only: all batch.
-    assert not {c for c, _ in ran_elsewhere} & {"pour", "pour_paper", "direct", "sct"}, \
-        ran_elsewhere
-    report = differences(specs, run.rows)
-    assert not report, f"{len(report)} of {len(specs)} trials differ:\n" + "\n".join(report)
+    others = _activities(max(1, trials // 3), seed)
+    everything = [*specs, *others]
+    run = run_batch(everything, chunk_ticks=250)
+    # The pouring trees and both baselines are built-in nodes on a compiled task: all batch.
+    assert run.engines[:len(specs)] == [BATCH] * len(specs), run.reasons
+    # The other activities need nodes or tasks the kernels lack: where they ran on the
+    # reference engine (whose rows are the specification), the reason is recorded.
+    for i in range(len(specs), len(everything)):
+        assert run.engines[i] == BATCH or run.reasons.get(i), (everything[i].key, run.reasons)
+        assert run.rows[i]["engine"] == run.engines[i]
+    batched = [i for i, e in enumerate(run.engines) if e == BATCH]
+    report = differences([everything[i] for i in batched], [run.rows[i] for i in batched])
+    assert not report, f"{len(report)} of {len(batched)} trials differ:\n" + "\n".join(report)
 
 
 def test_every_shipped_controller_and_preset_matches_the_reference():
@@ -219,3 +266,22 @@ def test_rows_come_back_in_spec_order():
     run = run_batch(specs, max_trials=2)
     assert [(r["controller"], r["operator"], r["seed"]) for r in run.rows] == \
         [s.key for s in specs]
+
+
+def test_the_other_activities_say_why_they_run_on_the_reference_engine():
+    specs = [s for s in _activities(1, 4) if s.operator == "ideal"]
+    why = {(s.controller, s.scene.task): r  # type: ignore[union-attr]
+           for s, r in zip(specs, support(specs), strict=True)}
+    assert "PathProgress" in (why[("serve", "serve")] or "")
+    assert "InferGoal" in (why[("pour_choice", "pour_choice")] or "")
+    assert "'serve' has no compiled form" in (why[("direct", "serve")] or "")
+    assert "'serve' has no compiled form" in (why[("sct", "serve")] or "")
+    assert "'pour_choice' has no compiled form" in (why[("direct", "pour_choice")] or "")
+
+
+def test_a_blackboard_entry_is_not_compiled():
+    tree = PhastTree("Board", [Phase("go", [Distance("near", a="bottle", b="{goal}", op="le",
+                                                     value=0.5)],
+                                     [ProjectToLine("to_cup", object="bottle", target="cup")])])
+    spec = TrialSpec("board", "ideal", 0, 1, policy=TreeController(tree, name="board"))
+    assert "blackboard entry {goal}" in (unsupported_reason(spec) or "")

@@ -149,3 +149,15 @@ def test_phast_eval_is_a_command_of_phast():
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2
     assert "--trials" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_controller_that_does_not_fit_the_scene_is_refused_before_any_trial(tmp_path, capsys):
+    out = tmp_path / "o"
+    code = main(["--scene", str(ROOT / "activities" / "pour_choice.toml"), "--trees",
+                 str(ROOT / "activities" / "pour_choice.xml"), "--baselines", "direct,sct",
+                 "--trials", "1", "--workers", "1", "--out", str(out), "--no-figures"])
+    assert code == 1
+    err = capsys.readouterr().err
+    assert "sct cannot run in the scene" in err and "'cup'" in err
+    assert "Traceback" not in err
+    assert not (out / "trials.csv").exists()

@@ -117,6 +117,18 @@ def resolve_operators(names: Sequence[str] | None) -> list[str]:
     return out
 
 
+def _check_controllers(controllers: Sequence[tuple[str, Controller]], scene: Scene) -> None:
+    """Refuse a controller that names what the scene lacks (the state machine's cup in a scene
+    of other cups), before any trial runs."""
+    world = scene.build_world()
+    for name, ctrl in controllers:
+        try:
+            ctrl.bind(world)
+        except ValueError as exc:
+            raise EvalError(f"{name} cannot run in the scene {scene.source or scene.name}: "
+                            f"{exc}", code=1) from None
+
+
 def _fingerprint(c: Controller) -> str:
     text = dump_tree(c.tree) if isinstance(c, TreeController) else repr(c)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
@@ -218,6 +230,7 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     controllers: list[tuple[str, Controller]] = [(n, c) for n, c, _ in trees] + baselines
     if not controllers:
         raise EvalError("nothing to evaluate: no trees and no baselines")
+    _check_controllers(controllers, scene)
     operators = resolve_operators(opts.operators)
     if opts.sim != "kinematic":
         try:

@@ -74,16 +74,22 @@ class DataBank:
 class CompiledTask(Protocol):
     """A task's compiled form (registered in :data:`phast.tasks.registry.COMPILED_TASKS`).
 
-    ``TASK`` is the task class it compiles, ``PARAMS`` and ``STATE`` are the dtypes of its
-    per-trial records, ``OBS_FIELDS`` the width of an observation. The reference task object
-    of the trial is made as for a trial of the reference engine, so both engines start from
-    the same numbers.
+    ``TASK`` is the task class it compiles; ``SEEDED_START`` whether its ``start(seed)`` draws
+    from the trial's seed (then every trial gets a task object of its own, else trials of one
+    scene share one); ``PARAMS`` and ``STATE`` are the dtypes of its per-trial records,
+    ``OBS_FIELDS`` the width of an observation. The reference task object of the trial is
+    made as for a trial of the reference engine, so both engines start from the same numbers.
     """
 
     TASK: type
+    SEEDED_START: bool
     PARAMS: np.dtype
     STATE: np.dtype
     OBS_FIELDS: int
+
+    def unsupported(self, task: Any) -> str | None:
+        """Why this trial's task object (its scene) is beyond the compiled form, or ``None``."""
+        ...
 
     def fill(self, tp: Record, ts: Record, task: Any, plan_settings: Mapping[str, float],
              bank: DataBank) -> None:

@@ -300,22 +300,31 @@ class PourCompiled:
     """The pouring task's :class:`~phast.kernels.task.CompiledTask`."""
 
     TASK = PourTask
+    SEEDED_START = False  # PourTask.start draws nothing
     PARAMS = PARAMS
     STATE = STATE
     OBS_FIELDS = OBS_FIELDS
 
+    def unsupported(self, task: PourTask) -> str | None:
+        liquid = task.liquid
+        if liquid.cup is None or liquid.others:
+            return "the compiled liquid pours into one cup"
+        return None
+
     def fill(self, tp: Record, ts: Record, task: PourTask, plan_settings: Mapping[str, float],
              bank: DataBank) -> None:
         liquid = task.liquid
+        cup = liquid.cup
+        assert cup is not None  # unsupported() said so
         shape = liquid.shape
         tp["bottle_h"] = shape.height_m
         tp["neck_r"] = shape.neck_radius_m
         tp["capacity_m3"] = liquid._cap
         tp["outflow_k"] = liquid._k
         tp["cup_capacity_ml"] = liquid._cup_cap_ml
-        tp["cup_rim"] = liquid.cup.rim_centre
-        tp["cup_r"] = liquid.cup.radius_m
-        tp["cup_h"] = liquid.cup.height_m
+        tp["cup_rim"] = cup.rim_centre
+        tp["cup_r"] = cup.radius_m
+        tp["cup_h"] = cup.height_m
         tp["base_offset"] = liquid.base_offset
         tp["gravity"] = liquid.gravity
         tp["surface_at"] = bank.offset(("surface", shape), lambda: _surface_table(shape))

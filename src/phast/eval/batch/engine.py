@@ -102,6 +102,8 @@ class _Prepared:
     program: Program
     task: type[Task]
     compiled: CompiledTask
+    scenes: dict[int, str | None] = field(default_factory=dict, compare=False)
+    """Scene (by id) → why the task's compiled form cannot run in it, or ``None``."""
 
 
 def _compiled_form(task: type[Task]) -> CompiledTask:
@@ -136,7 +138,13 @@ def _prepare(spec: TrialSpec, cache: dict[tuple[int, int, Layout], _Prepared]) -
     if key not in cache:
         cache[key] = _Prepared(compile_controller(spec.policy, layout), task,
                                _compiled_form(task))
-    return cache[key]
+    prepared = cache[key]
+    if id(scene) not in prepared.scenes:
+        prepared.scenes[id(scene)] = prepared.compiled.unsupported(task(scene, world))
+    why = prepared.scenes[id(scene)]
+    if why:
+        raise BatchUnsupported(why)
+    return prepared
 
 
 def unsupported_reason(spec: TrialSpec) -> str | None:
@@ -226,11 +234,13 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
     noises: list[TrialNoise] = []
     tasks: list[Task] = []
     interface = str(specs[0].policy.interface)  # type: ignore[union-attr]
-    # Trials share scenes, rates and presets: set each combination up once, copy it after.
+    # Trials share scenes, rates and presets: set each combination up once, copy it after
+    # (a task whose start draws from the trial's seed gets an object per trial).
     firsts: dict[tuple[int, float, float | None], int] = {}
-    by_scene: dict[tuple[int, float, float | None], Task] = {}
+    by_scene: dict[tuple[int, float, float | None, int], Task] = {}
     operators: dict[tuple[int, float], int] = {}
     plans: dict[tuple[int, int], int] = {}
+    seeded = bool(getattr(compiled, "SEEDED_START", True))
     for i, spec in enumerate(specs):
         sc = _scene_of(spec)
         preset = _preset_of(spec)
@@ -240,17 +250,19 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
             world = sc.build_world()
             fill_trial(trial[i], sc, world, layout, spec.rate_hz, spec.duration_s)
             fill_objects(obj[i], radius[i], keypoints[i], world, layout)
-            task = prepared.task(sc, world)
-            task.start()
-            by_scene[key] = task
         else:
             trial[i] = trial[first]
             obj[i] = obj[first]
             radius[i] = radius[first]
             keypoints[i] = keypoints[first]
-        task = by_scene[key]
+        task_key = (*key, spec.seed if seeded else 0)
+        if task_key not in by_scene:
+            task = prepared.task(sc, sc.build_world())
+            task.start(spec.seed)
+            by_scene[task_key] = task
+        task = by_scene[task_key]
         tasks.append(task)
-        plan_first = plans.setdefault((id(sc), id(preset)), i)
+        plan_first = plans.setdefault((id(task), id(preset)), i)
         if plan_first == i:
             compiled.fill(task_params[i], task_state[i], task, dict(preset.plan), bank)
         else:

@@ -10,8 +10,10 @@ state machine's states (SCANs, and the transitions leaving it with their guards)
 of the built-in palette nodes runs without compiling new code.
 
 What the kernels cannot run raises :class:`BatchUnsupported` with the reason: a node type
-that is not one of the built-in ones (a user-registered node, or a subclass), a node that
-names what the world does not have, a controller that is neither a PHAST tree, the direct
+that is not one of the built-in ones (a user-registered node, a subclass, or one of the
+nodes of paths, obstacles and goals: ``FollowPath``, ``KeepOut``, ``HoldUpright``,
+``PathProgress``, ``InferGoal``), a port that reads a blackboard entry, a node that names
+what the world does not have, a controller that is neither a PHAST tree, the direct
 baseline nor a state machine of built-in nodes.
 """
 
@@ -42,11 +44,23 @@ from phast.kernels.policy import (
 )
 from phast.palette.base import Condition, Scan
 from phast.palette.conditions import Distance, Tilt
+from phast.palette.ports import blackboard_key
 from phast.palette.scans import Direct, ProjectToLine, RotateAbout
 from phast.tree import PhastTree
 from phast.world import World
 
 _OPS = {"lt": LT, "le": LE, "gt": GT, "ge": GE}
+_CONDITIONS: tuple[type, ...] = (Distance, Tilt)
+_SCANS: tuple[type, ...] = (Direct, ProjectToLine, RotateAbout)
+"""The node types the kernels run (exactly these types: a subclass may tick differently)."""
+
+
+def _not_compiled(what: str, node: Condition | Scan, kinds: tuple[type, ...]) -> str:
+    known = ", ".join(k.__name__ for k in kinds)
+    if isinstance(node, kinds):
+        return (f"{what} {node.name!r} is a subclass of {node.ID}, not a built-in node (the "
+                f"kernels run {known})")
+    return f"{what} {node.name!r} is a {node.ID}, which the kernels do not run (they run {known})"
 
 
 class BatchUnsupported(ValueError):
@@ -121,6 +135,9 @@ class _Tables:
 
     def _object(self, node: Condition | Scan, port: str) -> int:
         name = str(node.params[port])
+        if blackboard_key(name) is not None:
+            raise BatchUnsupported(f"{node.ID} {node.name!r} reads the blackboard entry {name} "
+                                   "(the kernels have no blackboard)")
         if name not in self.layout.objects:
             raise BatchUnsupported(f"{node.ID} {node.name!r} names object {name!r}, which the "
                                    "scene does not have")
@@ -133,14 +150,14 @@ class _Tables:
         elif kind is Tilt:
             row = (TILT, self._object(c, "object"), -1)
         else:
-            raise BatchUnsupported(f"condition {c.name!r} is a {c.ID}, not a built-in node")
+            raise BatchUnsupported(_not_compiled("condition", c, _CONDITIONS))
         feature = self.features.setdefault(row, len(self.features))
         self.conds.append((feature, _OPS[str(c.params["op"])], float(c.params["value"])))
 
     def scan(self, s: Scan) -> None:
         kind = type(s)
-        if kind not in (Direct, ProjectToLine, RotateAbout):
-            raise BatchUnsupported(f"SCAN {s.name!r} is a {s.ID}, not a built-in node")
+        if kind not in _SCANS:
+            raise BatchUnsupported(_not_compiled("SCAN", s, _SCANS))
         obj = self._object(s, "object")
         if self.layout.objects[obj] != self.layout.controlled:
             raise BatchUnsupported(f"SCAN {s.name!r} acts on {self.layout.objects[obj]!r}, "

@@ -33,7 +33,9 @@ from phast.kernels.policy import (
 )
 from phast.palette.base import Condition
 from phast.palette.conditions import Distance, Tilt
+from phast.palette.obstacles import KeepOut
 from phast.palette.scans import Direct, ProjectToLine, RotateAbout
+from phast.palette.upright import HoldUpright
 from phast.scene import load_scene
 from phast.tree import Phase, PhastTree
 
@@ -126,6 +128,13 @@ def _tree(*phases: Phase) -> TreeController:
     (_tree(Phase("p", [], [Direct("d", object="cup")])), "not on the controlled object"),
     (_tree(Phase("p", [], [RotateAbout("r", object="bottle", point="cap", target="cup")])),
      "keypoint 'cap'"),
+    (_tree(Phase("p", [], [Direct("d", object="bottle"),
+                           KeepOut("k", object="bottle", obstacle="cup", margin=0.005)])),
+     r"\(KeepOut\) is not one of the nodes the kernels run"),
+    (_tree(Phase("p", [], [HoldUpright("h", object="bottle", max_tilt=5.0)])),
+     r"\(HoldUpright\) is not one of the nodes the kernels run"),
+    (_tree(Phase("p", [Distance("c", a="bottle", b="{goal}", op="lt", value=1)],
+                 [Direct("d", object="bottle")])), "blackboard entry {goal}"),
     (object(), "has no batch program"),
 ])
 def test_what_the_kernels_cannot_run_is_refused_with_the_reason(controller, message):

@@ -60,7 +60,10 @@ def _not_compiled(what: str, node: Condition | Scan, kinds: tuple[type, ...]) ->
     if isinstance(node, kinds):
         return (f"{what} {node.name!r} is a subclass of {node.ID}, not a built-in node (the "
                 f"kernels run {known})")
-    return f"{what} {node.name!r} is a {node.ID}, which the kernels do not run (they run {known})"
+    if type(node).__module__.startswith("phast.palette."):
+        return f"{what} {node.name!r} ({node.ID}) is not one of the nodes the kernels run ({known})"
+    return (f"{what} {node.name!r} is a {node.ID}, a user's node, not a built-in node (the "
+            f"kernels run {known})")
 
 
 class BatchUnsupported(ValueError):

@@ -4,6 +4,7 @@ the task's step and metrics, what the operator sees and what its plan decides.""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,6 +19,7 @@ from phast.kernels.task import DataBank, task_decide, task_perceive, task_step
 from phast.scene import load_scene
 from phast.sim.liquid import pour_onset_deg
 from phast.tasks.pour import Observation, PourTask
+from phast.tasks.pour_choice import PourChoiceTask
 from phast.tasks.pour_compiled import OBS_FIELDS, PARAMS, POUR_COMPILED
 from phast.tasks.pour_compiled import STATE as POUR_STATE
 from phast.tasks.registry import COMPILED_TASKS
@@ -201,3 +203,13 @@ def test_the_plan_decides_like_the_pouring_plan(settings_, seen):
         assert bool(p.ts[0]["in_position"]) == plan.in_position
         assert tuple(p.ts[0]["offset"]) == tuple(plan.offset)
         assert float(p.ts[0]["margin_deg"]) == plan.margin_deg
+
+
+def test_the_compiled_form_pours_into_one_cup_and_says_so_otherwise():
+    assert POUR_COMPILED.unsupported(Pour().task) is None
+    assert POUR_COMPILED.SEEDED_START is False
+    scene = load_scene(str(Path(__file__).resolve().parents[1] / "activities" / "pour_choice.toml"))
+    several = PourChoiceTask(scene, scene.build_world())
+    several.start(3)
+    assert several.liquid.others  # the cups not meant are counted apart
+    assert "one cup" in (POUR_COMPILED.unsupported(several) or "")

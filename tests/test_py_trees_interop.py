@@ -95,7 +95,7 @@ def test_palette_ports_are_py_trees_input_ports(world):
 
 
 def test_parser_reports_bad_port_values_and_undeclared_ports(tmp_path, world):
-    text = dump_tree(read_tree(ACTIVITIES / "pour_paper.xml"))
+    text = dump_tree(read_tree(ACTIVITIES / "pour_paper.xml"), fresh=True)
     out_of_range = tmp_path / "range.xml"
     out_of_range.write_text(text.replace('op="le" value="0.5"', 'op="le" value="-1"'))
     assert 'value="-1"' in out_of_range.read_text()
@@ -114,7 +114,7 @@ def test_parser_reports_bad_port_values_and_undeclared_ports(tmp_path, world):
 
 
 def test_port_wired_to_blackboard_key_is_read_on_first_tick(tmp_path, world):
-    text = dump_tree(read_tree(ACTIVITIES / "pour_paper.xml"))
+    text = dump_tree(read_tree(ACTIVITIES / "pour_paper.xml"), fresh=True)
     path = tmp_path / "wired.xml"
     path.write_text(text.replace('op="le" value="0.5"', 'op="le" value="{near_m}"'))
     tree = load_py_trees(path, world)
@@ -322,6 +322,23 @@ def test_benchmark_selects_engines_and_trees():
     assert set(json.loads(out.stdout)) == {"phast:pour", "behaviortreepy:pour"}
     bad = run_benchmark("--impl", "nope")
     assert bad.returncode == 2 and "nope" in bad.stderr
+
+
+def test_the_exported_tree_renders_with_graphviz(tmp_path, world):
+    """py_trees' ``render_dot_tree`` draws the exported tree (it runs Graphviz's ``dot``,
+    installed by ``.ci/run``): one box per node, phases and leaves by name."""
+    import shutil
+
+    from py_trees.display import render_dot_tree
+
+    assert shutil.which("dot"), "Graphviz's dot is needed: apt-get install graphviz"
+    tree = to_py_trees(read_tree(ACTIVITIES / "pour.xml").compile(world))
+    files = render_dot_tree(tree.root, name="pour", target_directory=str(tmp_path))
+    assert set(files) == {"dot", "png", "svg"}
+    svg = Path(files["svg"]).read_text(encoding="utf-8")
+    for name in ("pour_activity", "free_motion", "approach", "tip_about_centre"):
+        assert name in svg
+    assert Path(files["png"]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_the_py_trees_tree_infers_the_goal_like_the_compiled_tree():

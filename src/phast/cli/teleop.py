@@ -10,8 +10,17 @@ from typing import Annotated, Any
 import typer
 
 from phast.baselines.registry import BASELINES, load_controller
-from phast.cli.common import fail, out_console, usage
-from phast.cli.trial import print_summary, write_report
+from phast.cli.common import fail, optional_value, out_console, usage
+from phast.cli.trees import MAIN_HELP
+from phast.cli.trial import (
+    FOXGLOVE_PORT,
+    GROOT_PORT,
+    announce,
+    check_ports,
+    monitor_usage,
+    print_summary,
+    write_report,
+)
 from phast.controller import ControllerError
 from phast.devices.errors import DeviceError, MappingError
 from phast.devices.keyboard import keyboard_help
@@ -42,9 +51,24 @@ Keyboard keys (in the terminal or the 3D window):
 """
 
 
-def _observers() -> list[Observer]:
-    """Monitors for other tools that watch the session (none yet)."""
-    return []
+TELEOP_COMMAND = optional_value(groot=GROOT_PORT, foxglove=FOXGLOVE_PORT)
+"""``phast teleop``'s command class: ``--groot`` and ``--foxglove`` take an optional port."""
+
+
+def _observers(groot: int | None, foxglove: int | None, record: str | None) -> list[Observer]:
+    """The session's monitors for other tools and its recording (docs/design.md §14): a
+    Groot2 server, Foxglove's live view, the MCAP file — one recorder serves both Foxglove
+    sinks. A port that is taken or a file that cannot be written is a usage error, before the
+    device opens."""
+    from phast.formats.recording import RecordingError
+    from phast.interop.attach import live_observers
+    from phast.interop.foxglove import FoxgloveError
+    from phast.interop.groot2 import Groot2Error
+
+    try:
+        return live_observers(groot=groot, foxglove=foxglove, record=record)
+    except (RecordingError, FoxgloveError, Groot2Error) as exc:
+        raise monitor_usage(exc) from None
 
 
 def _checks(tree: str, scene: str | None, sim: str, rate: float, duration: float | None,
@@ -88,13 +112,21 @@ def teleop(
     duration: Annotated[float | None, typer.Option(help="session length, s (default: the "
                                                    "scene's time limit)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print the summary as JSON")] = False,
+    groot: Annotated[int | None, typer.Option(
+        metavar="[PORT]", help=f"serve the running tree to Groot2 (BT.CPP's monitor protocol) "
+        f"on 127.0.0.1:PORT and PORT+1 (default {GROOT_PORT})")] = None,
+    foxglove: Annotated[int | None, typer.Option(
+        metavar="[PORT]", help=f"serve the session live to Foxglove on ws://127.0.0.1:PORT "
+        f"(default {FOXGLOVE_PORT})")] = None,
+    main_tree: Annotated[str | None, typer.Option("--main", help=MAIN_HELP)] = None,
 ) -> None:
-    from phast.observers.recorder import RecordingError
+    from phast.formats.recording import RecordingError
     from phast.observers.viewer import ViewerError, display_available
 
     if view is None:
         view = "window" if display_available() else "none"
     _checks(tree, scene, sim, rate, duration, view, device_config, record)
+    check_ports(groot, foxglove)
     if view == "window" and not display_available():
         raise usage("--view window: no display here (set DISPLAY, or use --view none)")
     try:
@@ -102,7 +134,7 @@ def teleop(
     except DeviceError as exc:
         raise usage(f"--device {device}: {exc}") from None
     try:
-        controller = load_controller(tree)
+        controller = load_controller(tree, main=main_tree)
     except ControllerError as exc:
         fail(str(exc))
     try:
@@ -114,12 +146,17 @@ def teleop(
         options["config"] = device_config
     if kind.name == "keyboard" and view == "window":
         options["window"] = True
+    monitors = _observers(groot, foxglove, record)
     try:
         dev = open_device(device, **options)
-    except MappingError as exc:
-        fail(str(exc))
-    except DeviceError as exc:
-        raise usage(f"--device {device}: {exc}") from None
+    except BaseException as exc:
+        for obs in monitors:
+            obs.close()
+        if isinstance(exc, MappingError):
+            fail(str(exc))
+        if isinstance(exc, DeviceError):
+            raise usage(f"--device {device}: {exc}") from None
+        raise
     source = DeviceSource(dev)
     console = out_console()
     for note in dev.notes:
@@ -136,11 +173,12 @@ def teleop(
         console.print(f"phast teleop: {controller.name} with {dev.info.name} ({device}) in the "
                       f"{sim} simulation at {rate:g} Hz; stop with the stop button, Q/Esc in the "
                       "window or Ctrl-C", markup=False)
+        announce(monitors)
     try:
         session = run_teleop(controller, source, scene=the_scene, sim=sim, rate_hz=rate,
-                             duration_s=duration, view=view, record=record,
-                             report=report_observers, console=None if as_json else console,
-                             live=not as_json, observers=_observers())
+                             duration_s=duration, view=view, report=report_observers,
+                             console=None if as_json else console, live=not as_json,
+                             observers=monitors)
     except (RobotUnavailable, TrialError, ViewerError) as exc:
         raise usage(str(exc)) from None
     except RecordingError as exc:
@@ -148,6 +186,8 @@ def teleop(
     except TaskError as exc:
         fail(str(exc))
     finally:
+        for obs in monitors:  # closed by the trial once it starts; not if it never did
+            obs.close()
         source.close()
     page = None
     if report is not None and trace is not None and frames is not None:

@@ -28,6 +28,7 @@ class EvalOptions:
     """
 
     trees: Sequence[str] | None = None
+    main: str | None = None
     baselines: Sequence[str] = DEFAULT_BASELINES
     operators: Sequence[str] | None = None
     trials: int = 100

@@ -15,9 +15,10 @@ from typing import Annotated, Any
 import typer
 
 from phast.baselines.registry import BASELINES, load_controller
-from phast.cli.common import fail, optional_value, out_console, usage
+from phast.cli.common import MAX_SEED, fail, optional_value, out_console, usage
 from phast.controller import ControllerError, TreeController
 from phast.devices.source import DeviceSource
+from phast.files import describe, is_regular_file
 from phast.inputs.base import SourceError
 from phast.inputs.registry import PRESETS, SOURCES, input_kinds, make_source
 from phast.robots.registry import ROBOTS, RobotUnavailable
@@ -33,8 +34,9 @@ def _usage_checks(tree: str, scene: str | None, sim: str, robot: str | None, ope
                   rate: float, duration: float | None, input_spec: str | None) -> None:
     if not Path(tree).is_file() and tree not in BASELINES:
         raise usage(f"{tree}: no such tree file (or baseline: {BASELINES.listing()})")
-    if scene is not None and not Path(scene).is_file():
-        raise usage(f"{scene}: no such scene file")
+    if scene is not None and not is_regular_file(scene):
+        raise usage(f"{scene}: no such scene file" if not Path(scene).exists()
+                    else f"{scene}: {describe(scene)}")
     if sim not in ROBOTS:
         raise usage(f"--sim {sim}: unknown simulation (choose from {ROBOTS.listing()})")
     if robot is not None and robot not in ROBOTS:
@@ -91,7 +93,7 @@ def run(
         "--input ros2-joy; default: the scene's [robot.ros2] zenoh)")] = None,
     operator: Annotated[str, typer.Option(
         help=f"simulated operator preset: {PRESETS.listing()}")] = "ideal",
-    seed: Annotated[int, typer.Option(help="seed of the operator's noise")] = 0,
+    seed: Annotated[int, typer.Option(min=0, max=MAX_SEED, help="seed of the operator's noise")] = 0,
     rate: Annotated[float, typer.Option(help="tick rate, Hz")] = 100.0,
     duration: Annotated[float | None, typer.Option(help="trial duration, s (default: the "
                                                    "scene's time limit)")] = None,
@@ -136,6 +138,7 @@ def run(
         the_scene = load_scene(scene)
     except SceneError as exc:
         fail(str(exc))
+    check_controller(controller, the_scene)
     if record is not None and not Path(record).resolve().parent.is_dir():
         raise usage(f"--record {record}: the directory does not exist")
     try:
@@ -200,7 +203,7 @@ def run(
         result = run_trial(config, observers=observers)
     except (RobotUnavailable, TrialError) as exc:
         raise usage(str(exc)) from None
-    except TaskError as exc:
+    except (TaskError, ControllerError) as exc:
         fail(str(exc))
     finally:
         if isinstance(source, DeviceSource):
@@ -220,6 +223,15 @@ def run(
     if page is not None:
         out.print(f"report: {page}", markup=False)
     print_summary(out, result, record)
+
+
+def check_controller(controller: Any, scene: Any) -> None:
+    """Exit 1 with every located problem if the tree names what the scene lacks."""
+    if isinstance(controller, TreeController):
+        try:
+            controller.check(scene.build_world())
+        except ControllerError as exc:
+            fail(str(exc))
 
 
 def write_report(report: str, result: TrialResult, trace: Any, frames: Any, scene: Any,

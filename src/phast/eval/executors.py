@@ -14,21 +14,24 @@ nothing inherited from this process (its threads, open files, the progress displ
 same on every platform. For the batch engine each worker loads the compiled kernels as it
 starts (:func:`~phast.eval.work.load_batch_kernels`), while this process plans the units. At most a few
 units per worker are in flight, so an interrupted sweep stops quickly and loses only the
-units that were running.
+units that were running, and units are taken from an iterable as workers free up (a
+generator of a billion trials is never read ahead). Every worker ends with the process that
+started it (:mod:`phast.eval.parent_watch`).
 """
 
 from __future__ import annotations
 
 import math
 import multiprocessing
-import signal
+import os
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from functools import partial
 from typing import Any
 
+from phast.eval.parent_watch import exit_with_parent, worker_init
 from phast.eval.trials import BATCH, TrialFn, TrialSpec, run_spec
 from phast.eval.work import UnitResult, WorkUnit, load_batch_kernels, run_unit
 
@@ -57,36 +60,46 @@ class ExecutorError(RuntimeError):
     """The executor itself cannot run (a Dask scheduler that cannot be reached...)."""
 
 
-def execute(specs: Sequence[TrialSpec], on_row: RowSink, *, workers: int = 1,
+def execute(specs: Iterable[TrialSpec], on_row: RowSink, *, workers: int = 1,
             dask: str | None = None, trial_fn: TrialFn = run_spec) -> int:
-    """Run every spec on the reference engine; returns how many rows were delivered."""
+    """Run every spec on the reference engine (taken from ``specs`` as the workers free up);
+    returns how many rows were delivered."""
     def each(unit: WorkUnit, result: UnitResult) -> None:
         for row in result.rows:
             on_row(row)
 
-    units = [WorkUnit("reference", (s,)) for s in specs]
+    units = (WorkUnit("reference", (s,)) for s in specs)
     return execute_units(units, each, workers=workers, dask=dask, trial_fn=trial_fn)
 
 
-def execute_units(units: Sequence[WorkUnit], on_result: UnitSink, *, workers: int = 1,
+def execute_units(units: Iterable[WorkUnit], on_result: UnitSink, *, workers: int = 1,
                   dask: str | None = None, trial_fn: TrialFn = run_spec) -> int:
-    """Run every unit; returns how many rows were delivered."""
-    if not units:
+    """Run every unit (taken from ``units`` as the workers free up: a generator is never read
+    ahead by more than a few units per worker); returns how many rows were delivered."""
+    it = iter(units)
+    first = next(it, None)
+    if first is None:
         return 0
+    todo = _chain(first, it)
     fn = partial(run_unit, trial_fn=trial_fn)
+    warm = first.engine == BATCH
     if dask is not None:
-        return _dask(units, on_result, dask, fn)
+        return _dask(todo, on_result, dask, fn, warm)
     if workers <= 1:
-        return _serial(units, on_result, fn)
-    warm = any(u.engine == BATCH for u in units)
-    return _processes(units, on_result, workers, fn, warm)
+        return _serial(todo, on_result, fn)
+    return _processes(todo, on_result, workers, fn, warm)
+
+
+def _chain(first: WorkUnit, rest: Iterator[WorkUnit]) -> Iterator[WorkUnit]:
+    yield first
+    yield from rest
 
 
 def _failed(unit: WorkUnit, exc: BaseException) -> TrialFailed:
     return TrialFailed(unit.specs[0], exc, len(unit.specs))
 
 
-def _serial(units: Sequence[WorkUnit], on_result: UnitSink,
+def _serial(units: Iterator[WorkUnit], on_result: UnitSink,
             fn: Callable[[WorkUnit], UnitResult]) -> int:
     done = 0
     for unit in units:
@@ -99,23 +112,23 @@ def _serial(units: Sequence[WorkUnit], on_result: UnitSink,
     return done
 
 
-def _start_worker(warm: bool) -> None:
-    """Workers leave Ctrl-C to the main process, which stops the sweep cleanly; for the
-    batch engine they load the kernels before their first unit."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+def _start_worker(parent_pid: int, warm: bool) -> None:
+    """A local worker ends with the sweep and leaves Ctrl-C to it, which stops the sweep
+    cleanly; for the batch engine it loads the kernels before its first unit."""
+    worker_init(parent_pid)
     if warm:
         load_batch_kernels()
 
 
-def _processes(units: Sequence[WorkUnit], on_result: UnitSink, workers: int,
+def _processes(units: Iterator[WorkUnit], on_result: UnitSink, workers: int,
                fn: Callable[[WorkUnit], UnitResult], warm: bool) -> int:
     ctx = multiprocessing.get_context("spawn")
     window = (2 if warm else 4) * workers
     done = 0
     pending: dict[Future[UnitResult], WorkUnit] = {}
-    it = iter(units)
+    it = units
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_start_worker,
-                               initargs=(warm,))
+                               initargs=(os.getpid(), warm))
     try:
         for unit in it:
             pending[pool.submit(fn, unit)] = unit
@@ -151,22 +164,110 @@ def _stop(pool: ProcessPoolExecutor) -> None:
     pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _dask(units: Sequence[WorkUnit], on_result: UnitSink, address: str,
-          fn: Callable[[WorkUnit], UnitResult]) -> int:
+LOCAL = "local"
+"""``--dask local`` (or ``local:N``, N workers): a Dask cluster of worker processes that this
+process starts, and that ends with it."""
+
+
+def dask_address_problem(address: str) -> str | None:
+    """What is wrong with a ``--dask`` address, or ``None``: ``local``, ``local:N``, or a
+    scheduler's ``[tcp://]HOST:PORT``."""
+    if address == LOCAL:
+        return None
+    if address.startswith(LOCAL + ":"):
+        n = address[len(LOCAL) + 1:]
+        return None if n.isdigit() and 0 < int(n) <= 1024 else \
+            f"local:N takes a number of workers (1-1024), not {n!r}"
     try:
-        from distributed import Client, as_completed
+        from distributed.comm.addressing import parse_address, parse_host_port
+    except ImportError as exc:
+        return f"needs dask.distributed ({exc})"
+    try:
+        scheme, location = parse_address(address, strict=False)
+    except (ValueError, TypeError) as exc:
+        return f"not a scheduler address ({exc}); give tcp://HOST:PORT or local"
+    if scheme not in ("tcp", "tls", "inproc", "ws", "wss", "ucx"):
+        return f"unknown protocol {scheme!r}; give tcp://HOST:PORT or local"
+    if scheme in ("inproc", "ucx"):
+        return None
+    try:
+        host, port = parse_host_port(location)
+    except (ValueError, TypeError) as exc:
+        return f"not a scheduler address ({exc}); give tcp://HOST:PORT or local"
+    if not (host and 0 < int(port) < 65536):
+        return "give tcp://HOST:PORT with a port in 1-65535, or local"
+    return None
+
+
+def _reach(address: str) -> None:
+    """Fail fast, without Dask's client, if nothing listens at a TCP scheduler address."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    scheme, location = parse_address(address, strict=False)
+    if scheme not in ("tcp", "tls"):
+        return
+    host, port = parse_host_port(location)
+    import socket
+
+    try:
+        socket.create_connection((host, port), timeout=DASK_CONNECT_TIMEOUT_S).close()
+    except OSError as exc:
+        raise ExecutorError(f"cannot reach the Dask scheduler at {address}: "
+                            f"{exc.strerror or exc}") from None
+
+
+def _quietly_collect() -> None:
+    """Collect a Dask client that failed half-made now, without its late complaints."""
+    import gc
+
+    previous = sys.unraisablehook
+    sys.unraisablehook = lambda unraisable: None
+    try:
+        gc.collect()
+    finally:
+        sys.unraisablehook = previous
+
+
+def _client(address: str) -> tuple[Any, Any]:
+    """A client of the scheduler at ``address`` and the local cluster it runs on (or
+    ``None``)."""
+    from distributed import Client, LocalCluster
+
+    problem = dask_address_problem(address)
+    if problem:
+        raise ExecutorError(f"--dask {address}: {problem}")
+    cluster = None
+    try:
+        if address == LOCAL or address.startswith(LOCAL + ":"):
+            n = int(address.partition(":")[2] or (os.cpu_count() or 1))
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+            client = Client(cluster, set_as_default=False)
+            client.run(exit_with_parent)  # each worker process ends with this one
+            return client, cluster
+        _reach(address)
+        return Client(address, timeout=f"{DASK_CONNECT_TIMEOUT_S}s", set_as_default=False), None
+    except ExecutorError:
+        raise
+    except (OSError, TimeoutError, ValueError, RuntimeError) as exc:
+        if cluster is not None:
+            cluster.close()
+        _quietly_collect()
+        raise ExecutorError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+
+
+def _dask(units: Iterator[WorkUnit], on_result: UnitSink, address: str,
+          fn: Callable[[WorkUnit], UnitResult], warm: bool) -> int:
+    try:
+        from distributed import as_completed
     except ImportError as exc:  # pragma: no cover - dask is a declared dependency
         raise ExecutorError(f"--dask needs dask.distributed: {exc}") from None
-    try:
-        client = Client(address, timeout=f"{DASK_CONNECT_TIMEOUT_S}s", set_as_default=False)
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise ExecutorError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+    client, cluster = _client(address)
     try:
         threads = sum(client.nthreads().values()) or 1
-        window = max(16, 4 * threads) if units[0].engine != BATCH else max(4, 2 * threads)
-        it = iter(units)
+        window = max(4, 2 * threads) if warm else max(16, 4 * threads)
+        it = units
         owner: dict[Any, WorkUnit] = {}
-
         def submit(unit: WorkUnit) -> Any:
             fut = client.submit(fn, unit, pure=False)
             owner[fut.key] = unit
@@ -189,6 +290,8 @@ def _dask(units: Sequence[WorkUnit], on_result: UnitSink, address: str,
         return done
     finally:
         client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 # --- progress ------------------------------------------------------------------------------

@@ -17,7 +17,7 @@ short is not repeated in full, nor are its written rows run twice.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -27,6 +27,9 @@ MIN_BATCH = 16
 """The smallest batch :func:`plan_units` makes (unless fewer trials are left)."""
 MAX_BATCH = 512
 """The largest: bounds a worker's memory and how much an interruption abandons."""
+PLAN_WINDOW = 50_000
+"""How many trials :class:`UnitStream` takes from its iterable at a time to cut into units:
+a sweep of any size is planned in bounded memory."""
 
 
 @dataclass(frozen=True)
@@ -94,6 +97,33 @@ def plan_units(specs: Sequence[TrialSpec], engine: str, *, workers: int = 1,
     for k in range(max((len(c) for c in chunked), default=0)):
         units.extend(c[k] for c in chunked if k < len(c))
     return UnitPlan(units + single, fallbacks)
+
+
+class UnitStream:
+    """The units of a sweep planned as they are taken: :func:`plan_units` on every
+    :data:`PLAN_WINDOW` trials of ``specs`` in turn, so that a generator of a billion trials
+    is never held whole. ``fallbacks`` grows as windows are planned."""
+
+    def __init__(self, specs: Iterable[TrialSpec], engine: str, *, workers: int = 1,
+                 size: int | None = None, window: int = PLAN_WINDOW) -> None:
+        if engine not in ENGINES:
+            raise ValueError(f"unknown engine {engine!r} (choose from {', '.join(ENGINES)})")
+        self._specs = iter(specs)
+        self._engine = engine
+        self._workers = workers
+        self._size = size
+        self._window = window
+        self.fallbacks: dict[str, int] = {}
+
+    def __iter__(self) -> Iterator[WorkUnit]:
+        while True:
+            chunk = [s for _, s in zip(range(self._window), self._specs, strict=False)]
+            if not chunk:
+                return
+            planned = plan_units(chunk, self._engine, workers=self._workers, size=self._size)
+            for reason, n in planned.fallbacks.items():
+                self.fallbacks[reason] = self.fallbacks.get(reason, 0) + n
+            yield from planned.units
 
 
 def run_unit(unit: WorkUnit, trial_fn: TrialFn = run_spec) -> UnitResult:

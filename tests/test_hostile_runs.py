@@ -265,8 +265,11 @@ def test_a_second_sweep_on_the_same_directory_is_refused(tmp_path):
 @pytest.mark.slow
 def test_two_sweeps_at_once_and_doubled_rows_count_once(tmp_path):
     out = tmp_path / "sweep"
-    args = ("eval", "--trials", "40", "--operators", "ideal", "--duration", "3",
-            "--baselines", "", "--trees", TREE, "--workers", "1", "--out", out, "--no-figures")
+    # The reference engine and enough trials that the first sweep still runs when the second
+    # starts (the batch engine would finish them before the second had imported).
+    args = ("eval", "--trials", "400", "--operators", "ideal", "--duration", "5",
+            "--engine", "reference", "--baselines", "", "--trees", TREE, "--workers", "1",
+            "--out", out, "--no-figures")
     first = start(*args)
     deadline = time.monotonic() + 60
     while not (out / "trials.csv").exists() and time.monotonic() < deadline:
@@ -282,8 +285,8 @@ def test_two_sweeps_at_once_and_doubled_rows_count_once(tmp_path):
     proc = phast(*args, "--json", timeout=120)
     assert proc.returncode == 0, proc.stderr
     summary = json.loads(proc.stdout)
-    assert [s["trials"] for s in summary] == [40]
-    assert len(csv_path.read_text(encoding="utf-8").splitlines()) == 41
+    assert [s["trials"] for s in summary] == [400]
+    assert len(csv_path.read_text(encoding="utf-8").splitlines()) == 401
 
 
 # --- workers of a killed sweep ----------------------------------------------------------

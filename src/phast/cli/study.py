@@ -24,6 +24,7 @@ from phast.cli.common import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, MAX_SEED, fa
 from phast.eval.executors import ExecutorError, TrialFailed
 from phast.eval.outcome import DEFAULT_BASELINES, STUDY_BASELINES, EvalOptions
 from phast.eval.sweep import DEFAULT_TREES, STUDY_TREES, EvalError, run_eval
+from phast.eval.trials import BATCH, ENGINES
 from phast.inputs.registry import PRESETS
 from phast.robots.registry import simulation_names
 
@@ -106,6 +107,13 @@ def eval_(
     participants: Annotated[int | None, typer.Option(
         min=1, metavar="M", help="M virtual participants per operator preset, drawn from "
         "the shipped participants.toml (default: the presets themselves)")] = None,
+    engine: Annotated[str, typer.Option(
+        metavar="ENGINE", help=f"{' or '.join(ENGINES)}: batch steps many kinematic trials at "
+        "once in compiled kernels (trials it cannot run go to the reference engine); "
+        "reference runs each trial alone. Both give the same rows.")] = BATCH,
+    batch_size: Annotated[int | None, typer.Option(
+        min=1, metavar="N", help="trials per batch (default: from the trial and worker "
+        "counts)")] = None,
     main: Annotated[str | None, typer.Option(
         metavar="ID", help="the tree to use in files with several trees (default: "
         "main_tree_to_execute, else the only one)")] = None,
@@ -122,8 +130,12 @@ def eval_(
             else DEFAULT_BASELINES),
         operators=_split(operators), trials=trials, sim=sim, seed=seed, workers=workers,
         dask=dask, out=out, scene=scene, rate_hz=rate, duration_s=duration,
-        figures=not no_figures, scenes=scenes, participants=participants,
+        figures=not no_figures, scenes=scenes, participants=participants, engine=engine,
+        batch_size=batch_size,
     )
+    if engine not in ENGINES:
+        fail(f"--engine: unknown engine {engine!r} (choose from {', '.join(ENGINES)})",
+             EXIT_USAGE)
     if operators is not None and not opts.operators:
         fail("--operators needs at least one preset", EXIT_USAGE)
     previous = _stop_on_sigterm()
@@ -149,7 +161,12 @@ def eval_(
         done = f"{outcome.ran} trials run"
         if outcome.skipped:
             done += f", {outcome.skipped} already in {outcome.out / 'trials.csv'}"
+        where = ", ".join(f"{n} on the {e} engine" for e, n in outcome.engines.items())
+        if where:
+            done += f" ({where})"
         say(f"{done}; results in {outcome.out}/ (report.html, summary.json, trials.csv)")
+        for reason, n in outcome.fallbacks.items():
+            say(f"note: {n} trials ran on the reference engine: {reason}")
         for note in outcome.notes:
             say(f"note: {note}")
     raise typer.Exit(EXIT_OK)

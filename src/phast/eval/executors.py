@@ -1,14 +1,22 @@
 """Where trials run: in this process, in local worker processes, or on a Dask cluster.
 
-:func:`execute` hands each :class:`~phast.eval.trials.TrialSpec` to a trial function and
-calls ``on_row`` in this process, in the order trials *finish*, as soon as each does. Only
-the specs and the rows cross process boundaries; a trial's numbers depend on its spec alone,
-so the executor and the worker count change the order rows arrive in, never their content.
+:func:`execute_units` hands each :class:`~phast.eval.work.WorkUnit` — a batch of trials for
+the batch engine, one trial for the reference engine — to :func:`~phast.eval.work.run_unit`
+and calls ``on_result`` in this process, in the order units *finish*, as soon as each does.
+A unit is the unit of work everywhere: a worker process runs one unit at a time, a Dask task
+is one unit. Only the units and their rows cross process boundaries; a trial's numbers
+depend on its spec alone, so the executor and the worker count change the order rows
+arrive in, never their content. :func:`execute` is the same for plain trials (each spec a
+reference unit, one row per call of ``on_row``).
 
 Local workers are started with the ``spawn`` method: a fresh interpreter per worker,
 nothing inherited from this process (its threads, open files, the progress display), the
-same on every platform. At most a few trials per worker are in flight, so an interrupted
-sweep stops quickly and loses only the trials that were running.
+same on every platform. For the batch engine each worker loads the compiled kernels as it
+starts (:func:`~phast.eval.work.load_batch_kernels`), while this process plans the units. At most a few
+units per worker are in flight, so an interrupted sweep stops quickly and loses only the
+units that were running, and units are taken from an iterable as workers free up (a
+generator of a billion trials is never read ahead). Every worker ends with the process that
+started it (:mod:`phast.eval.parent_watch`).
 """
 
 from __future__ import annotations
@@ -20,24 +28,32 @@ import sys
 import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from functools import partial
 from typing import Any
 
 from phast.eval.parent_watch import exit_with_parent, worker_init
-from phast.eval.trials import TrialFn, TrialSpec, run_spec
+from phast.eval.trials import BATCH, TrialFn, TrialSpec, run_spec
+from phast.eval.work import UnitResult, WorkUnit, load_batch_kernels, run_unit
 
 RowSink = Callable[[dict[str, Any]], None]
+UnitSink = Callable[[WorkUnit, UnitResult], None]
 DASK_CONNECT_TIMEOUT_S = 10.0
 """How long to try reaching a Dask scheduler before giving up."""
 
 
 class TrialFailed(RuntimeError):
-    """A trial raised instead of returning a row (a bug, not a failed pour)."""
+    """A trial raised instead of returning a row (a bug, not a failed pour); for a batch,
+    ``spec`` is its first trial and ``batch`` how many it holds."""
 
-    def __init__(self, spec: TrialSpec, error: BaseException) -> None:
-        super().__init__(f"trial {spec.controller} × {spec.operator} #{spec.trial} "
-                         f"(seed {spec.seed}) raised {type(error).__name__}: {error}")
+    def __init__(self, spec: TrialSpec, error: BaseException, batch: int = 1) -> None:
+        what = (f"trial {spec.controller} × {spec.operator} #{spec.trial} (seed {spec.seed})"
+                if batch == 1 else
+                f"a batch of {batch} trials from {spec.controller} × {spec.operator} "
+                f"#{spec.trial} (seed {spec.seed})")
+        super().__init__(f"{what} raised {type(error).__name__}: {error}")
         self.spec = spec
         self.error = error
+        self.batch = batch
 
 
 class ExecutorError(RuntimeError):
@@ -46,63 +62,90 @@ class ExecutorError(RuntimeError):
 
 def execute(specs: Iterable[TrialSpec], on_row: RowSink, *, workers: int = 1,
             dask: str | None = None, trial_fn: TrialFn = run_spec) -> int:
-    """Run every spec (taken from ``specs`` as the workers free up: a generator is never
-    read ahead by more than a few trials per worker); returns how many rows were delivered."""
-    it = iter(specs)
+    """Run every spec on the reference engine (taken from ``specs`` as the workers free up);
+    returns how many rows were delivered."""
+    def each(unit: WorkUnit, result: UnitResult) -> None:
+        for row in result.rows:
+            on_row(row)
+
+    units = (WorkUnit("reference", (s,)) for s in specs)
+    return execute_units(units, each, workers=workers, dask=dask, trial_fn=trial_fn)
+
+
+def execute_units(units: Iterable[WorkUnit], on_result: UnitSink, *, workers: int = 1,
+                  dask: str | None = None, trial_fn: TrialFn = run_spec) -> int:
+    """Run every unit (taken from ``units`` as the workers free up: a generator is never read
+    ahead by more than a few units per worker); returns how many rows were delivered."""
+    it = iter(units)
     first = next(it, None)
     if first is None:
         return 0
     todo = _chain(first, it)
+    fn = partial(run_unit, trial_fn=trial_fn)
+    warm = first.engine == BATCH
     if dask is not None:
-        return _dask(todo, on_row, dask, trial_fn)
+        return _dask(todo, on_result, dask, fn, warm)
     if workers <= 1:
-        return _serial(todo, on_row, trial_fn)
-    return _processes(todo, on_row, workers, trial_fn)
+        return _serial(todo, on_result, fn)
+    return _processes(todo, on_result, workers, fn, warm)
 
 
-def _chain(first: TrialSpec, rest: Iterator[TrialSpec]) -> Iterator[TrialSpec]:
+def _chain(first: WorkUnit, rest: Iterator[WorkUnit]) -> Iterator[WorkUnit]:
     yield first
     yield from rest
 
 
-def _serial(specs: Iterator[TrialSpec], on_row: RowSink, trial_fn: TrialFn) -> int:
+def _failed(unit: WorkUnit, exc: BaseException) -> TrialFailed:
+    return TrialFailed(unit.specs[0], exc, len(unit.specs))
+
+
+def _serial(units: Iterator[WorkUnit], on_result: UnitSink,
+            fn: Callable[[WorkUnit], UnitResult]) -> int:
     done = 0
-    for spec in specs:
+    for unit in units:
         try:
-            row = trial_fn(spec)
+            result = fn(unit)
         except Exception as exc:
-            raise TrialFailed(spec, exc) from exc
-        on_row(row)
-        done += 1
+            raise _failed(unit, exc) from exc
+        on_result(unit, result)
+        done += len(result.rows)
     return done
 
 
-def _processes(specs: Iterator[TrialSpec], on_row: RowSink, workers: int,
-               trial_fn: TrialFn) -> int:
+def _start_worker(parent_pid: int, warm: bool) -> None:
+    """A local worker ends with the sweep and leaves Ctrl-C to it, which stops the sweep
+    cleanly; for the batch engine it loads the kernels before its first unit."""
+    worker_init(parent_pid)
+    if warm:
+        load_batch_kernels()
+
+
+def _processes(units: Iterator[WorkUnit], on_result: UnitSink, workers: int,
+               fn: Callable[[WorkUnit], UnitResult], warm: bool) -> int:
     ctx = multiprocessing.get_context("spawn")
-    window = 4 * workers
+    window = (2 if warm else 4) * workers
     done = 0
-    pending: dict[Future[dict[str, Any]], TrialSpec] = {}
-    it = specs
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=worker_init,
-                               initargs=(os.getpid(),))
+    pending: dict[Future[UnitResult], WorkUnit] = {}
+    it = units
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_start_worker,
+                               initargs=(os.getpid(), warm))
     try:
-        for spec in it:
-            pending[pool.submit(trial_fn, spec)] = spec
+        for unit in it:
+            pending[pool.submit(fn, unit)] = unit
             if len(pending) >= window:
                 break
         while pending:
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
             for fut in finished:
-                spec = pending.pop(fut)
+                unit = pending.pop(fut)
                 try:
-                    row = fut.result()
+                    result = fut.result()
                 except Exception as exc:
-                    raise TrialFailed(spec, exc) from exc
-                on_row(row)
-                done += 1
-            for spec in it:
-                pending[pool.submit(trial_fn, spec)] = spec
+                    raise _failed(unit, exc) from exc
+                on_result(unit, result)
+                done += len(result.rows)
+            for unit in it:
+                pending[pool.submit(fn, unit)] = unit
                 if len(pending) >= window:
                     break
     except BaseException:
@@ -113,7 +156,7 @@ def _processes(specs: Iterator[TrialSpec], on_row: RowSink, workers: int,
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:
-    """Stop at once: the trials that are running are abandoned (they are not in the results,
+    """Stop at once: the units that are running are abandoned (they are not in the results,
     a rerun runs them). Workers still starting up would otherwise keep the process alive."""
     for proc in list(getattr(pool, "_processes", {}).values()):
         if proc.is_alive():
@@ -213,7 +256,8 @@ def _client(address: str) -> tuple[Any, Any]:
         raise ExecutorError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
 
 
-def _dask(specs: Iterator[TrialSpec], on_row: RowSink, address: str, trial_fn: TrialFn) -> int:
+def _dask(units: Iterator[WorkUnit], on_result: UnitSink, address: str,
+          fn: Callable[[WorkUnit], UnitResult], warm: bool) -> int:
     try:
         from distributed import as_completed
     except ImportError as exc:  # pragma: no cover - dask is a declared dependency
@@ -221,26 +265,25 @@ def _dask(specs: Iterator[TrialSpec], on_row: RowSink, address: str, trial_fn: T
     client, cluster = _client(address)
     try:
         threads = sum(client.nthreads().values()) or 1
-        window = max(16, 4 * threads)
-        it = specs
-        owner: dict[Any, TrialSpec] = {}
-
-        def submit(spec: TrialSpec) -> Any:
-            fut = client.submit(trial_fn, spec, pure=False)
-            owner[fut.key] = spec
+        window = max(4, 2 * threads) if warm else max(16, 4 * threads)
+        it = units
+        owner: dict[Any, WorkUnit] = {}
+        def submit(unit: WorkUnit) -> Any:
+            fut = client.submit(fn, unit, pure=False)
+            owner[fut.key] = unit
             return fut
 
-        first = [submit(s) for _, s in zip(range(window), it, strict=False)]
+        first = [submit(u) for _, u in zip(range(window), it, strict=False)]
         queue = as_completed(first, loop=client.loop)
         done = 0
         for fut in queue:
-            spec = owner.pop(fut.key)
+            unit = owner.pop(fut.key)
             try:
-                row = fut.result()
+                result = fut.result()
             except Exception as exc:
-                raise TrialFailed(spec, exc) from exc
-            on_row(row)
-            done += 1
+                raise _failed(unit, exc) from exc
+            on_result(unit, result)
+            done += len(result.rows)
             nxt = next(it, None)
             if nxt is not None:
                 queue.add(submit(nxt))

@@ -29,13 +29,14 @@ from phast.baselines.registry import BASELINES, make_baseline
 from phast.controller import Controller, ControllerError, TreeController
 from phast.diagnostics import TreeFileError
 from phast.eval.design import Design, DesignError, design_tables, make_design
-from phast.eval.executors import ProgressView, dask_address_problem, execute
+from phast.eval.executors import ProgressView, dask_address_problem, execute_units
 from phast.eval.fitting import FittedTree, fit_problem
 from phast.eval.lock import LockedError, OutputLock
 from phast.eval.outcome import EvalOptions, EvalOutcome
 from phast.eval.stats import summarize
 from phast.eval.store import Columns, ResultStore, StoreError
-from phast.eval.trials import TrialSpec, result_row, trial_seed
+from phast.eval.trials import ENGINES, REFERENCE, TrialSpec, result_row, run_spec, trial_seed
+from phast.eval.work import UnitResult, UnitStream, WorkUnit
 from phast.formats.btcpp import dump_tree, load_tree
 from phast.inputs.registry import PRESETS
 from phast.observers.trace import Trace, TraceObserver
@@ -122,6 +123,18 @@ def resolve_operators(names: Sequence[str] | None) -> list[str]:
     if not out:
         raise EvalError("no operator presets to run")
     return out
+
+
+def _check_controllers(controllers: Sequence[tuple[str, Controller]], scene: Scene) -> None:
+    """Refuse a controller that names what the scene lacks (the state machine's cup in a scene
+    of other cups), before any trial runs."""
+    world = scene.build_world()
+    for name, ctrl in controllers:
+        try:
+            ctrl.bind(world)
+        except ValueError as exc:
+            raise EvalError(f"{name} cannot run in the scene {scene.source or scene.name}: "
+                            f"{exc}", code=1) from None
 
 
 def _fingerprint(c: Controller) -> str:
@@ -258,7 +271,10 @@ def _check_sweep_file(out: Path, meta: dict[str, Any]) -> None:
                 "changed since); use another --out directory")
 
 
-def _write_sweep_file(out: Path, meta: dict[str, Any]) -> None:
+def _write_sweep_file(out: Path, meta: dict[str, Any]) -> dict[str, Any]:
+    """Write ``sweep.json``: ``meta`` merged into what is there (controllers' fingerprints;
+    counts of ``reference_because``, why trials asked of the batch engine ran on the
+    reference engine, add up over resumed runs). Returns what was written."""
     path = out / "sweep.json"
     old: dict[str, Any] = {}
     if path.exists():
@@ -266,9 +282,14 @@ def _write_sweep_file(out: Path, meta: dict[str, Any]) -> None:
             old = json.loads(path.read_text(encoding="utf-8"))
         except ValueError:
             old = {}
-    merged = dict(meta)
+    merged = {**old, **meta}
     merged["controllers"] = {**old.get("controllers", {}), **meta["controllers"]}
+    because = dict(old.get("reference_because", {}))
+    for reason, n in meta.get("reference_because", {}).items():
+        because[reason] = because.get(reason, 0) + n
+    merged["reference_because"] = because
     path.write_text(json.dumps(merged, indent=2) + "\n", encoding="utf-8")
+    return merged
 
 
 # --- the sweep ----------------------------------------------------------------------------
@@ -277,6 +298,10 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
     """Run (or resume) the sweep ``opts`` describes and write every output file."""
     if opts.trials < 1:
         raise EvalError("--trials must be at least 1")
+    if opts.engine not in ENGINES:
+        raise EvalError(f"unknown engine {opts.engine!r} (choose from {', '.join(ENGINES)})")
+    if opts.batch_size is not None and opts.batch_size < 1:
+        raise EvalError("--batch-size must be at least 1")
     if opts.workers is not None and opts.workers < 1:
         raise EvalError("--workers must be at least 1")
     problem = check_rate_hz(opts.rate_hz)
@@ -336,6 +361,8 @@ def run_eval(opts: EvalOptions) -> EvalOutcome:
                 ctrl.check(world)
             except ControllerError as exc:
                 raise EvalError(str(exc), code=1) from None
+    if not design.random_scenes:
+        _check_controllers(controllers, scene)
     if opts.sim != "kinematic":
         try:
             make_robot(opts.sim, scene).close()
@@ -395,17 +422,34 @@ def _run_locked(opts: EvalOptions, out: Path, scene: Scene, task: Any,
             if not store.has(s.key))
     workers = opts.workers if opts.workers is not None else (os.cpu_count() or 1)
     workers = max(1, min(workers, total - already))
+    engine = opts.engine if opts.trial_fn is run_spec else REFERENCE
+    units = UnitStream(todo, engine, workers=workers, size=opts.batch_size)
     with store, ProgressView(total - already, already, live=opts.progress) as view:
-        def sink(row: dict[str, Any]) -> None:
-            store.append(row)
-            view.update(row)
+        def sink(unit: WorkUnit, result: UnitResult) -> None:
+            store.extend(result.rows)
+            for row in result.rows:
+                view.update(row)
+            for reason, n in result.fallbacks.items():
+                units.fallbacks[reason] = units.fallbacks.get(reason, 0) + n
 
-        ran = execute(todo, sink, workers=workers, dask=opts.dask, trial_fn=opts.trial_fn)
+        try:
+            ran = execute_units(units, sink, workers=workers, dask=opts.dask,
+                                trial_fn=opts.trial_fn)
+        finally:
+            _write_sweep_file(out, {**meta, "seed": opts.seed, "engine": opts.engine,
+                                    "reference_because": units.fallbacks})
     rows = [r for r in store.rows if wanted(r)]
+    engines: dict[str, int] = {}
+    for r in rows:
+        engines[r["engine"]] = engines.get(r["engine"], 0) + 1
+    written = _write_sweep_file(out, {**meta, "seed": opts.seed, "engine": opts.engine,
+                                      "trials_by_engine": dict(sorted(engines.items()))})
     summary = summarize(rows, names, operators, task)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     outcome = EvalOutcome(out, summary, rows, ran, already, store.dropped,
-                          names, operators, scene, task)
+                          names, operators, scene, task, engine=opts.engine,
+                          engines=dict(sorted(engines.items())),
+                          fallbacks=dict(written.get("reference_because", {})))
     outcome.trees = [n for n, _, _ in trees]
     if _study(design):
         from phast.eval.analysis import study_outputs
@@ -466,7 +510,8 @@ def typical_traces(spec_of: Callable[[dict[str, Any]], TrialSpec], names: Sequen
         ok = sorted((r for r in mine if r["success"]), key=lambda r: (r["time_s"], r["trial"]))
         pick = ok[(len(ok) - 1) // 2] if ok else min(mine, key=lambda r: r["trial"])
         row, trace = trace_spec(spec_of(pick))
-        if row != pick:
+        if {k: v for k, v in row.items() if k != "engine"} != \
+                {k: v for k, v in pick.items() if k != "engine"}:
             notes.append(f"rerunning {name} × {op} trial {pick['trial']} for its timeline gave "
                          "a different result from the sweep's row")
         out[name] = (row, trace)

@@ -60,7 +60,7 @@ def worker_start_s(engine: str) -> float:
     ctx = multiprocessing.get_context("spawn")
     t0 = time.perf_counter()
     with ProcessPoolExecutor(1, mp_context=ctx, initializer=_start_worker,
-                             initargs=(engine == BATCH,)) as pool:
+                             initargs=(os.getpid(), engine == BATCH)) as pool:
         pool.submit(os.getpid).result()
     return time.perf_counter() - t0
 

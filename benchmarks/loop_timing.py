@@ -24,12 +24,17 @@ from phast.baselines import load_controller
 from phast.runtime import TrialConfig, run_trial
 from phast.scene import load_scene
 
+LONG_TARGET_ML = 500.0
+"""A target near the most the default cup holds (503 ml; a scene asking for more is refused),
+so that the trial runs long: per-tick costs are measured over thousands of ticks."""
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def measure(rate: float, duration: float, operator: str) -> dict:
     scene = load_scene()
-    scene = dataclasses.replace(scene, task_settings={**scene.task_settings, "target_ml": 1e4},
+    scene = dataclasses.replace(scene, task_settings={**scene.task_settings,
+                                                              "target_ml": LONG_TARGET_ML},
                                 time_limit_s=duration)
     config = TrialConfig(load_controller(ROOT / "activities" / "pour.xml"), scene, operator,
                          rate_hz=rate, realtime=True)

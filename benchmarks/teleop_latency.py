@@ -40,6 +40,10 @@ from phast.scene import load_scene
 from phast.sim.kinematic import KinematicRobot
 from phast.teleop import run_teleop
 
+LONG_TARGET_ML = 500.0
+"""A target near the most the default cup holds (503 ml; a scene asking for more is refused),
+so that the trial runs long: per-tick costs are measured over thousands of ticks."""
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -81,7 +85,8 @@ def _q(values: list[float]) -> dict[str, float]:
 
 def measure(rate: float, duration: float, seed: int) -> dict:
     scene = load_scene()
-    scene = dataclasses.replace(scene, task_settings={**scene.task_settings, "target_ml": 1e4},
+    scene = dataclasses.replace(scene, task_settings={**scene.task_settings,
+                                                              "target_ml": LONG_TARGET_ML},
                                 time_limit_s=duration)
     controller = load_controller(ROOT / "activities" / "pour.xml")
     with VirtualGamepad() as pad:

@@ -24,6 +24,10 @@ from phast.baselines import load_controller
 from phast.runtime import TrialConfig, run_trial
 from phast.scene import load_scene
 
+LONG_TARGET_ML = 500.0
+"""A target near the most the default cup holds (503 ml; a scene asking for more is refused),
+so that the trial runs long: per-tick costs are measured over thousands of ticks."""
+
 ROOT = Path(__file__).resolve().parents[1]
 CASES = [
     ("pour", "ideal"),
@@ -40,7 +44,8 @@ def controller(name: str):
 
 def measure(tree: str, operator: str, repeats: int, rate: float, duration: float) -> dict:
     scene = load_scene()
-    scene = dataclasses.replace(scene, task_settings={**scene.task_settings, "target_ml": 1e4},
+    scene = dataclasses.replace(scene, task_settings={**scene.task_settings,
+                                                              "target_ml": LONG_TARGET_ML},
                                 time_limit_s=duration)
     ctrl = controller(tree)
     run_trial(TrialConfig(ctrl, scene, operator, seed=0, rate_hz=rate, duration_s=1.0))  # warm

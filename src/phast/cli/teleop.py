@@ -9,21 +9,20 @@ from typing import Annotated, Any
 
 import typer
 
-from phast.baselines.registry import BASELINES, load_controller
+from phast.baselines.registry import BASELINES
 from phast.cli.common import fail, optional_value, out_console, usage
 from phast.cli.trees import MAIN_HELP
 from phast.cli.trial import (
     FOXGLOVE_PORT,
     GROOT_PORT,
     announce,
-    check_controller,
     check_outputs,
     check_ports,
+    load_checked,
     monitor_usage,
     print_summary,
     write_report,
 )
-from phast.controller import ControllerError
 from phast.devices.errors import DeviceError, MappingError
 from phast.devices.keyboard import keyboard_help
 from phast.devices.registry import DEVICES, get_kind, list_devices, open_device, parse_spec, spec_forms
@@ -32,7 +31,6 @@ from phast.files import describe, is_regular_file
 from phast.robots.registry import ROBOTS, RobotUnavailable
 from phast.runtime.observer import Observer
 from phast.runtime.trial import TrialError, check_duration_s, check_rate_hz
-from phast.scene import SceneError, load_scene
 from phast.tasks.base import TaskError
 from phast.teleop import VIEWS, run_teleop
 
@@ -142,15 +140,7 @@ def teleop(
         kind, _ = parse_spec(device)
     except DeviceError as exc:
         raise usage(f"--device {device}: {exc}") from None
-    try:
-        controller = load_controller(tree, main=main_tree)
-    except ControllerError as exc:
-        fail(str(exc))
-    try:
-        the_scene = load_scene(scene)
-    except SceneError as exc:
-        fail(str(exc))
-    check_controller(controller, the_scene)
+    controller, the_scene = load_checked(tree, main_tree, scene)
     options: dict[str, Any] = {}
     if device_config is not None:
         options["config"] = device_config

@@ -133,15 +133,7 @@ def run(
     if scene is None and Path(tree).is_file():
         beside = scene_beside(tree)
         scene = str(beside) if beside is not None else None
-    try:
-        controller = load_controller(tree, main=main_tree)
-    except ControllerError as exc:
-        fail(str(exc))
-    try:
-        the_scene = load_scene(scene)
-    except SceneError as exc:
-        fail(str(exc))
-    check_controller(controller, the_scene)
+    controller, the_scene = load_checked(tree, main_tree, scene)
     check_outputs(record=record, report=report, force=force,
                   inputs={"the tree": tree if Path(tree).is_file() else None,
                           "the scene": scene, "the replayed input": replay_file(input_spec)})
@@ -227,6 +219,21 @@ def run(
     if page is not None:
         out.print(f"report: {page}", markup=False)
     print_summary(out, result, record)
+
+
+def load_checked(tree: str, main_tree: str | None, scene: str | None) -> tuple[Any, Any]:
+    """The command's controller and scene, the tree checked against the scene; exit 1 with
+    the located problems if either cannot be used (``phast run`` and ``phast teleop``)."""
+    try:
+        controller = load_controller(tree, main=main_tree)
+    except ControllerError as exc:
+        fail(str(exc))
+    try:
+        the_scene = load_scene(scene)
+    except SceneError as exc:
+        fail(str(exc))
+    check_controller(controller, the_scene)
+    return controller, the_scene
 
 
 def check_controller(controller: Any, scene: Any) -> None:

@@ -104,6 +104,17 @@ class Observation(NamedTuple):
     landing: tuple[float, float] | None
 
 
+def bottle_problems(scene: Scene) -> list[str]:
+    """What keeps the scene's grasped object from being a bottle to pour from (every pouring
+    task checks it)."""
+    if scene.grasped is None:
+        return ["pouring needs a bottle in the gripper (no object is grasped)"]
+    b = scene.object(scene.grasped).shape
+    if not (isinstance(b, Cylinder) and 0.0 < b.opening_radius_m < b.radius_m):
+        return [f"the grasped object {scene.grasped!r} is not a bottle (a cylinder with a neck)"]
+    return []
+
+
 class PourTask(Task):
     """Pour ``target_ml`` from the grasped bottle into the cup (see the module docstring)."""
 
@@ -208,14 +219,7 @@ class PourTask(Task):
     @classmethod
     def check_scene(cls, scene: Scene) -> None:
         where = scene.source or scene.name
-        problems = []
-        if scene.grasped is None:
-            problems.append("pouring needs a bottle in the gripper (no object is grasped)")
-        else:
-            b = scene.object(scene.grasped).shape
-            if not (isinstance(b, Cylinder) and 0.0 < b.opening_radius_m < b.radius_m):
-                problems.append(f"the grasped object {scene.grasped!r} is not a bottle "
-                                "(a cylinder with a neck)")
+        problems = bottle_problems(scene)
         names = [o.name for o in scene.objects]
         if cls.TARGET not in names:
             problems.append(f"pouring needs an object {cls.TARGET!r} to pour into")

@@ -27,7 +27,7 @@ from typing import Any
 
 from phast.scene.model import Cylinder, Scene
 from phast.tasks.base import Metric, TaskError, pour_problems
-from phast.tasks.pour import PourTask
+from phast.tasks.pour import PourTask, bottle_problems
 from phast.tasks.views import SummaryColumn, TaskViews
 from phast.world import World
 
@@ -65,14 +65,7 @@ class PourChoiceTask(PourTask):
     @classmethod
     def check_scene(cls, scene: Scene) -> None:
         where = scene.source or scene.name
-        problems = []
-        if scene.grasped is None:
-            problems.append("pouring needs a bottle in the gripper (no object is grasped)")
-        else:
-            b = scene.object(scene.grasped).shape
-            if not (isinstance(b, Cylinder) and 0.0 < b.opening_radius_m < b.radius_m):
-                problems.append(f"the grasped object {scene.grasped!r} is not a bottle "
-                                "(a cylinder with a neck)")
+        problems = bottle_problems(scene)
         if not scene.goals:
             problems.append("pouring into the cup meant needs at least one cup in goals")
         meant = scene.task_settings.get("meant_goal")

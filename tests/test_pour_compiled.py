@@ -109,7 +109,6 @@ def _steps(tp, ts, poses, dt, data, over):
         over[k] = task_step(tp[0], ts[0], poses, k, dt, data)
 
 
-@pytest.mark.xfail(strict=True, reason=KERNELS_BEHIND)
 @settings(max_examples=60, deadline=None)
 @given(st.lists(poses, min_size=1, max_size=80))
 def test_task_step_and_metrics_like_the_pouring_task(path):
@@ -213,8 +212,8 @@ def test_the_plan_decides_like_the_pouring_plan(settings_, seen):
 
 
 def test_the_compiled_form_pours_into_one_cup_and_says_so_otherwise():
-    # One cup is within the compiled liquid; the pouring model of the study is not yet.
-    assert POUR_COMPILED.unsupported(Pour().task) == NOT_YET
+    # One cup, its clearances and the table's are within the compiled form.
+    assert POUR_COMPILED.unsupported(Pour().task) is None
     assert POUR_COMPILED.SEEDED_START is False
     scene = load_scene(str(Path(__file__).resolve().parents[1] / "activities" / "pour_choice.toml"))
     several = PourChoiceTask(scene, scene.build_world())

@@ -4,8 +4,11 @@ It implements the hooks of :mod:`phast.kernels.task` for the records below, oper
 operation as :mod:`phast.tasks.pour` does in Python:
 
 * ``task_step`` — the liquid (:func:`phast.kernels.liquid.liquid_step`), the smallest rim
-  clearance (:func:`phast.tasks.pour.rim_clearance_m`), the largest tilts; the trial is over
-  when the cup holds the target or the bottle is empty (``PourTask.step``);
+  clearance (:func:`phast.tasks.pour.rim_clearance_m`), the largest tilts, the bottle's
+  clearance to the cups, the obstacles and the table top
+  (:class:`phast.tasks.collisions.ObstacleWatch`, through :mod:`phast.kernels.clearance`);
+  the trial is over when the bottle touches one of them, the cup holds the target or the
+  bottle is empty (``PourTask.step``);
 * ``task_perceive`` — what the operator sees: the bottle's centre and axis, the fill, the
   stream and where it lands (``PourTask.perceive``), as a row of :data:`OBS_FIELDS` numbers;
 * ``task_decide`` — the operator's plan (``PouringPlan.decide``).
@@ -27,6 +30,7 @@ import numpy as np
 from numba import types
 from numba.extending import overload, register_jitable
 
+from phast.kernels.clearance import bounding_radius, pair_distance, place_geom, query_addresses
 from phast.kernels.liquid import liquid_step, onset_deg
 from phast.kernels.mathlib import hypot
 from phast.kernels.records import Record
@@ -37,6 +41,11 @@ from phast.tasks.pour import PourTask
 
 F8 = "f8"
 I8 = "i8"
+MAX_OBSTACLES = 8
+"""Obstacles (cups included) a compiled pouring trial measures its clearance to, at most."""
+SKIP_MARGIN_M = 1e-4
+"""How far (m) beyond the smallest clearance so far a pair's bounding spheres must be apart
+for its distance to be left unasked in a tick (well above MuJoCo's distance tolerance)."""
 
 PARAMS = np.dtype([
     # the liquid (phast.sim.liquid.LiquidModel)
@@ -46,6 +55,11 @@ PARAMS = np.dtype([
     # the task's end and metrics
     ("target_ml", F8), ("far2", F8), ("near_h2", F8), ("half_h", F8), ("bottle_r", F8),
     ("cup_pos", F8, (3,)),
+    # collisions (ObstacleWatch): per obstacle its query's model, data, geom_xpos and
+    # geom_xmat addresses, the geom centre and bounding radius; the table top
+    ("n_obst", I8), ("obst_addr", I8, (MAX_OBSTACLES, 4)), ("obst_centre", F8, (MAX_OBSTACLES, 3)),
+    ("obst_bound", F8, (MAX_OBSTACLES,)), ("geom_off", F8), ("geom_bound", F8),
+    ("table", I8), ("table_z", F8), ("cyl_r", F8), ("cyl_bottom", F8), ("cyl_top", F8),
     # the operator's plan (PouringPlan, with the operator's settings)
     ("plan_cup", F8, (3,)), ("plan_target_ml", F8), ("stance_back_m", F8),
     ("stance_up_m", F8), ("near_m", F8), ("far_m", F8), ("slow_m", F8),
@@ -64,6 +78,10 @@ STATE = np.dtype([
     # metrics
     ("max_tilt_deg", F8), ("dist_at_max_m", F8), ("max_tilt_far_deg", F8),
     ("min_clear_m", F8),
+    # collisions: the smallest clearance, the obstacle closest then and the one hit (-1:
+    # none; n_obst: the table)
+    ("min_clearance_m", F8), ("closest", I8), ("hit", I8),
+    ("geom_pos", F8, (3,)), ("geom_mat", F8, (9,)),
     # the plan's state
     ("in_position", I8), ("offset", F8, (2,)), ("last_decision", F8), ("toward", F8, (3,)),
     ("margin_deg", F8),
@@ -137,9 +155,59 @@ def _task_step(tp, ts, obj, c, dt, data):  # type: ignore[no-untyped-def]
                 ts.dist_at_max_m = math.sqrt(d2)
             if d2 > tp.far2:
                 ts.max_tilt_far_deg = tilt
-        return ts.poured_ml >= tp.target_ml or ts.in_bottle_ml <= 0.0
+        hit = watch_step(tp, ts, obj, c)
+        return hit or ts.poured_ml >= tp.target_ml or ts.in_bottle_ml <= 0.0
 
     return step
+
+
+@register_jitable
+def watch_step(tp: Record, ts: Record, obj: np.ndarray, c: int) -> bool:
+    """The bottle's clearance now to every obstacle and the table top
+    (``ObstacleWatch.step``); ``True`` when it touches or overlaps one.
+
+    A pair whose bounding spheres are further apart than the smallest clearance so far (and
+    than zero) by :data:`SKIP_MARGIN_M` cannot lower it nor touch, so its distance is not
+    asked: the smallest clearance, the closest obstacle and the one hit are those of asking
+    every tick."""
+    now = math.inf
+    which = -1
+    n = tp.n_obst
+    if n > 0:
+        pos = ts.geom_pos
+        mat = ts.geom_mat
+        place_geom(obj[c], tp.geom_off, pos, mat)
+        floor = ts.min_clearance_m
+        floor = 0.0 if floor < 0.0 else floor
+        for j in range(n):
+            oc = tp.obst_centre[j]
+            dx, dy, dz = pos[0] - oc[0], pos[1] - oc[1], pos[2] - oc[2]
+            apart = math.sqrt(dx * dx + dy * dy + dz * dz) - tp.geom_bound - tp.obst_bound[j]
+            if apart > floor + SKIP_MARGIN_M:
+                continue
+            a = tp.obst_addr[j]
+            d = pair_distance(a[0], a[1], a[2], a[3], pos, mat)
+            if d < now:
+                now = d
+                which = j
+    if tp.table:
+        x, y = obj[c, 4], obj[c, 5]
+        az = 1.0 - 2.0 * (x * x + y * y)
+        q = 1.0 - az * az
+        side = math.sqrt(q if q > 0.0 else 0.0) * tp.cyl_r
+        pz = obj[c, 2]
+        lo = pz + tp.cyl_bottom * az
+        hi = pz + tp.cyl_top * az
+        d = (lo if lo < hi else hi) - side - tp.table_z
+        if d < now:
+            now = d
+            which = n
+    if now < ts.min_clearance_m:
+        ts.min_clearance_m = now
+        ts.closest = which
+    if now < 0.0 and ts.hit < 0:
+        ts.hit = which
+    return now < 0.0
 
 
 # --- what the operator sees -----------------------------------------------------------------
@@ -318,8 +386,10 @@ class PourCompiled:
         liquid = task.liquid
         if liquid.cup is None or liquid.others:
             return "the compiled liquid pours into one cup"
-        if getattr(task, "obstacles", None) is not None:
-            return NOT_YET
+        watch = task.obstacles
+        if len(watch._queries) > MAX_OBSTACLES:
+            return (f"the compiled pouring task measures the clearance to {MAX_OBSTACLES} "
+                    f"obstacles at most, the scene has {len(watch._queries)}")
         return None
 
     def fill(self, tp: Record, ts: Record, task: PourTask, plan_settings: Mapping[str, float],
@@ -377,11 +447,39 @@ class PourCompiled:
         ts["dist_at_max_m"] = task._dist_at_max
         ts["max_tilt_far_deg"] = task._max_tilt_far
         ts["min_clear_m"] = task._min_clear
+        self._fill_watch(tp, ts, task)
         ts["in_position"] = plan.in_position
         ts["offset"] = plan.offset
         ts["last_decision"] = plan._last_decision
         ts["toward"] = plan._toward
         ts["margin_deg"] = plan.margin_deg
+
+    @staticmethod
+    def _fill_watch(tp: Record, ts: Record, task: PourTask) -> None:
+        """The collision records from the task's :class:`ObstacleWatch` after its start: each
+        query's obstacle placed once in the query's own data (obstacles do not move), the
+        bottle's shape, the table top; the smallest clearance and the hit so far."""
+        watch = task.obstacles
+        queries = watch._queries
+        tp["n_obst"] = len(queries)
+        for j, (obstacle, query) in enumerate(queries):
+            query._place(1, obstacle.pose, query._ob)
+            tp["obst_addr"][j] = query_addresses(query)
+            tp["obst_centre"][j] = query._pos[1]
+            tp["obst_bound"][j] = bounding_radius(query.b)
+            tp["geom_off"] = query._oa
+            tp["geom_bound"] = bounding_radius(query.a)
+        cyl = watch._cyl
+        tp["table"] = cyl is not None
+        tp["table_z"] = watch._top_z
+        if cyl is not None:
+            tp["cyl_r"] = cyl.radius_m
+            tp["cyl_bottom"] = cyl.bottom_z_m
+            tp["cyl_top"] = cyl.top_z_m
+        names = watch.names
+        ts["min_clearance_m"] = watch.min_clearance_m
+        ts["closest"] = names.index(watch.closest) if watch.closest else -1
+        ts["hit"] = names.index(watch.hit) if watch.hit else -1
 
     def result(self, task: PourTask, tp: Record, ts: Record, ended: bool,
                end_s: float) -> tuple[tuple[bool, str] | None, dict[str, Any]]:
@@ -395,6 +493,11 @@ class PourCompiled:
         task._dist_at_max = float(ts["dist_at_max_m"])
         task._max_tilt_far = float(ts["max_tilt_far_deg"])
         task._min_clear = float(ts["min_clear_m"])
+        watch = task.obstacles
+        names = watch.names
+        watch.min_clearance_m = float(ts["min_clearance_m"])
+        watch.closest = names[int(ts["closest"])] if int(ts["closest"]) >= 0 else ""
+        watch.hit = names[int(ts["hit"])] if int(ts["hit"]) >= 0 else ""
         return (task.outcome(end_s) if ended else None), task.metrics()
 
 

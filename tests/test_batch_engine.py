@@ -21,18 +21,13 @@ from phast.eval import TrialSpec, plan, run_spec
 from phast.eval.batch import run_batch, support, unsupported_reason
 from phast.eval.sweep import resolve_baselines, resolve_operators, resolve_trees
 from phast.eval.trials import BATCH, REFERENCE
+from phast.inputs.participants import draw_participants, participant_name
 from phast.inputs.presets import PRESETS, OperatorPreset
 from phast.palette.conditions import Distance
 from phast.palette.scans import ProjectToLine
 from phast.scene import Scene, load_scene, scene_from_dict
 from phast.scene.file import scene_beside
-from phast.tasks.pour_compiled import NOT_YET
 from phast.tree import Phase, PhastTree
-
-KERNELS_BEHIND = ("the batch kernels predate the study's pouring model (collisions, the operator's "
-                  "judged fill, intended effort, hand-frame direct): until they are brought up to "
-                  "it every pouring trial runs on the reference engine (tasks/pour_compiled.py)")
-
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = sorted(str(p) for p in (ROOT / "activities").glob("*.xml"))
@@ -78,11 +73,15 @@ def differences(specs: list[TrialSpec], batch_rows: list[dict[str, Any]]) -> lis
 
 POURING = ("pour", "pour_paper")
 """The shipped trees of the default (pouring) scene; the other activities bring their scene."""
-BASELINES = ("direct", "sct")
+BASELINES = ("direct", "direct6", "autoswitch", "sct")
+"""The baselines the kernels run: direct teleoperation through each of its interfaces (modal in
+the hand's frame, simultaneous 6-D, automatic mode switching) and the state machine."""
+SHARED_AUTONOMY = ("blend", "auto")
+"""The study's shared-autonomy baselines: no batch program, they run on the reference engine."""
 
 
 def _controllers() -> list[tuple[str, Any]]:
-    """The pouring trees and both baselines, on the default scene."""
+    """The pouring trees and the baselines the kernels run, on the default scene."""
     trees = resolve_trees([t for t in SHIPPED if Path(t).stem in POURING])
     return [(n, c) for n, c, _ in trees] + resolve_baselines(list(BASELINES))
 
@@ -126,17 +125,18 @@ def _differential(trials: int, seed: int) -> None:
     specs = plan(_controllers(), resolve_operators(None), trials, seed)
     others = _activities(max(1, trials // 3), seed)
     everything = [*specs, *others]
+    shared = plan(resolve_baselines(list(SHARED_AUTONOMY)), resolve_operators(None), 1, seed)
+    everything = [*everything, *shared]
     run = run_batch(everything, chunk_ticks=250)
-    # The pouring trees and both baselines are built-in nodes on a compiled task, but the
-    # kernels predate the study's pouring model: every pouring trial goes to the reference
-    # engine, says why, and gives the reference engine's row.
-    assert run.engines[:len(specs)] == [REFERENCE] * len(specs), run.reasons
-    assert all(run.reasons[i] == NOT_YET for i in range(len(specs)))
-    for i in range(0, len(specs), max(1, len(specs) // 5)):
-        assert run.rows[i] == run_spec(specs[i]), specs[i].key
+    # The pouring trees and the baselines are built-in nodes on a compiled task: every
+    # pouring trial runs in the kernels.
+    assert run.engines[:len(specs)] == [BATCH] * len(specs), run.reasons
+    for i in range(len(everything) - len(shared), len(everything)):
+        assert run.engines[i] == REFERENCE and "has no batch program" in run.reasons[i]
+        assert run.rows[i] == run_spec(everything[i]), everything[i].key
     # The other activities need nodes or tasks the kernels lack: where they ran on the
     # reference engine (whose rows are the specification), the reason is recorded.
-    for i in range(len(specs), len(everything)):
+    for i in range(len(specs), len(everything) - len(shared)):
         assert run.engines[i] == BATCH or run.reasons.get(i), (everything[i].key, run.reasons)
         assert run.rows[i]["engine"] == run.engines[i]
     batched = [i for i, e in enumerate(run.engines) if e == BATCH]
@@ -179,10 +179,13 @@ VARIANTS = {
     "slow_arm": _variant(robot={"max_speed_m_s": 0.2, "max_accel_m_s2": 0.8},
                          safety={"max_rate_deg_s": 45.0}, input={"deadband": 0.12}),
     "short_limit": _variant(top={"time_limit_s": 14.0, "target_ml": 200.0}),
+    # A box on the way from the start to the cup: the operator lifts the bottle over it, and a
+    # bottle that touches it ends the trial.
+    "obstacle": _variant(objects={"box": {"shape": "box", "size_m": [0.06, 0.06, 0.12],
+                                          "position_m": [0.43, 0.07]}}),
 }
 
 
-@pytest.mark.xfail(strict=True, reason=KERNELS_BEHIND)
 def test_scenes_that_differ_per_trial_in_one_batch():
     """One batch mixing scenes (other cup position, bottle shape, grasp, limits, time
     limit), two rates and a shorter duration: per-trial arrays, not constants."""
@@ -203,7 +206,6 @@ def test_scenes_that_differ_per_trial_in_one_batch():
     assert not report, "\n".join(report)
 
 
-@pytest.mark.xfail(strict=True, reason=KERNELS_BEHIND)
 def test_virtual_participants_with_their_own_plans_in_one_batch():
     """Operators drawn as participants: their own delays, noise and plan settings, each a
     row of the batch's operator and task records."""
@@ -227,6 +229,29 @@ def test_virtual_participants_with_their_own_plans_in_one_batch():
     finally:
         for p in people:
             PRESETS.remove(p.name)
+
+
+def test_the_studys_virtual_participants_match_the_reference():
+    """Participants drawn from the shipped distributions (perception errors, judged fill and
+    onset, lognormal and failed mode switches, unmeant switches, lapses, fatigue) on the
+    default scene and the scene with an obstacle, each participant's trials in one batch."""
+    specs = []
+    for name in ("joystick", "space", "bci"):
+        people = draw_participants(PRESETS.get(name), 3, seed=5)
+        for m, person in enumerate(people):
+            for scene_id in ("default", "obstacle"):
+                scene = None if scene_id == "default" else VARIANTS["obstacle"]
+                for ctrl_name, ctrl in _controllers():
+                    specs.append(TrialSpec(ctrl_name, name, m, 4000 + 10 * m + len(specs) % 7,
+                                           policy=ctrl, scene=scene, scene_id=scene_id,
+                                           participant=participant_name(name, m),
+                                           preset=person))
+    run = run_batch(specs, chunk_ticks=400)
+    assert run.engines == [BATCH] * len(specs), run.reasons
+    assert {r["participant"] for r in run.rows} == {participant_name(n, m) for n in
+                                                    ("joystick", "space", "bci") for m in range(3)}
+    report = differences(specs, run.rows)
+    assert not report, f"{len(report)} of {len(specs)} trials differ:\n" + "\n".join(report)
 
 
 def test_chunk_and_batch_sizes_do_not_change_rows():
@@ -258,12 +283,12 @@ def test_unsupported_specs_run_on_the_reference_engine_and_say_why():
         TrialSpec("user_tree", "joystick", 0, 3, policy=_user_tree_controller()),
         TrialSpec("pour", "ideal", 0, 3, sim="mujoco", policy=pour),
     ]
-    assert unsupported_reason(specs[0]) == NOT_YET
+    assert unsupported_reason(specs[0]) is None
     assert "not a built-in node" in (unsupported_reason(specs[1]) or "")
     assert "mujoco" in (unsupported_reason(specs[2]) or "")
     run = run_batch(specs[:2])
-    assert run.engines == [REFERENCE, REFERENCE]
-    assert run.reasons[0] == NOT_YET and "not a built-in node" in run.reasons[1]
+    assert run.engines == [BATCH, REFERENCE]
+    assert 0 not in run.reasons and "not a built-in node" in run.reasons[1]
     assert run.rows[1] == run_spec(specs[1])
 
 

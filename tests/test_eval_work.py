@@ -20,11 +20,6 @@ from phast.palette.scans import ProjectToLine
 from phast.tasks.pour import PourTask
 from phast.tree import Phase, PhastTree
 
-KERNELS_BEHIND = ("the batch kernels predate the study's pouring model (collisions, the operator's "
-                  "judged fill, intended effort, hand-frame direct): until they are brought up to "
-                  "it every pouring trial runs on the reference engine (tasks/pour_compiled.py)")
-
-
 ROOT = Path(__file__).resolve().parents[1]
 POUR = str(ROOT / "activities" / "pour.xml")
 COLUMNS = Columns.for_task(PourTask)
@@ -55,7 +50,6 @@ def test_batch_size_has_bounds():
     assert batch_size(800, 2) == 100
 
 
-@pytest.mark.xfail(strict=True, reason=KERNELS_BEHIND)
 def test_batches_group_by_controller_and_take_turns():
     specs = plan(_controllers(), ["ideal", "bci"], 10, 0)  # 3 controllers × 2 × 10
     units = plan_units(specs, BATCH, size=8)
@@ -91,7 +85,6 @@ def test_the_reference_engine_runs_one_trial_per_unit():
         WorkUnit("gpu", ())
 
 
-@pytest.mark.xfail(strict=True, reason=KERNELS_BEHIND)
 def test_a_unit_runs_to_rows_that_say_where_they_ran():
     specs = plan(_controllers(), ["joystick"], 2, 4, duration_s=3.0)
     batch = run_unit(WorkUnit(BATCH, tuple(specs)))
@@ -119,7 +112,6 @@ def _lines_without_engine(path: Path) -> list[str]:
                   for r in rows)
 
 
-@pytest.mark.xfail(strict=True, reason=KERNELS_BEHIND)
 def test_both_engines_give_the_same_sweep(tmp_path):
     batch = run_eval(_opts(tmp_path / "batch", batch_size=5))
     reference = run_eval(_opts(tmp_path / "reference", engine=REFERENCE))
@@ -135,7 +127,6 @@ def test_both_engines_give_the_same_sweep(tmp_path):
     assert meta["reference_because"] == {}
 
 
-@pytest.mark.xfail(strict=True, reason=KERNELS_BEHIND)
 def test_a_sweep_says_which_trials_ran_where(tmp_path, monkeypatch, capsys):
     out = tmp_path / "mixed"
     real_resolve = sweep_module.resolve_trees
@@ -206,7 +197,6 @@ def test_a_sweep_cut_inside_a_batch_resumes_without_lost_or_repeated_rows(tmp_pa
     assert resumed.summary == fresh.summary
 
 
-@pytest.mark.xfail(strict=True, reason=KERNELS_BEHIND)
 def test_the_batch_engine_works_through_worker_processes(tmp_path):
     serial = run_eval(_opts(tmp_path / "one", workers=1, batch_size=4))
     pool = run_eval(_opts(tmp_path / "two", workers=2, batch_size=4))

@@ -161,6 +161,11 @@ def test_help_lists_what_the_registries_hold():
     assert BASELINES.listing() in text and ", ".join(simulation_names()) in text  # the study simulates
     assert "ros2" not in simulation_names() and "ros2" in ROBOTS
     assert " ".join(PRESETS.names()) in text
+    res = runner.invoke(app, ["demo", "--help"], env={"COLUMNS": "300"})
+    text = " ".join(res.stdout.split())
+    assert f"simulation: {', '.join(simulation_names())}" in text  # the demo simulates too
+    res = runner.invoke(app, ["demo", "--sim", "ros2", "--out", "unused-demo-out"])
+    assert res.exit_code == 2 and "not a simulation" in res.stderr
 
 
 def test_errors_have_one_style():

@@ -10,7 +10,7 @@ import typer
 from phast.cli.common import EXIT_INVALID, EXIT_OK, MAX_SEED, out_console, usage
 from phast.controller import ControllerError
 from phast.inputs.registry import PRESETS
-from phast.robots.registry import ROBOTS, RobotUnavailable
+from phast.robots.registry import RobotUnavailable, simulation_names
 from phast.tasks.registry import TASKS
 
 
@@ -19,7 +19,7 @@ def demo(
     operator: Annotated[str, typer.Option(
         help=f"simulated operator preset: {PRESETS.listing()}")] = "joystick",
     seed: Annotated[int, typer.Option(min=0, max=MAX_SEED, help="seed of the operator's noise")] = 0,
-    sim: Annotated[str, typer.Option(help=f"simulation: {ROBOTS.listing()}")] = "mujoco",
+    sim: Annotated[str, typer.Option(help=f"simulation: {', '.join(simulation_names())}")] = "mujoco",
     tree: Annotated[str | None, typer.Option(help="tree file (default: activities/pour.xml)")] = None,
     realtime: Annotated[bool | None, typer.Option(
         "--realtime/--fast", help="pace the trial in real time (default: on a terminal)")] = None,
@@ -32,8 +32,8 @@ def demo(
         realtime = console.is_terminal
     if tree is not None and not Path(tree).is_file():
         raise usage(f"{tree}: no such file")
-    if sim not in ROBOTS:
-        raise usage(f"--sim {sim}: unknown simulation (choose from {ROBOTS.listing()})")
+    if sim not in simulation_names():
+        raise usage(f"--sim {sim}: not a simulation (choose from {', '.join(simulation_names())})")
     if operator not in PRESETS:
         raise usage(f"--operator {operator}: unknown preset (choose from {PRESETS.listing()})")
     from phast.cli.trial import REPORT_FILES

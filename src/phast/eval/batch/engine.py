@@ -89,6 +89,8 @@ def _scene_of(spec: TrialSpec) -> Scene:
 
 
 def _preset_of(spec: TrialSpec) -> OperatorPreset:
+    if spec.preset is not None:  # a virtual participant drawn around the operator preset
+        return spec.preset
     op: Any = spec.operator
     if isinstance(op, OperatorPreset):
         return op
@@ -159,8 +161,8 @@ def support(specs: Sequence[TrialSpec]) -> list[str | None]:
     verdicts: dict[tuple[Any, ...], str | None] = {}
     out: list[str | None] = []
     for spec in specs:
-        key = (id(spec.policy), id(spec.scene), spec.sim, spec.operator, spec.rate_hz,
-               spec.duration_s)
+        key = (id(spec.policy), id(spec.scene), spec.sim, spec.operator, id(spec.preset),
+               spec.rate_hz, spec.duration_s)
         if key not in verdicts:
             try:
                 _prepare(spec, cache)

@@ -53,8 +53,17 @@ PARAMS = np.dtype([
     ("caution_deg", F8), ("margin_rate_deg_s", F8), ("track_deg", F8), ("lean_gain", F8),
     ("plan_onset_at", I8), ("plan_capacity_ml", F8), ("nominal_speed", F8),
     ("nominal_rate", F8), ("step_rad", F8),
+    ("miss_cup", F8, (3,)), ("fill_error", F8), ("onset_error_deg", F8),
+    ("lift_margin_m", F8), ("lift_half_h", F8), ("lift_reach_m", F8),
+    ("obstacles_at", I8), ("n_obstacles", I8),
 ], align=True)
-"""A trial's constants: the liquid's, the end rule's and metrics', the plan's (SI; ml)."""
+"""A trial's constants: the liquid's, the end rule's and metrics', the plan's (SI; ml).
+
+The plan's ``plan_cup`` is where the operator sees the cup (``PouringPlan.cup_centre``, with
+the seen offset), ``miss_cup`` the true centre a stream's miss is measured against
+(``miss_centre``). The obstacles it sees (``PouringPlan.obstacles``) are ``n_obstacles`` rows
+of ``(x, y, horizontal radius, top z)`` (m) in ``data`` from ``obstacles_at`` (row-major, 4
+numbers a row; a batch stores each distinct set once)."""
 
 STATE = np.dtype([
     # the liquid
@@ -66,9 +75,10 @@ STATE = np.dtype([
     ("min_clear_m", F8),
     # the plan's state
     ("in_position", I8), ("offset", F8, (2,)), ("last_decision", F8), ("toward", F8, (3,)),
-    ("margin_deg", F8),
+    ("margin_deg", F8), ("judged_fill_ml", F8),
 ], align=True)
-"""A trial's state: the liquid, the metrics, the plan's own state."""
+"""A trial's state: the liquid, the metrics, the plan's own state (``judged_fill_ml``: the
+fill the operator judged at its first look, ml; negative until then)."""
 
 OBS_FIELDS = 15
 """An observation: centre (3), axis (3), in bottle, poured, spilled, head, flow, into cup,
@@ -202,6 +212,35 @@ def _intent(s: Record, vx: float, vy: float, vz: float, tilt: float,
 
 
 @register_jitable
+def _lift(tp: Record, data: np.ndarray, c0: float, c1: float, c2: float, g0: float, g1: float,
+          g2: float) -> tuple[bool, float, float, float]:
+    """The displacement (m) to aim for instead of ``g - c`` while an obstacle ahead is too high
+    to pass, flagged ``True``; ``False`` when none is (``PouringPlan._lift``)."""
+    dx, dy = g0 - c0, g1 - c1
+    length = hypot(dx, dy)
+    if length < 1e-6:
+        return (False, 0.0, 0.0, 0.0)
+    half = tp.lift_half_h
+    reach = tp.lift_reach_m
+    at = tp.obstacles_at
+    for k in range(tp.n_obstacles):
+        b = at + 4 * k
+        ox, oy, radius, top = data[b], data[b + 1], data[b + 2], data[b + 3]
+        s = ((ox - c0) * dx + (oy - c1) * dy) / length
+        if s < -radius - reach or s > length + radius:
+            continue  # behind the bottle or beyond the stance
+        px, py = c0 + s * dx / length, c1 + s * dy / length
+        if hypot(ox - px, oy - py) > radius + reach:
+            continue
+        need = top + half + tp.lift_margin_m
+        if c2 < need - 0.005 and s - radius - reach < 0.05:
+            return (True, 0.0, 0.0, need - c2 + 0.01)  # close and too low: straight up
+        up, stance_up = need - c2, g2 - c2
+        return (True, dx, dy, stance_up if stance_up > up else up)  # keep above it
+    return (False, 0.0, 0.0, 0.0)
+
+
+@register_jitable
 def decide(tp: Record, ts: Record, s: Record, ring: np.ndarray, r: int, now: float,
            data: np.ndarray) -> float:
     """The plan's decision at ``now`` on the observation ``ring[r]`` (``PouringPlan.decide``):
@@ -237,9 +276,10 @@ def decide(tp: Record, ts: Record, s: Record, ring: np.ndarray, r: int, now: flo
         _intent(s, 0.0, 0.0, 0.0, -tp.tilt_fast * w_full, lean, h)
         return 0.5
     if flowing and not ring[r, O_INTO_CUP]:
-        if ring[r, O_HAS_LANDING]:
-            mx = ring[r, O_LANDING] - cc[0]
-            my = ring[r, O_LANDING + 1] - cc[1]
+        if ring[r, O_HAS_LANDING]:  # the miss against the true centre
+            mc = tp.miss_cup
+            mx = ring[r, O_LANDING] - mc[0]
+            my = ring[r, O_LANDING + 1] - mc[1]
             o = ts.offset[0] - 0.02 * mx
             o = -0.05 if o < -0.05 else o
             ts.offset[0] = 0.05 if o > 0.05 else o
@@ -248,7 +288,14 @@ def decide(tp: Record, ts: Record, s: Record, ring: np.ndarray, r: int, now: flo
             ts.offset[1] = 0.05 if o > 0.05 else o
         _intent(s, 0.0, 0.0, 0.0, -tp.tilt_slow * w_full, lean, h)
         return 0.3
+    if ts.judged_fill_ml < 0.0:  # the first look at the bottle
+        ts.judged_fill_ml = ring[r, O_IN_BOTTLE] * (1.0 + tp.fill_error)
     if not (ts.in_position or flowing):
+        if tp.n_obstacles > 0:
+            lifted, lx, ly, lz = _lift(tp, data, c0, c1, c2, g0, g1, g2)
+            if lifted:
+                ex, ey, ez = lx, ly, lz
+                err = math.sqrt(ex * ex + ey * ey + ez * ez)
         q = err / tp.slow_m
         speed = tp.nominal_speed * (q if q < 1.0 else 1.0)
         k = speed / err if err > 1e-9 else 0.0
@@ -258,7 +305,9 @@ def decide(tp: Record, ts: Record, s: Record, ring: np.ndarray, r: int, now: flo
     a2 = a2 if a2 > -1.0 else -1.0
     a2 = a2 if a2 < 1.0 else 1.0
     tilt = math.acos(a2) * RAD_TO_DEG
-    onset = onset_deg(data, tp.plan_onset_at, ring[r, O_IN_BOTTLE], tp.plan_capacity_ml)
+    judged = ts.judged_fill_ml - ring[r, O_POURED] - ring[r, O_SPILLED]
+    judged = judged if judged > 0.0 else 0.0
+    onset = onset_deg(data, tp.plan_onset_at, judged, tp.plan_capacity_ml) + tp.onset_error_deg
     if not flowing:
         to_go = onset - tilt
         if to_go > tp.caution_deg:
@@ -360,6 +409,16 @@ class PourCompiled:
         tp["nominal_speed"] = NOMINAL_SPEED_M_S
         tp["nominal_rate"] = math.radians(NOMINAL_RATE_DEG_S)
         tp["step_rad"] = math.radians(2.0)
+        tp["miss_cup"] = plan.miss_centre if plan.miss_centre is not None else plan.cup_centre
+        tp["fill_error"] = plan.fill_error
+        tp["onset_error_deg"] = plan.onset_error_deg
+        tp["lift_margin_m"] = plan.lift_margin_m
+        tp["lift_half_h"] = 0.5 * plan.bottle.height_m
+        tp["lift_reach_m"] = plan.bottle.radius_m + 0.03
+        boxes = np.array(plan.obstacles, dtype=float).reshape(-1, 4)
+        tp["n_obstacles"] = len(boxes)
+        tp["obstacles_at"] = (bank.offset(("obstacles", boxes.tobytes()), lambda: boxes)
+                              if len(boxes) else 0)
         # The state after the task's start(): the liquid's first look, the first distance.
         ts["volume_m3"] = liquid.volume_m3
         ts["in_bottle_ml"] = liquid.in_bottle_ml
@@ -382,6 +441,7 @@ class PourCompiled:
         ts["last_decision"] = plan._last_decision
         ts["toward"] = plan._toward
         ts["margin_deg"] = plan.margin_deg
+        ts["judged_fill_ml"] = plan.judged_fill_ml
 
     def result(self, task: PourTask, tp: Record, ts: Record, ended: bool,
                end_s: float) -> tuple[tuple[bool, str] | None, dict[str, Any]]:

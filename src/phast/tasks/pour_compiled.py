@@ -8,7 +8,9 @@ operation as :mod:`phast.tasks.pour` does in Python:
   when the cup holds the target or the bottle is empty (``PourTask.step``);
 * ``task_perceive`` — what the operator sees: the bottle's centre and axis, the fill, the
   stream and where it lands (``PourTask.perceive``), as a row of :data:`OBS_FIELDS` numbers;
-* ``task_decide`` — the operator's plan (``PouringPlan.decide``).
+* ``task_decide`` — the operator's plan (``PouringPlan.decide``): the cup where the operator
+  sees it (the miss measured against the true one), the onset expected for the fill it judged
+  at its first look, the lift over the obstacles it sees on its way (``PouringPlan._lift``).
 
 :data:`POUR_COMPILED` fills a trial's records from the reference task object of the trial
 (after its ``start()``: the liquid's first look, the first distance) and from the plan with

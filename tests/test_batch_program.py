@@ -3,16 +3,20 @@
 from __future__ import annotations
 
 import math
+import tomllib
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from phast.baselines.blend import AutoController, BlendController
 from phast.baselines.direct import DirectController
 from phast.baselines.fsm import State, StateMachine, Transition
 from phast.baselines.registry import load_controller
 from phast.baselines.sct import SCTController, pour_sct
 from phast.controller import TreeController
+from phast.eval.batch.assist import assist_unsupported
 from phast.eval.batch.program import (
     BatchUnsupported,
     Layout,
@@ -20,6 +24,7 @@ from phast.eval.batch.program import (
     compile_machine,
     compile_tree,
 )
+from phast.kernels.assist import AUTO, BLEND
 from phast.kernels.policy import (
     DIRECT,
     DISTANCE,
@@ -31,12 +36,13 @@ from phast.kernels.policy import (
     TILT,
     TREE,
 )
+from phast.kernels.records import MAX_GOALS
 from phast.palette.base import Condition
 from phast.palette.conditions import Distance, Tilt
 from phast.palette.obstacles import KeepOut
 from phast.palette.scans import Direct, ProjectToLine, RotateAbout
 from phast.palette.upright import HoldUpright
-from phast.scene import load_scene
+from phast.scene import load_scene, scene_from_dict
 from phast.tree import Phase, PhastTree
 
 ACTIVITIES = Path(__file__).resolve().parents[1] / "activities"
@@ -77,6 +83,47 @@ def test_direct_is_one_unconditional_phase():
     assert prog.arrays.groups[0, :4].tolist() == [0, 0, 0, 1]
     assert prog.arrays.scan_i[0, 0] == DIRECT
     assert prog.arrays.scan_f[0, :2].tolist() == [0.10, math.radians(30.0)]
+
+
+def test_shared_autonomy_is_its_direct_tree_in_its_own_mode():
+    blend = compile_controller(BlendController(alpha_max=0.5, p0=0.3), LAYOUT)
+    auto = compile_controller(AutoController(candidates=("cup",), gate=0.1), LAYOUT)
+    direct = compile_controller(DirectController(), LAYOUT)
+    assert (blend.arrays.mode, auto.arrays.mode) == (BLEND, AUTO)
+    for prog in (blend, auto):
+        assert prog.phase_names == ("direct",)
+        assert prog.arrays.groups.tolist() == direct.arrays.groups.tolist()
+        assert prog.arrays.scan_i.tolist() == direct.arrays.scan_i.tolist()
+    assert blend.assist is not None and auto.assist is not None
+    assert (blend.assist.candidates, blend.assist.avoid) == ((), True)
+    assert blend.assist.constants[:2] == (0.5, 0.3)
+    assert auto.assist.candidates == ("cup",)
+    assert auto.assist.constants[2:5] == (0.8, 0.1, 0.3)
+    assert blend.assist.constants[5:] == auto.assist.constants[5:] == (6.0, 6.0)
+    assert direct.assist is None
+
+
+@pytest.mark.parametrize(("controller", "message"), [
+    (BlendController(candidates=("cup", "mug")), "candidate goal 'mug'"),
+    (AutoController(candidates=("cup",) * (MAX_GOALS + 1)), f"at most {MAX_GOALS}"),
+    (BlendController(p0=1.0), "p0 = 1"),
+])
+def test_shared_autonomy_the_kernels_cannot_run_is_refused(controller, message):
+    with pytest.raises(BatchUnsupported, match=message):
+        compile_controller(controller, LAYOUT)
+
+
+def test_a_scene_with_more_cups_than_the_kernels_weigh_is_refused():
+    data = tomllib.loads(resources.files("phast.data").joinpath("default_scene.toml")
+                         .read_text("utf-8"))
+    data["objects"] = {f"cup_{k}": {"shape": "cylinder", "open": True, "radius_m": 0.03,
+                                    "height_m": 0.08, "position_m": [0.85, -0.5 + 0.12 * k]}
+                       for k in range(MAX_GOALS)}
+    world = scene_from_dict(data, "many cups").build_world()
+    prog = compile_controller(BlendController(), Layout.of(world))
+    assert "at most" in (assist_unsupported(prog, world) or "")  # the cup and eight more
+    named = compile_controller(BlendController(candidates=("cup_0", "cup_1")), Layout.of(world))
+    assert assist_unsupported(named, world) is None
 
 
 def test_sct_machine_tables():

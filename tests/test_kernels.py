@@ -4,7 +4,9 @@ kinematic arm, the input and safety stages, the controllers, the modal input int
 from __future__ import annotations
 
 import math
+import tomllib
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -13,10 +15,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
 
+from phast.baselines import blend as reference_blend
+from phast.baselines.blend import AutoController, BlendController, cup_candidates
 from phast.baselines.direct import DirectController
 from phast.baselines.fsm import StateMachine, tree_to_fsm
 from phast.baselines.registry import load_controller
 from phast.baselines.sct import SCTController
+from phast.eval.batch.assist import fill_assist
 from phast.eval.batch.engine import start_state
 from phast.eval.batch.operators import fill_operator
 from phast.eval.batch.program import Layout, compile_controller, compile_machine
@@ -24,14 +29,16 @@ from phast.eval.batch.scenes import fill_objects, fill_trial
 from phast.geometry import Pose, quat_from_axis_angle, quat_mul, quat_normalize
 from phast.inputs.interfaces import ModalInterface
 from phast.inputs.presets import PRESETS
+from phast.kernels import assist as kernel_assist
 from phast.kernels.operator import device_axes
 from phast.kernels.policy import policy_tick
 from phast.kernels.records import OPERATOR, STATE, TRIAL
 from phast.kernels.robot import robot_step
 from phast.kernels.stages import input_update, safety_apply
+from phast.kernels.task import DataBank
 from phast.runtime.input_stage import InputStage
 from phast.runtime.safety import SafetyStage
-from phast.scene import load_scene
+from phast.scene import Scene, load_scene, scene_from_dict
 from phast.sim.kinematic import KinematicRobot
 from phast.tasks.base import Intent
 
@@ -41,10 +48,11 @@ DT = 0.01
 
 
 class Trial:
-    """The records and world arrays of one default-scene trial (100 Hz)."""
+    """The records and world arrays of one trial (100 Hz) of ``scene`` (default: the default
+    scene)."""
 
-    def __init__(self, interface: str = "assisted") -> None:
-        world = SCENE_.build_world()
+    def __init__(self, interface: str = "assisted", scene: Scene = SCENE_) -> None:
+        world = scene.build_world()
         self.world = world
         self.layout = Layout.of(world)
         self.trial = np.zeros(1, TRIAL)
@@ -54,11 +62,15 @@ class Trial:
         self.obj = np.zeros((1, n, 7))
         self.radius = np.zeros((1, n))
         self.kps = np.zeros((1, n, self.layout.max_keypoints, 3))
-        fill_trial(self.trial[0], SCENE_, world, self.layout, 100.0, None)
+        fill_trial(self.trial[0], scene, world, self.layout, 100.0, None)
         fill_objects(self.obj[0], self.radius[0], self.kps[0], world, self.layout)
         fill_operator(self.oper[0], PRESETS.get("ideal"), interface, DT)
+        self.data = np.zeros(1)
 
     def start(self, program) -> None:
+        bank = DataBank()
+        fill_assist(self.trial[0], self.world, self.layout, program, bank)
+        self.data = bank.array()
         start_state(self.state[0], self.trial[0], self.obj[0], program)
 
 
@@ -194,10 +206,10 @@ def test_safety_stage_bounds_commands_like_the_reference(cmd, shift, q):
 # --- controllers ------------------------------------------------------------------------------
 
 @njit(cache=False)
-def _tick(prog, state, scene, obj, radius, kps, u, dims, out):
+def _tick(prog, state, scene, obj, radius, kps, u, dims, out, dt, data):
     active, cmd = policy_tick(prog.mode, prog.feat_i, prog.cond_i, prog.cond_v, prog.scan_i,
                               prog.scan_f, prog.groups, prog.trans, state[0], scene[0], obj[0],
-                              radius[0], kps[0], u, dims, 0.01, np.zeros(8))
+                              radius[0], kps[0], u, dims, dt, np.zeros(8), data)
     for j in range(7):
         out[j] = cmd[j]
     return active
@@ -260,9 +272,160 @@ def test_controllers_tick_like_the_reference(name, states):
         uu = tuple(u[:dims])
         tick = policy.tick(uu, 0.01)
         active = _tick(program.arrays, tr.state, tr.trial, tr.obj, tr.radius, tr.kps,
-                       np.array(u[:dims] + [0.0] * (6 - dims)), dims, out)
+                       np.array(u[:dims] + [0.0] * (6 - dims)), dims, out, 0.01, tr.data)
         assert active == tick.active
         assert tuple(out) == (*tick.command.position, *tick.command.quat)
+
+
+# --- shared autonomy (blend, auto) ---------------------------------------------------------------
+
+def _scene_with(**objects: dict) -> Scene:
+    data = tomllib.loads(resources.files("phast.data").joinpath("default_scene.toml")
+                         .read_text("utf-8"))
+    data.setdefault("objects", {}).update(objects)
+    return scene_from_dict(data, "variant")
+
+
+ASSIST_SCENES = {
+    "default": SCENE_,
+    # A box on the way from the bottle's start to the cup, and a ball beside it.
+    "obstacle": _scene_with(box={"shape": "box", "size_m": [0.06, 0.06, 0.12],
+                                 "position_m": [0.43, 0.07]},
+                            ball={"shape": "sphere", "radius_m": 0.03,
+                                  "position_m": [0.5, -0.1]}),
+    # Three cups and an obstacle (its task has no compiled form; the policy is compared).
+    "pour_any": load_scene(ACTIVITIES / "pour_any.toml"),
+    # Two cups, one behind a tall box from the start.
+    "two_cups": _scene_with(mug={"shape": "cylinder", "open": True, "radius_m": 0.045,
+                                 "height_m": 0.12, "position_m": [0.7, 0.1]},
+                            wall={"shape": "box", "size_m": [0.04, 0.2, 0.25],
+                                  "position_m": [0.5, 0.22]}),
+    # The carried cup among closed objects: no candidate goal.
+    "no_cup": load_scene(ACTIVITIES / "serve.toml"),
+}
+_TILTED = tomllib.loads(resources.files("phast.data").joinpath("default_scene.toml")
+                        .read_text("utf-8"))
+_TILTED["grasp"] = {"offset_m": [0.0, 0.01, -0.03], "rpy_deg": [4.0, -3.0, 10.0]}
+_TILTED["objects"] = {"box": {"shape": "box", "size_m": [0.06, 0.06, 0.12],
+                              "position_m": [0.43, 0.07]}}
+ASSIST_SCENES["tilted_grasp"] = scene_from_dict(_TILTED, "variant")
+ASSIST = {
+    "blend": BlendController,
+    "auto": AutoController,
+    "blend_eager": lambda: BlendController(alpha_max=1.0, p0=0.0),
+    "blend_blind": lambda: BlendController(avoid=False),
+    "auto_eager": lambda: AutoController(confidence=0.45, gate=0.0, tilt_rate=1.0),
+    "auto_blind": lambda: AutoController(avoid=False, confidence=0.5),
+    "auto_named": lambda: AutoController(candidates=("cup_c", "cup_a"), confidence=0.6),
+    "blend_named": lambda: BlendController(candidates=("cup_b",)),
+}
+ASSIST_CASES = [(c, sc) for c in ASSIST for sc in ASSIST_SCENES
+                if sc == "pour_any" or ("named" not in c and (c in ("blend", "auto") or sc not in
+                                                              ("no_cup", "tilted_grasp")))]
+
+
+where = st.one_of(
+    st.just(("keep",)),
+    st.tuples(st.just("random"), st.floats(0.2, 0.8), st.floats(-0.5, 0.5), st.floats(0.12, 0.4),
+              st.floats(0.0, 1.5), st.floats(-math.pi, math.pi)),
+    # Near the pouring stance of candidate k, seen from direction theta: the last
+    # centimetres, where auto tips and the approach slows.
+    st.tuples(st.just("stance"), st.integers(0, 7), st.floats(-math.pi, math.pi),
+              st.lists(st.floats(-0.03, 0.03), min_size=3, max_size=3), st.floats(0.0, 1.2)),
+)
+
+
+@pytest.mark.parametrize(("name", "scene_id"), ASSIST_CASES)
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.tuples(where, st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6),
+                          st.integers(-1, 7), st.sampled_from([3, 6, 6]),
+                          st.integers(1, 40), st.sampled_from([0.01, 0.01, 0.02, 0.005])),
+                min_size=1, max_size=12))
+def test_shared_autonomy_ticks_like_the_reference(name, scene_id, steps):
+    """``blend`` and ``auto`` in the kernel and the reference policy, closed loop (the bottle
+    goes where the command puts it, for a run of ticks with one input), from random poses
+    and from near a cup's stance, with inputs towards a cup or anywhere: the same command,
+    belief and locked goal every tick."""
+    scene = ASSIST_SCENES[scene_id]
+    tr = Trial("six", scene)
+    controller = ASSIST[name]()
+    program = compile_controller(controller, tr.layout)
+    tr.start(program)
+    policy = controller.bind(tr.world)
+    bottle = tr.world.get(tr.world.controlled)
+    c = tr.layout.index(tr.world.controlled)
+    cands = ([tr.world.get(n) for n in controller.candidates] if controller.candidates
+             else cup_candidates(tr.world))
+    assert int(tr.trial[0]["n_goals"]) == len(cands)
+    belief = policy._belief
+    out = np.zeros(7)
+    ticks = 0
+    for place, u, aim, dims, repeats, dt in steps:
+        if place[0] == "random":
+            _, x, y, z, tilt, azimuth = place
+            axis = (-math.sin(azimuth), math.cos(azimuth), 0.0)
+            bottle.pose = Pose((x, y, z), quat_from_axis_angle(axis, tilt))
+        elif place[0] == "stance" and cands:
+            _, k, theta, off, tilt = place
+            cup = cands[k % len(cands)].pose.position
+            back = 0.5 * bottle.height_m + reference_blend.STANCE_MARGIN_M
+            p = (cup[0] - back * math.cos(theta) + off[0], cup[1] - back * math.sin(theta) + off[1],
+                 cup[2] + reference_blend.STANCE_UP_M + off[2])
+            bottle.pose = Pose(p, quat_from_axis_angle((-math.sin(theta), math.cos(theta), 0.0),
+                                                       tilt))
+        if aim >= 0 and cands:
+            g = cands[aim % len(cands)].pose.position
+            x = bottle.pose.position
+            d = [g[j] - x[j] for j in range(3)]
+            n = math.sqrt(sum(v * v for v in d)) or 1.0
+            u = [v / n for v in d] + u[3:]
+        uu = tuple(u[:dims])
+        padded = np.array(u[:dims] + [0.0] * (6 - dims))
+        for _ in range(repeats):
+            tr.obj[0, c] = (*bottle.pose.position, *bottle.pose.quat)
+            tick = policy.tick(uu, dt)
+            active = _tick(program.arrays, tr.state, tr.trial, tr.obj, tr.radius, tr.kps, padded,
+                           dims, out, dt, tr.data)
+            ticks += 1
+            assert active == tick.active
+            assert tuple(out) == (*tick.command.position, *tick.command.quat), ticks
+            s = tr.state[0]
+            n = len(belief.probs)
+            assert tuple(s["belief_p"][:n]) == tuple(belief.probs)
+            assert tuple(s["belief"][:n]) == tuple(belief.logits)
+            if isinstance(controller, AutoController):
+                goal = policy._goal
+                locked = int(s["locked_goal"])
+                assert (goal is None) == (locked < 0)
+                if goal is not None:
+                    assert cands[locked] is goal
+            elif n:
+                assert int(s["belief_best"]) == belief.best
+            bottle.pose = tick.pose
+
+
+def test_the_kernels_constants_are_the_baselines():
+    for name in ("STANCE_UP_M", "STANCE_MARGIN_M", "SLOW_M", "LIFT_MARGIN_M"):
+        assert getattr(kernel_assist, name) == getattr(reference_blend, name), name
+
+
+def test_each_candidate_gets_its_own_obstacles_per_trial():
+    """The boxes of each candidate (every shaped object but the bottle and that cup), in the
+    data array; without ``avoid``, none."""
+    scene = ASSIST_SCENES["pour_any"]
+    tr = Trial("six", scene)
+    tr.start(compile_controller(BlendController(), tr.layout))
+    rec = tr.trial[0]
+    names = [c.name for c in cup_candidates(tr.world)]
+    assert [tr.layout.objects[g] for g in rec["goal"][:rec["n_goals"]]] == names
+    for k, cup in enumerate(names):
+        first, count = int(rec["goal_boxes"][k]), int(rec["goal_n_boxes"][k])
+        rows = tr.data[first:first + 4 * count].reshape(-1, 4)
+        want = reference_blend.obstacle_boxes(tr.world, [cup])
+        assert [tuple(r) for r in rows] == want
+        assert len(want) == 3  # the two other cups and the obstacle
+    tr.start(compile_controller(BlendController(avoid=False), tr.layout))
+    assert list(tr.trial[0]["goal_n_boxes"][:3]) == [0, 0, 0]
 
 
 # --- input interfaces ----------------------------------------------------------------------------------

@@ -115,11 +115,11 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
             ok = input_update(s, sc, t, sample[0] != 0.0, int(sample[1]), sample, t)
             if ok:
                 active, cmd = policy_tick(mode, feat_i, cond_i, cond_v, scan_i, scan_f, groups,
-                                          trans, s, sc, o, rad, kps, s.u, s.u_dims, dt, fv)
+                                          trans, s, sc, o, rad, kps, s.u, s.u_dims, dt, fv, data)
                 command = safety_apply(s, sc, cmd)
             else:
                 active, cmd = policy_tick(mode, feat_i, cond_i, cond_v, scan_i, scan_f, groups,
-                                          trans, s, sc, o, rad, kps, zero_u, 3, dt, fv)
+                                          trans, s, sc, o, rad, kps, zero_u, 3, dt, fv, data)
                 s.held += 1
                 ee = s.ee
                 command = (ee[0], ee[1], ee[2], ee[3], ee[4], ee[5], ee[6])

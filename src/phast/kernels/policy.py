@@ -10,7 +10,9 @@ array and the conditions are comparisons on it; then:
 * a **tree** (docs/design.md §3): the first phase whose conditions all hold is active; its SCANs
   compose, starting from the controlled object's current pose; no active phase is a hold;
 * a **machine** (:mod:`phast.baselines.fsm`): the first transition out of the current
-  state whose guards all hold fires; the (new) state's SCANs compose.
+  state whose guards all hold fires; the (new) state's SCANs compose;
+* a **shared-autonomy baseline** (``blend``, ``auto``, :mod:`phast.kernels.assist`): a
+  tree (its one Direct phase) ticked with the input the baseline makes of the user's.
 
 The conditions and SCANs are those of :mod:`phast.palette.conditions` and
 :mod:`phast.palette.scans`, operation for operation. Objects are indices into the trial's
@@ -24,6 +26,7 @@ import math
 import numpy as np
 from numba import njit
 
+from phast.kernels.assist import AUTO, BLEND, assist_input
 from phast.kernels.mathlib import (
     composed,
     hamilton,
@@ -216,18 +219,17 @@ def _scan(scan_i: np.ndarray, scan_f: np.ndarray, j: int, pose: Pose7, u: np.nda
 
 
 @njit(cache=True)
-def policy_tick(mode: int, feat_i: np.ndarray, cond_i: np.ndarray, cond_v: np.ndarray,
-                scan_i: np.ndarray, scan_f: np.ndarray, groups: np.ndarray, trans: np.ndarray,
-                s: Record, sc: Record, obj: np.ndarray, radius: np.ndarray,
-                keypoints: np.ndarray, u: np.ndarray, dims: int, dt: float,
-                fv: np.ndarray) -> tuple[int, Pose7]:
-    """One controller tick: the active phase (``-1`` none) and the end-effector command
-    (``fv`` is scratch space for the feature values)."""
+def _tables_tick(mode: int, feat_i: np.ndarray, cond_i: np.ndarray, cond_v: np.ndarray,
+                 scan_i: np.ndarray, scan_f: np.ndarray, groups: np.ndarray, trans: np.ndarray,
+                 s: Record, sc: Record, obj: np.ndarray, radius: np.ndarray,
+                 keypoints: np.ndarray, u: np.ndarray, dims: int, dt: float,
+                 fv: np.ndarray) -> tuple[int, Pose7]:
+    """A tree's (``mode`` not :data:`MACHINE`) or a machine's tick on the input ``u``."""
     features(feat_i, obj, fv)
     c = sc.controlled
     pose = (obj[c, 0], obj[c, 1], obj[c, 2], obj[c, 3], obj[c, 4], obj[c, 5], obj[c, 6])
     group = -1
-    if mode == TREE:
+    if mode != MACHINE:
         for g in range(groups.shape[0]):
             if _all_hold(cond_i, cond_v, groups[g, G_COND], groups[g, G_COND_END], fv):
                 group = g
@@ -250,3 +252,20 @@ def policy_tick(mode: int, feat_i: np.ndarray, cond_i: np.ndarray, cond_v: np.nd
         pose = composed(pose[0], pose[1], pose[2], pose[3], pose[4], pose[5], pose[6],
                             sc.grasp_inv)
     return active, pose
+
+
+@njit(cache=True)
+def policy_tick(mode: int, feat_i: np.ndarray, cond_i: np.ndarray, cond_v: np.ndarray,
+                scan_i: np.ndarray, scan_f: np.ndarray, groups: np.ndarray, trans: np.ndarray,
+                s: Record, sc: Record, obj: np.ndarray, radius: np.ndarray,
+                keypoints: np.ndarray, u: np.ndarray, dims: int, dt: float,
+                fv: np.ndarray, data: np.ndarray) -> tuple[int, Pose7]:
+    """One controller tick: the active phase (``-1`` none) and the end-effector command
+    (``fv`` is scratch space for the feature values; ``data`` the batch's tables, where a
+    shared-autonomy baseline finds its obstacles)."""
+    if mode in (BLEND, AUTO):
+        n = assist_input(mode, s, sc, obj, data, u, dims, dt)
+        return _tables_tick(mode, feat_i, cond_i, cond_v, scan_i, scan_f, groups, trans, s, sc,
+                            obj, radius, keypoints, s.assist_u, n, dt, fv)
+    return _tables_tick(mode, feat_i, cond_i, cond_v, scan_i, scan_f, groups, trans, s, sc, obj,
+                        radius, keypoints, u, dims, dt, fv)

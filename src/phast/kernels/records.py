@@ -33,6 +33,11 @@ attribute); typed loosely because numpy's stubs know no fields."""
 F8 = "f8"
 I8 = "i8"
 
+MAX_GOALS = 8
+"""Candidate goals (cups) a shared-autonomy controller (``blend``, ``auto``) weighs at most."""
+ASSIST_FIELDS = 9
+"""Constants of a shared-autonomy controller (:mod:`phast.kernels.assist`, ``A_*``)."""
+
 TRIAL = np.dtype([
     ("dt", F8),
     ("n_ticks", I8),
@@ -50,6 +55,11 @@ TRIAL = np.dtype([
     ("max_step_m", F8), ("max_half_rad", F8), ("ws_lo", F8, (3,)), ("ws_hi", F8, (3,)),
     # input stage
     ("deadband", F8), ("timeout_s", F8),
+    # shared autonomy (blend, auto): the controller's constants, the candidate goals (object
+    # indices) and, per goal, its obstacle boxes (offset and count of (x, y, radius, top z)
+    # rows in the batch's data array)
+    ("assist", F8, (ASSIST_FIELDS,)), ("n_goals", I8), ("goal", I8, (MAX_GOALS,)),
+    ("goal_boxes", I8, (MAX_GOALS,)), ("goal_n_boxes", I8, (MAX_GOALS,)),
 ], align=True)
 
 OPERATOR = np.dtype([
@@ -93,6 +103,11 @@ STATE = np.dtype([
     ("lp", F8, (3,)), ("motor_z", F8, (3,)), ("decoder_z", F8, (3,)), ("drop_next", I8),
     # the loop's metrics
     ("held", I8), ("path_m", F8), ("effort", F8), ("last_pos", F8, (3,)),
+    # shared autonomy: the goal belief (logits, probabilities, the most likely goal, the
+    # period its decay was computed for and the decay), auto's locked goal (-1 none) and the
+    # input the controller hands its Direct SCAN
+    ("belief", F8, (MAX_GOALS,)), ("belief_p", F8, (MAX_GOALS,)), ("belief_best", I8),
+    ("belief_dt", F8), ("belief_decay", F8), ("locked_goal", I8), ("assist_u", F8, (6,)),
 ], align=True)
 
 SAMPLE_FIELDS = 8

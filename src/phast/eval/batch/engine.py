@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from phast.catalog import EntryUnavailable, UnknownName
+from phast.eval.batch.assist import assist_unsupported, fill_assist
 from phast.eval.batch.noise import TrialNoise
 from phast.eval.batch.operators import fill_operator
 from phast.eval.batch.program import BatchUnsupported, Layout, Program, compile_controller
@@ -140,7 +141,8 @@ def _prepare(spec: TrialSpec, cache: dict[tuple[int, int, Layout], _Prepared]) -
                                _compiled_form(task))
     prepared = cache[key]
     if id(scene) not in prepared.scenes:
-        prepared.scenes[id(scene)] = prepared.compiled.unsupported(task(scene, world))
+        prepared.scenes[id(scene)] = prepared.compiled.unsupported(task(scene, world)) \
+            or assist_unsupported(prepared.program, world)
     why = prepared.scenes[id(scene)]
     if why:
         raise BatchUnsupported(why)
@@ -249,6 +251,7 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
         if first == i:
             world = sc.build_world()
             fill_trial(trial[i], sc, world, layout, spec.rate_hz, spec.duration_s)
+            fill_assist(trial[i], world, layout, program, bank)
             fill_objects(obj[i], radius[i], keypoints[i], world, layout)
         else:
             trial[i] = trial[first]
@@ -337,6 +340,12 @@ def start_state(s: Record, sc: Record, obj: np.ndarray, program: Program) -> Non
     s["wait_until"] = -1.0
     s["switch_until"] = -math.inf
     s["last_pos"] = obj[int(sc["controlled"]), :3]
+    n = int(sc["n_goals"])
+    if n:
+        s["belief_p"][:n] = 1.0 / n
+    s["belief_dt"] = -1.0
+    s["belief_decay"] = 1.0
+    s["locked_goal"] = 0 if n == 1 else -1
 
 
 def trial_ticks_of(spec: TrialSpec) -> int:

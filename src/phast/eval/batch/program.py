@@ -9,6 +9,12 @@ state machine's states (SCANs, and the transitions leaving it with their guards)
 (:mod:`phast.kernels.policy`) interprets the tables, so any tree or machine made
 of the built-in palette nodes runs without compiling new code.
 
+The shared-autonomy baselines ``blend`` and ``auto`` (:mod:`phast.baselines.blend`) become
+their Direct tree with the mode :data:`~phast.kernels.assist.BLEND` or
+:data:`~phast.kernels.assist.AUTO` and an :class:`Assist`: what each trial's world gives them
+(the candidate goals, their obstacles) is filled in per trial
+(:mod:`phast.eval.batch.assist`).
+
 What the kernels cannot run raises :class:`BatchUnsupported` with the reason: a node type
 that is not one of the built-in ones (a user-registered node, a subclass, or one of the
 nodes of paths, obstacles and goals: ``FollowPath``, ``KeepOut``, ``HoldUpright``,
@@ -19,16 +25,19 @@ baseline nor a state machine of built-in nodes.
 
 from __future__ import annotations
 
+import inspect
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, NamedTuple
 
 import numpy as np
 
+from phast.baselines.blend import AutoController, BlendController, GoalBelief, _direct_tree
 from phast.baselines.direct import DirectController
 from phast.baselines.fsm import StateMachine
 from phast.baselines.sct import SCTController
 from phast.controller import TreeController
+from phast.kernels.assist import AUTO, BLEND
 from phast.kernels.policy import (
     DIRECT,
     DISTANCE,
@@ -42,6 +51,7 @@ from phast.kernels.policy import (
     TILT,
     TREE,
 )
+from phast.kernels.records import MAX_GOALS
 from phast.palette.base import Condition, Scan
 from phast.palette.conditions import Distance, Tilt
 from phast.palette.ports import blackboard_key
@@ -120,13 +130,29 @@ class ProgramArrays(NamedTuple):
 
 
 @dataclass(frozen=True)
+class Assist:
+    """What a shared-autonomy baseline takes from each trial's world: the candidate goals it
+    names (empty: the world's cups, :func:`~phast.baselines.blend.cup_candidates`), whether
+    it lifts the controlled object over obstacles, and its constants in the order of the
+    first columns of :data:`~phast.kernels.records.TRIAL`'s ``assist`` (``alpha_max``,
+    ``p0``, ``confidence``, ``gate``, ``tilt_rate``, the belief's rationality and memory in
+    seconds; what a baseline does not use is 0)."""
+
+    candidates: tuple[str, ...]
+    avoid: bool
+    constants: tuple[float, ...]
+
+
+@dataclass(frozen=True)
 class Program:
-    """A compiled controller: the kernel's tables and the names results are reported by."""
+    """A compiled controller: the kernel's tables and the names results are reported by
+    (``assist`` for a shared-autonomy baseline)."""
 
     name: str
     arrays: ProgramArrays
     phase_names: tuple[str, ...]
     layout: Layout
+    assist: Assist | None = None
 
 
 class _Tables:
@@ -237,6 +263,35 @@ def compile_machine(machine: StateMachine, layout: Layout, name: str = "") -> Pr
     return Program(name or machine.name, arrays, tuple(moving), layout)
 
 
+_BELIEF = inspect.signature(GoalBelief).parameters
+
+
+def compile_assist(controller: BlendController | AutoController, layout: Layout) -> Program:
+    """``blend`` or ``auto`` as a program: its Direct tree in the baseline's mode."""
+    name = controller.name
+    for c in controller.candidates:
+        if c not in layout.objects:
+            raise BatchUnsupported(f"controller {name!r} names candidate goal {c!r}, which the "
+                                   "scene does not have")
+    if len(controller.candidates) > MAX_GOALS:
+        raise BatchUnsupported(f"controller {name!r} weighs {len(controller.candidates)} "
+                               f"candidate goals (the kernels weigh at most {MAX_GOALS})")
+    belief = (float(_BELIEF["rationality"].default), float(_BELIEF["memory_s"].default))
+    if isinstance(controller, BlendController):
+        if controller.p0 == 1.0:
+            raise BatchUnsupported(f"controller {name!r} has p0 = 1 (its arbitration divides "
+                                   "by 1 - p0)")
+        mode = BLEND
+        constants = (float(controller.alpha_max), float(controller.p0), 0.0, 0.0, 0.0, *belief)
+    else:
+        mode = AUTO
+        constants = (0.0, 0.0, float(controller.confidence), float(controller.gate),
+                     float(controller.tilt_rate), *belief)
+    program = compile_tree(_direct_tree(layout.controlled), layout, name)
+    return replace(program, arrays=program.arrays._replace(mode=mode),
+                   assist=Assist(tuple(controller.candidates), bool(controller.avoid), constants))
+
+
 def compile_controller(controller: Any, layout: Layout) -> Program:
     """The program of one of the controllers the kernels know (exact types, not
     subclasses: a subclass may tick differently); raises :class:`BatchUnsupported`."""
@@ -247,5 +302,7 @@ def compile_controller(controller: Any, layout: Layout) -> Program:
         return compile_tree(controller.tree(layout.controlled), layout, controller.name)
     if kind is SCTController:
         return compile_machine(controller.machine(layout.controlled), layout, controller.name)
+    if kind is BlendController or kind is AutoController:
+        return compile_assist(controller, layout)
     raise BatchUnsupported(f"controller {getattr(controller, 'name', kind.__name__)!r} "
                            f"({kind.__name__}) has no batch program")

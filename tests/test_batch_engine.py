@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import tomllib
+from dataclasses import replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -227,6 +228,35 @@ def test_virtual_participants_with_their_own_plans_in_one_batch():
     finally:
         for p in people:
             PRESETS.remove(p.name)
+
+
+SHARED_AUTONOMY_SCENES = {
+    "default": None,
+    # A box on the way from the bottle's start to the cup: the robot's stance velocity lifts
+    # the bottle over it.
+    "boxed": _variant(objects={"box": {"shape": "box", "size_m": [0.06, 0.06, 0.12],
+                                       "position_m": [0.43, 0.07]}}),
+}
+
+
+@pytest.mark.xfail(strict=True, reason=KERNELS_BEHIND)
+def test_shared_autonomy_baselines_match_the_reference():
+    """``blend`` and ``auto`` (and both without the lift over obstacles) in the kernels, on
+    the default scene and with a box on the way, every operator preset."""
+    from phast.baselines.blend import AutoController, BlendController
+
+    controllers = [*resolve_baselines(["blend", "auto"]),
+                   ("blend_blind", BlendController(name="blend_blind", avoid=False)),
+                   ("auto_blind", AutoController(name="auto_blind", avoid=False))]
+    specs = []
+    for scene_id, scene in SHARED_AUTONOMY_SCENES.items():
+        for spec in plan(controllers, resolve_operators(None), 2, 31, scene=scene):
+            specs.append(spec if scene is None else replace(spec, scene_id=scene_id))
+    assert support(specs) == [None] * len(specs)
+    run = run_batch(specs, chunk_ticks=250)
+    assert run.engines == [BATCH] * len(specs), run.reasons
+    report = differences(specs, run.rows)
+    assert not report, f"{len(report)} of {len(specs)} trials differ:\n" + "\n".join(report)
 
 
 def test_chunk_and_batch_sizes_do_not_change_rows():

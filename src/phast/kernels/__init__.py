@@ -4,7 +4,8 @@ The batch evaluator (:mod:`phast.eval.batch`, docs/design.md §17) runs its tria
 Each kernel is the compiled form of a reference component, operation for operation, so the
 two give the same numbers: the kinematic arm (:mod:`~phast.kernels.robot`), the liquid
 (:mod:`~phast.kernels.liquid`), the input and safety stages (:mod:`~phast.kernels.stages`),
-controllers as tables (:mod:`~phast.kernels.policy`), the simulated operator's interface,
+controllers as tables (:mod:`~phast.kernels.policy`; the shared-autonomy baselines'
+goal belief and arbitration, :mod:`~phast.kernels.assist`), the simulated operator's interface,
 noise and delays (:mod:`~phast.kernels.operator`) and the loop (:mod:`~phast.kernels.loop`).
 The loop is generic: a task joins through the hooks of :mod:`~phast.kernels.task`, which its
 compiled form implements for its own record type. Trials are rows of structured arrays

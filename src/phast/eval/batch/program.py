@@ -20,7 +20,8 @@ that is not one of the built-in ones (a user-registered node, a subclass, or one
 nodes of paths, obstacles and goals: ``FollowPath``, ``KeepOut``, ``HoldUpright``,
 ``PathProgress``, ``InferGoal``), a port that reads a blackboard entry, a node that names
 what the world does not have, a controller that is neither a PHAST tree, the direct
-baseline nor a state machine of built-in nodes.
+baseline, a state machine of built-in nodes nor ``blend`` or ``auto`` (with at most
+:data:`~phast.kernels.records.MAX_GOALS` candidate goals, names the scene has).
 """
 
 from __future__ import annotations

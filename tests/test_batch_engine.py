@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import tomllib
+from dataclasses import replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -73,11 +74,10 @@ def differences(specs: list[TrialSpec], batch_rows: list[dict[str, Any]]) -> lis
 
 POURING = ("pour", "pour_paper")
 """The shipped trees of the default (pouring) scene; the other activities bring their scene."""
-BASELINES = ("direct", "direct6", "autoswitch", "sct")
-"""The baselines the kernels run: direct teleoperation through each of its interfaces (modal in
-the hand's frame, simultaneous 6-D, automatic mode switching) and the state machine."""
-SHARED_AUTONOMY = ("blend", "auto")
-"""The study's shared-autonomy baselines: no batch program, they run on the reference engine."""
+BASELINES = ("direct", "direct6", "autoswitch", "blend", "auto", "sct")
+"""Every shipped baseline: direct teleoperation through each of its interfaces (modal in the
+hand's frame, simultaneous 6-D, automatic mode switching), the shared-autonomy baselines and
+the state machine."""
 
 
 def _controllers() -> list[tuple[str, Any]]:
@@ -125,18 +125,13 @@ def _differential(trials: int, seed: int) -> None:
     specs = plan(_controllers(), resolve_operators(None), trials, seed)
     others = _activities(max(1, trials // 3), seed)
     everything = [*specs, *others]
-    shared = plan(resolve_baselines(list(SHARED_AUTONOMY)), resolve_operators(None), 1, seed)
-    everything = [*everything, *shared]
     run = run_batch(everything, chunk_ticks=250)
-    # The pouring trees and the baselines are built-in nodes on a compiled task: every
-    # pouring trial runs in the kernels.
+    # The pouring trees and the baselines are built-in nodes or compiled baselines on a
+    # compiled task: every pouring trial runs in the kernels.
     assert run.engines[:len(specs)] == [BATCH] * len(specs), run.reasons
-    for i in range(len(everything) - len(shared), len(everything)):
-        assert run.engines[i] == REFERENCE and "has no batch program" in run.reasons[i]
-        assert run.rows[i] == run_spec(everything[i]), everything[i].key
     # The other activities need nodes or tasks the kernels lack: where they ran on the
     # reference engine (whose rows are the specification), the reason is recorded.
-    for i in range(len(specs), len(everything) - len(shared)):
+    for i in range(len(specs), len(everything)):
         assert run.engines[i] == BATCH or run.reasons.get(i), (everything[i].key, run.reasons)
         assert run.rows[i]["engine"] == run.engines[i]
     batched = [i for i, e in enumerate(run.engines) if e == BATCH]
@@ -250,6 +245,30 @@ def test_the_studys_virtual_participants_match_the_reference():
     assert run.engines == [BATCH] * len(specs), run.reasons
     assert {r["participant"] for r in run.rows} == {participant_name(n, m) for n in
                                                     ("joystick", "space", "bci") for m in range(3)}
+    report = differences(specs, run.rows)
+    assert not report, f"{len(report)} of {len(specs)} trials differ:\n" + "\n".join(report)
+
+
+SHARED_AUTONOMY_SCENES = {"default": None, "obstacle": VARIANTS["obstacle"]}
+"""The default scene, and a box on the way from the bottle's start to the cup: the robot's
+stance velocity lifts the bottle over it."""
+
+
+def test_shared_autonomy_baselines_match_the_reference():
+    """``blend`` and ``auto`` (and both without the lift over obstacles) in the kernels, on
+    the default scene and with a box on the way, every operator preset."""
+    from phast.baselines.blend import AutoController, BlendController
+
+    controllers = [*resolve_baselines(["blend", "auto"]),
+                   ("blend_blind", BlendController(name="blend_blind", avoid=False)),
+                   ("auto_blind", AutoController(name="auto_blind", avoid=False))]
+    specs = []
+    for scene_id, scene in SHARED_AUTONOMY_SCENES.items():
+        for spec in plan(controllers, resolve_operators(None), 2, 31, scene=scene):
+            specs.append(spec if scene is None else replace(spec, scene_id=scene_id))
+    assert support(specs) == [None] * len(specs)
+    run = run_batch(specs, chunk_ticks=250)
+    assert run.engines == [BATCH] * len(specs), run.reasons
     report = differences(specs, run.rows)
     assert not report, f"{len(report)} of {len(specs)} trials differ:\n" + "\n".join(report)
 

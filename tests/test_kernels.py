@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
 
-from phast.baselines.direct import DirectController
+from phast.baselines.direct import DirectController, autoswitch, direct6
 from phast.baselines.fsm import StateMachine, tree_to_fsm
 from phast.baselines.registry import load_controller
 from phast.baselines.sct import SCTController
@@ -195,9 +195,10 @@ def test_safety_stage_bounds_commands_like_the_reference(cmd, shift, q):
 
 @njit(cache=False)
 def _tick(prog, state, scene, obj, radius, kps, u, dims, out):
-    active, cmd = policy_tick(prog.mode, prog.feat_i, prog.cond_i, prog.cond_v, prog.scan_i,
-                              prog.scan_f, prog.groups, prog.trans, state[0], scene[0], obj[0],
-                              radius[0], kps[0], u, dims, 0.01, np.zeros(8))
+    active, cmd = policy_tick(prog.mode, prog.frame, prog.feat_i, prog.cond_i, prog.cond_v,
+                              prog.scan_i, prog.scan_f, prog.groups, prog.trans, state[0],
+                              scene[0], obj[0], radius[0], kps[0], u, dims, 0.01, np.zeros(8),
+                              np.zeros(6))
     for j in range(7):
         out[j] = cmd[j]
     return active
@@ -227,16 +228,14 @@ CONTROLLERS = {
     "pour": lambda: load_controller(ACTIVITIES / "pour.xml"),
     "pour_paper": lambda: load_controller(ACTIVITIES / "pour_paper.xml"),
     "direct": DirectController,
+    "direct6": direct6,
+    "autoswitch": autoswitch,
     "sct": SCTController,
     "paper_machine": _paper_machine,
 }
 
 
-@pytest.mark.parametrize("name", [
-    pytest.param(n, marks=pytest.mark.xfail(
-        strict=True, reason="direct rotates in the hand frame since the study; the kernels "
-        "predate it (every pouring trial runs on the reference engine)")) if n == "direct" else n
-    for n in CONTROLLERS])
+@pytest.mark.parametrize("name", list(CONTROLLERS))
 @settings(max_examples=40, deadline=None)
 @given(st.lists(st.tuples(st.floats(0.2, 0.8), st.floats(-0.5, 0.2), st.floats(0.12, 0.4),
                           st.floats(0.0, 2.0), st.floats(-math.pi, math.pi),
@@ -268,8 +267,8 @@ def test_controllers_tick_like_the_reference(name, states):
 # --- input interfaces ----------------------------------------------------------------------------------
 
 @njit(cache=False)
-def _axes(state, oper, t):
-    return device_axes(state[0], oper[0], t)
+def _axes(state, oper, t, obj, c, switch_s, switch_fail):
+    return device_axes(state[0], oper[0], t, False, obj[0], c, switch_s, switch_fail)
 
 
 @settings(max_examples=200, deadline=None)
@@ -288,7 +287,8 @@ def test_modal_device_switches_modes_like_the_reference(intents):
         h = (math.cos(heading), math.sin(heading), 0.0)
         s = tr.state[0]
         s["i_v"], s["i_tilt"], s["i_lean"], s["i_toward"] = v, tilt, lean, h
-        got = _axes(tr.state, tr.oper, t)
+        got = _axes(tr.state, tr.oper, t, tr.obj, tr.layout.index("bottle"), np.full(256, 0.5),
+                    np.zeros(256, dtype=np.bool_))
         want = device.axes(Intent(tuple(v), tilt, tuple(lean), h), t)
         assert got[0] == (want is not None)
         if want is not None:

@@ -2,8 +2,9 @@
 
 :func:`run_chunk` advances every live trial from tick ``k0`` to tick ``k1`` (or to its end):
 per tick the operator's noise, its reading (the task's perception and plan through the hooks
-of :mod:`phast.kernels.task`), the input stage, the controller, the safety stage, the arm,
-the task's step and the loop's metrics, in the reference loop's order. Trials run one after
+of :mod:`phast.kernels.task`, the participant's draws), the input stage, the controller, the
+safety stage, the arm, the task's step and the loop's metrics (path, effort, phase time and
+phase transitions), in the reference loop's order. Trials run one after
 another inside the chunk (each trial's state stays in the cache); a trial that ends is
 marked ``done`` and skipped from then on. The chunk's noise arrays hold ticks
 ``k0 .. k1 - 1``, so memory does not grow with the trial length.
@@ -69,14 +70,17 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
               keypoints: np.ndarray, phase_time: np.ndarray, obs_ring: np.ndarray,
               send_ring: np.ndarray, motor: np.ndarray, signal: np.ndarray,
               decoder: np.ndarray, tremor: np.ndarray, drops: np.ndarray,
-              n_drops: np.ndarray) -> int:
+              n_drops: np.ndarray, person) -> int:
     """Advance the trials ``live`` (indices) from tick ``k0`` to at most ``k1``; returns how
     many of them are still running. ``prog`` is the controller's
-    :class:`~phast.eval.batch.program.ProgramArrays`."""
+    :class:`~phast.eval.batch.program.ProgramArrays`, ``person`` the participants' draws
+    (:class:`~phast.eval.batch.person.PersonArrays`)."""
     sample = borrow(np.zeros(8))
     noise = borrow(np.zeros(9))
     zero_u = borrow(np.zeros(6))
+    hu = borrow(np.zeros(6))
     mode = prog.mode
+    frame = prog.frame
     feat_i, cond_i, cond_v = borrow(prog.feat_i), borrow(prog.cond_i), borrow(prog.cond_v)
     fv = borrow(np.zeros(max(1, feat_i.shape[0])))
     scan_i, scan_f = borrow(prog.scan_i), borrow(prog.scan_f)
@@ -87,6 +91,9 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
     phase_time, obs_ring, send_ring = borrow(phase_time), borrow(obs_ring), borrow(send_ring)
     motor, signal, decoder = borrow(motor), borrow(signal), borrow(decoder)
     tremor, drops, n_drops = borrow(tremor), borrow(drops), borrow(n_drops)
+    switch_s, switch_fail = borrow(person.switch_s), borrow(person.switch_fail)
+    spurious_s, n_spurious = borrow(person.spurious_s), borrow(person.n_spurious)
+    lapses, n_lapses = borrow(person.lapses), borrow(person.n_lapses)
     running = 0
     for idx in range(live.shape[0]):
         i = live[idx]
@@ -102,6 +109,12 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
         kps = keypoints[i]
         obs = obs_ring[i]
         sent = send_ring[i]
+        sw_s = switch_s[i]
+        sw_fail = switch_fail[i]
+        spur = spurious_s[i]
+        n_spur = n_spurious[i]
+        lapse = lapses[i]
+        n_lapse = n_lapses[i]
         c = sc.controlled
         dt = sc.dt
         n_ticks = sc.n_ticks
@@ -111,15 +124,18 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
             t = k * dt
             _noise(i, k - k0, s, op, motor, signal, decoder, tremor, k, noise)
             dropped = _dropped(i, s, k, drops, n_drops) if n_drops[i] > 0 else False
-            operator_read(s, op, tp, ts, k, t, obs, sent, o, c, noise, dropped, data, sample)
+            operator_read(s, op, tp, ts, k, t, obs, sent, o, c, noise, dropped, sw_s, sw_fail,
+                          spur, n_spur, lapse, n_lapse, data, sample)
             ok = input_update(s, sc, t, sample[0] != 0.0, int(sample[1]), sample, t)
             if ok:
-                active, cmd = policy_tick(mode, feat_i, cond_i, cond_v, scan_i, scan_f, groups,
-                                          trans, s, sc, o, rad, kps, s.u, s.u_dims, dt, fv)
+                active, cmd = policy_tick(mode, frame, feat_i, cond_i, cond_v, scan_i, scan_f,
+                                          groups, trans, s, sc, o, rad, kps, s.u, s.u_dims, dt,
+                                          fv, hu)
                 command = safety_apply(s, sc, cmd)
             else:
-                active, cmd = policy_tick(mode, feat_i, cond_i, cond_v, scan_i, scan_f, groups,
-                                          trans, s, sc, o, rad, kps, zero_u, 3, dt, fv)
+                active, cmd = policy_tick(mode, frame, feat_i, cond_i, cond_v, scan_i, scan_f,
+                                          groups, trans, s, sc, o, rad, kps, zero_u, 3, dt, fv,
+                                          hu)
                 s.held += 1
                 ee = s.ee
                 command = (ee[0], ee[1], ee[2], ee[3], ee[4], ee[5], ee[6])
@@ -138,6 +154,10 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
                 break
             over = task_step(tp, ts, o, c, dt, data)
             phase_time[i, active + 1] += dt
+            if active != s.prev_active:
+                if s.prev_active != -2:
+                    s.phase_transitions += 1
+                s.prev_active = active
             b0, b1, b2 = o[c, 0], o[c, 1], o[c, 2]
             last = s.last_pos
             dx, dy, dz = b0 - last[0], b1 - last[1], b2 - last[2]

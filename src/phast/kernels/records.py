@@ -8,7 +8,9 @@ A batch of N trials is a handful of arrays with one row per trial:
     every trial may have its own scene (randomised scenes).
 :data:`OPERATOR`
     the simulated operator's delays, noise and input interface (one row per trial: virtual
-    participants drawn from distributions get one each).
+    participants drawn from distributions get one each); what a participant draws per trial
+    (switch durations, unmeant switches, lapses) is in
+    :class:`~phast.eval.batch.person.PersonArrays`.
 :data:`STATE`
     what changes while the trial runs: the arm, the input and safety stages, the
     controller's state, the operator's intent, interface and noise filters, the loop's
@@ -65,9 +67,13 @@ OPERATOR = np.dtype([
     ("signal", I8), ("signal_noise", F8),
     ("decoder", I8), ("decoder_phi", F8), ("decoder_drive", F8), ("decoder_sigma", F8),
     ("decoding", I8), ("decoder_alpha", F8),
-    # input interface
-    ("modal", I8), ("k_v", F8), ("k_w", F8), ("switch_time_s", F8), ("dominance", F8),
-    ("min_demand", F8),
+    ("fatigue", F8),  # growth of the hand's and the decoder's noise, per s of trial time
+    ("dt", F8),  # the period the intended effort integrates over
+    # input interface: modal (a mode button), hand (rotation axes in the controlled
+    # object's frame), auto (the system switches the mode), six (simultaneous 6-D)
+    ("modal", I8), ("hand", I8), ("auto", I8), ("six", I8),
+    ("k_v", F8), ("k_w", F8), ("switch_time_s", F8), ("dominance", F8), ("min_demand", F8),
+    ("switch_draws", I8),  # switches with a drawn duration and failure (then switch_time_s)
 ], align=True)
 
 STATE = np.dtype([
@@ -90,9 +96,15 @@ STATE = np.dtype([
     ("hold_until", F8), ("wait_until", F8),
     # operator: interface and noise filters
     ("mode", I8), ("next_mode", I8), ("switch_until", F8), ("mode_switches", I8),
+    ("switch_i", I8), ("switch_s", F8), ("spurious_switches", I8), ("auto_switches", I8),
+    ("tv", F8, (3,)), ("rw", F8, (3,)),  # a six-axis interface's translation and rotation
+    ("seen_mode", I8),  # the mode the decoder's low-pass ran in
     ("lp", F8, (3,)), ("motor_z", F8, (3,)), ("decoder_z", F8, (3,)), ("drop_next", I8),
+    # operator: the participant's draws (cursors) and what it logs
+    ("spurious_next", I8), ("lapse_next", I8), ("intent_effort", F8),
     # the loop's metrics
     ("held", I8), ("path_m", F8), ("effort", F8), ("last_pos", F8, (3,)),
+    ("prev_active", I8), ("phase_transitions", I8),
 ], align=True)
 
 SAMPLE_FIELDS = 8

@@ -11,9 +11,12 @@ ran where and why.
 How a group of specs with the same controller runs:
 
 1. every trial gets its records — the trial's (:mod:`~phast.eval.batch.scenes`), the
-   operator's (:mod:`~phast.eval.batch.operators`), the loop's state and the task's own,
-   filled by the task's compiled form from the reference task object of the trial
-   (:data:`~phast.tasks.registry.COMPILED_TASKS`) — and its world arrays;
+   operator's (:mod:`~phast.eval.batch.operators`) and its participant's draws
+   (:mod:`~phast.eval.batch.person`), the loop's state and the task's own, filled by the
+   task's compiled form from the reference task object of the trial
+   (:data:`~phast.tasks.registry.COMPILED_TASKS`) with the operator's plan settings (the
+   preset's, then the participant's perception errors, as ``SimulatedOperator.start`` hands
+   them to the plan) — and its world arrays;
 2. time advances in chunks of ``chunk_ticks``: the noise of the chunk is drawn for the
    trials still running (:class:`~phast.eval.batch.noise.TrialNoise`), then
    :func:`~phast.kernels.loop.run_chunk` steps them; finished trials drop out of the live
@@ -36,7 +39,8 @@ import numpy as np
 
 from phast.catalog import EntryUnavailable, UnknownName
 from phast.eval.batch.noise import TrialNoise
-from phast.eval.batch.operators import fill_operator
+from phast.eval.batch.operators import fill_operator, operator_switches
+from phast.eval.batch.person import TrialPerson, draw_trial_person, person_arrays, person_settings
 from phast.eval.batch.program import BatchUnsupported, Layout, Program, compile_controller
 from phast.eval.batch.rows import batch_row, trial_result
 from phast.eval.batch.scenes import fill_objects, fill_trial, trial_ticks
@@ -232,14 +236,17 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
     radius = np.zeros((n, n_obj))
     keypoints = np.zeros((n, n_obj, max(1, layout.max_keypoints), 3))
     noises: list[TrialNoise] = []
+    people: list[TrialPerson] = []
     tasks: list[Task] = []
     interface = str(specs[0].policy.interface)  # type: ignore[union-attr]
+    switches = operator_switches(interface)
     # Trials share scenes, rates and presets: set each combination up once, copy it after
-    # (a task whose start draws from the trial's seed gets an object per trial).
+    # (a task whose start draws from the trial's seed gets an object per trial; a
+    # participant's perception errors, drawn per trial, make the plan's settings).
     firsts: dict[tuple[int, float, float | None], int] = {}
     by_scene: dict[tuple[int, float, float | None, int], Task] = {}
     operators: dict[tuple[int, float], int] = {}
-    plans: dict[tuple[int, int], int] = {}
+    plans: dict[tuple[int, int, tuple[tuple[str, float], ...]], int] = {}
     seeded = bool(getattr(compiled, "SEEDED_START", True))
     for i, spec in enumerate(specs):
         sc = _scene_of(spec)
@@ -262,9 +269,12 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
             by_scene[task_key] = task
         task = by_scene[task_key]
         tasks.append(task)
-        plan_first = plans.setdefault((id(task), id(preset)), i)
+        settings = person_settings(preset, spec.seed)
+        plan_first = plans.setdefault((id(task), id(preset), settings), i)
         if plan_first == i:
-            compiled.fill(task_params[i], task_state[i], task, dict(preset.plan), bank)
+            # as SimulatedOperator.start hands them to the task's plan
+            compiled.fill(task_params[i], task_state[i], task,
+                          dict(preset.plan) | dict(settings), bank)
         else:
             task_params[i] = task_params[plan_first]
             task_state[i] = task_state[plan_first]
@@ -276,6 +286,9 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
             oper[i] = oper[op_first]
         start_state(state[i], trial[i], obj[i], program)
         noises.append(TrialNoise(preset, spec.seed, int(trial[i]["n_ticks"]) + 1, dt))
+        people.append(draw_trial_person(preset, spec.seed, int(trial[i]["n_ticks"]) + 1, dt,
+                                        switches))
+    person = person_arrays(people)
     data = bank.array()
     obs_ring = np.zeros((n, int(oper["see"].max()) + 1, compiled.OBS_FIELDS))
     send_ring = np.zeros((n, int(oper["send"].max()) + 1, SAMPLE_FIELDS))
@@ -305,7 +318,7 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
                    decoder[i], tremor[i])
         run_chunk(arrays, live, k0, k0 + count, state, trial, oper, task_params, task_state,
                   data, obj, radius, keypoints, phase_time, obs_ring, send_ring, motor, signal,
-                  decoder, tremor, drops, n_drops)
+                  decoder, tremor, drops, n_drops, person)
         live = live[state["done"][live] == 0]
         k0 += count
     out: list[dict[str, Any] | None] = []
@@ -337,6 +350,7 @@ def start_state(s: Record, sc: Record, obj: np.ndarray, program: Program) -> Non
     s["wait_until"] = -1.0
     s["switch_until"] = -math.inf
     s["last_pos"] = obj[int(sc["controlled"]), :3]
+    s["prev_active"] = -2
 
 
 def trial_ticks_of(spec: TrialSpec) -> int:

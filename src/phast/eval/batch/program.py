@@ -34,6 +34,7 @@ from phast.kernels.policy import (
     DISTANCE,
     GE,
     GT,
+    HAND_FRAME,
     LE,
     LT,
     MACHINE,
@@ -41,6 +42,7 @@ from phast.kernels.policy import (
     ROTATE_ABOUT,
     TILT,
     TREE,
+    WORLD_FRAME,
 )
 from phast.palette.base import Condition, Scan
 from phast.palette.conditions import Distance, Tilt
@@ -105,11 +107,13 @@ class ProgramArrays(NamedTuple):
     object, target, keypoint)``, ``scan_f`` ``[s] = (speed m/s, rate rad/s, max tilt rad)``;
     ``groups`` ``[g] = (first condition, end, first SCAN, end, active phase, first transition,
     end)``; ``trans`` ``[t] = (target group, first guard, end)``. ``mode`` is a tree or a
-    machine, ``initial`` a machine's first state.
+    machine, ``initial`` a machine's first state, ``frame`` the frame of the angular input
+    (world, or the controlled object's: the hand-frame direct baselines).
     """
 
     mode: int
     initial: int
+    frame: int
     feat_i: np.ndarray
     cond_i: np.ndarray
     cond_v: np.ndarray
@@ -183,11 +187,11 @@ class _Tables:
                                math.radians(float(p["max_tilt"]))))
 
     def arrays(self, mode: int, initial: int, groups: list[tuple[int, ...]],
-               trans: list[tuple[int, int, int]]) -> ProgramArrays:
+               trans: list[tuple[int, int, int]], frame: int = WORLD_FRAME) -> ProgramArrays:
         c = np.array(self.conds, dtype=float).reshape(-1, 3)
         s = np.array(self.scans, dtype=float).reshape(-1, 7)
         return ProgramArrays(
-            mode, initial,
+            mode, initial, frame,
             np.array(list(self.features), dtype=np.int64).reshape(-1, 3),
             np.ascontiguousarray(c[:, :2], dtype=np.int64), np.ascontiguousarray(c[:, 2]),
             np.ascontiguousarray(s[:, :4], dtype=np.int64), np.ascontiguousarray(s[:, 4:]),
@@ -196,8 +200,9 @@ class _Tables:
         )
 
 
-def compile_tree(tree: PhastTree, layout: Layout, name: str = "") -> Program:
-    """A PHAST tree of built-in nodes as a program."""
+def compile_tree(tree: PhastTree, layout: Layout, name: str = "",
+                 frame: int = WORLD_FRAME) -> Program:
+    """A PHAST tree of built-in nodes as a program (``frame``: of its angular input)."""
     t = _Tables(layout)
     groups: list[tuple[int, ...]] = []
     for k, phase in enumerate(tree.phases):
@@ -208,7 +213,7 @@ def compile_tree(tree: PhastTree, layout: Layout, name: str = "") -> Program:
         for s in phase.scans:
             t.scan(s)
         groups.append((c0, len(t.conds), s0, len(t.scans), k, 0, 0))
-    arrays = t.arrays(TREE, 0, groups, [])
+    arrays = t.arrays(TREE, 0, groups, [], frame)
     return Program(name or tree.name, arrays, tuple(p.name for p in tree.phases), layout)
 
 
@@ -244,7 +249,8 @@ def compile_controller(controller: Any, layout: Layout) -> Program:
     if kind is TreeController:
         return compile_tree(controller.tree, layout, controller.name)
     if kind is DirectController:
-        return compile_tree(controller.tree(layout.controlled), layout, controller.name)
+        frame = HAND_FRAME if controller.frame == "hand" else WORLD_FRAME
+        return compile_tree(controller.tree(layout.controlled), layout, controller.name, frame)
     if kind is SCTController:
         return compile_machine(controller.machine(layout.controlled), layout, controller.name)
     raise BatchUnsupported(f"controller {getattr(controller, 'name', kind.__name__)!r} "

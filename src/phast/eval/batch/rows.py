@@ -54,12 +54,24 @@ def trial_result(spec: TrialSpec, program: Program, task: type[Task], s: Record,
         limited_commands=int(s["limited"]),
         rejected_commands=int(s["rejected_commands"]),
         mode_switches=int(s["mode_switches"]),
+        phase_transitions=int(s["phase_transitions"]),
         path_m=round(float(s["path_m"]), 4),
         input_effort=round(float(s["effort"]), 4),
         tick_us=dict(NO_TICK_TIMES),
         metrics=dict(metrics),
         outcome_metrics=tuple(m.name for m in task.METRICS if m.place == "outcome"),
+        counts={"input": operator_counts(s)},
     )
+
+
+def operator_counts(s: Record) -> dict[str, float | int]:
+    """What the operator logged (``SimulatedOperator.counts``): the effort it meant (full
+    deflection × s), the time its mode switches took (s), its unmeant and the system's
+    switches."""
+    return {"intent_effort": round(float(s["intent_effort"]), 4),
+            "mode_switch_s": round(float(s["switch_s"]), 4),
+            "spurious_switches": int(s["spurious_switches"]),
+            "auto_switches": int(s["auto_switches"])}
 
 
 def batch_row(spec: TrialSpec, result: TrialResult) -> dict[str, Any]:

@@ -25,7 +25,7 @@ from phast.geometry import Pose, quat_from_axis_angle, quat_mul, quat_normalize
 from phast.inputs.interfaces import ModalInterface
 from phast.inputs.presets import PRESETS
 from phast.kernels.operator import device_axes
-from phast.kernels.policy import policy_tick
+from phast.kernels.policy import hand_input, policy_tick
 from phast.kernels.records import OPERATOR, STATE, TRIAL
 from phast.kernels.robot import robot_step
 from phast.kernels.stages import input_update, safety_apply
@@ -195,10 +195,11 @@ def test_safety_stage_bounds_commands_like_the_reference(cmd, shift, q):
 
 @njit(cache=False)
 def _tick(prog, state, scene, obj, radius, kps, u, dims, out):
-    active, cmd = policy_tick(prog.mode, prog.frame, prog.feat_i, prog.cond_i, prog.cond_v,
-                              prog.scan_i, prog.scan_f, prog.groups, prog.trans, state[0],
-                              scene[0], obj[0], radius[0], kps[0], u, dims, 0.01, np.zeros(8),
-                              np.zeros(6))
+    hu = np.zeros(6)
+    hand_input(prog.frame, obj[0], scene[0].controlled, u, dims, hu)
+    active, cmd = policy_tick(prog.mode, prog.feat_i, prog.cond_i, prog.cond_v, prog.scan_i,
+                              prog.scan_f, prog.groups, prog.trans, state[0], scene[0], obj[0],
+                              radius[0], kps[0], hu, dims, 0.01, np.zeros(8))
     for j in range(7):
         out[j] = cmd[j]
     return active

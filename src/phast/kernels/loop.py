@@ -22,7 +22,7 @@ from numba import njit
 
 from phast.kernels.mathlib import borrow
 from phast.kernels.operator import operator_read
-from phast.kernels.policy import policy_tick
+from phast.kernels.policy import hand_input, policy_tick
 from phast.kernels.records import ENDED_BY_TASK, FAULT, TICKS_USED_UP, Record
 from phast.kernels.robot import robot_step
 from phast.kernels.stages import input_update, safety_apply
@@ -78,7 +78,7 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
     sample = borrow(np.zeros(8))
     noise = borrow(np.zeros(9))
     zero_u = borrow(np.zeros(6))
-    hu = borrow(np.zeros(6))
+    hu = borrow(np.zeros(6))  # the controller's input (world frame)
     mode = prog.mode
     frame = prog.frame
     feat_i, cond_i, cond_v = borrow(prog.feat_i), borrow(prog.cond_i), borrow(prog.cond_v)
@@ -128,14 +128,13 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
                           spur, n_spur, lapse, n_lapse, data, sample)
             ok = input_update(s, sc, t, sample[0] != 0.0, int(sample[1]), sample, t)
             if ok:
-                active, cmd = policy_tick(mode, frame, feat_i, cond_i, cond_v, scan_i, scan_f,
-                                          groups, trans, s, sc, o, rad, kps, s.u, s.u_dims, dt,
-                                          fv, hu)
+                hand_input(frame, o, c, s.u, s.u_dims, hu)
+                active, cmd = policy_tick(mode, feat_i, cond_i, cond_v, scan_i, scan_f, groups,
+                                          trans, s, sc, o, rad, kps, hu, s.u_dims, dt, fv)
                 command = safety_apply(s, sc, cmd)
             else:
-                active, cmd = policy_tick(mode, frame, feat_i, cond_i, cond_v, scan_i, scan_f,
-                                          groups, trans, s, sc, o, rad, kps, zero_u, 3, dt, fv,
-                                          hu)
+                active, cmd = policy_tick(mode, feat_i, cond_i, cond_v, scan_i, scan_f, groups,
+                                          trans, s, sc, o, rad, kps, zero_u, 3, dt, fv)
                 s.held += 1
                 ee = s.ee
                 command = (ee[0], ee[1], ee[2], ee[3], ee[4], ee[5], ee[6])

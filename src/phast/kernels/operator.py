@@ -244,7 +244,8 @@ def operator_read(s: Record, op: Record, tp: Record, ts: Record, k: int, t: floa
     if not moving:
         device_sample(out, True, s, op, 0.0, 0.0, 0.0)
     else:
-        s.intent_effort += math.sqrt(x * x + y * y + z * z) * op.dt
+        mag = math.sqrt(x * x + y * y + z * z)
+        s.intent_effort += mag * op.dt
         grow = 1.0 + op.fatigue * t
         if op.decoding:
             a = op.decoder_alpha
@@ -253,7 +254,7 @@ def operator_read(s: Record, op: Record, tp: Record, ts: Record, k: int, t: floa
             lp[1] = lp[1] + a * (y + grow * noise[7] - lp[1])
             lp[2] = lp[2] + a * (z + grow * noise[8] - lp[2])
             x, y, z = lp[0], lp[1], lp[2]
-        mag = math.sqrt(x * x + y * y + z * z)
+            mag = math.sqrt(x * x + y * y + z * z)
         x += grow * (noise[0] + mag * noise[3])
         y += grow * (noise[1] + mag * noise[4])
         z += grow * (noise[2] + mag * noise[5])

@@ -218,38 +218,30 @@ def _scan(scan_i: np.ndarray, scan_f: np.ndarray, j: int, pose: Pose7, u: np.nda
 
 
 @njit(cache=True)
-def policy_tick(mode: int, frame: int, feat_i: np.ndarray, cond_i: np.ndarray,
-                cond_v: np.ndarray, scan_i: np.ndarray, scan_f: np.ndarray, groups: np.ndarray,
-                trans: np.ndarray, s: Record, sc: Record, obj: np.ndarray, radius: np.ndarray,
-                keypoints: np.ndarray, u: np.ndarray, dims: int, dt: float,
-                fv: np.ndarray, hu: np.ndarray) -> tuple[int, Pose7]:
-    """One controller tick: the active phase (``-1`` none) and the end-effector command
-    (``fv`` is scratch space for the feature values, ``hu`` for 6 input components).
-
-    With ``frame`` :data:`HAND_FRAME` the angular half of a 6-D input is about the controlled
-    object's own axes and is turned into the world frame, ``R(q) u[3:6]``, first
+def hand_input(frame: int, obj: np.ndarray, c: int, u: np.ndarray, dims: int,
+               out: np.ndarray) -> None:
+    """The controller's input: ``u`` (``dims`` components) into ``out``; with ``frame``
+    :data:`HAND_FRAME` the angular half of a 6-D input is about the controlled object's
+    (``obj[c]``) own axes and is turned into the world frame, ``R(q) u[3:6]``
     (``HandFramePolicy.tick``)."""
+    for j in range(dims):
+        out[j] = u[j]
     if frame == HAND_FRAME and dims == 6 and (u[3] != 0.0 or u[4] != 0.0 or u[5] != 0.0):
-        c = sc.controlled
         w0, w1, w2 = rotated(obj[c, 3], obj[c, 4], obj[c, 5], obj[c, 6], u[3], u[4], u[5])
-        hu[0] = u[0]
-        hu[1] = u[1]
-        hu[2] = u[2]
-        hu[3] = w0
-        hu[4] = w1
-        hu[5] = w2
-        return _tick(mode, feat_i, cond_i, cond_v, scan_i, scan_f, groups, trans, s, sc, obj,
-                     radius, keypoints, hu, dims, dt, fv)
-    return _tick(mode, feat_i, cond_i, cond_v, scan_i, scan_f, groups, trans, s, sc, obj,
-                 radius, keypoints, u, dims, dt, fv)
+        out[3] = w0
+        out[4] = w1
+        out[5] = w2
 
 
 @njit(cache=True)
-def _tick(mode: int, feat_i: np.ndarray, cond_i: np.ndarray, cond_v: np.ndarray,
-          scan_i: np.ndarray, scan_f: np.ndarray, groups: np.ndarray, trans: np.ndarray,
-          s: Record, sc: Record, obj: np.ndarray, radius: np.ndarray, keypoints: np.ndarray,
-          u: np.ndarray, dims: int, dt: float, fv: np.ndarray) -> tuple[int, Pose7]:
-    """:func:`policy_tick` with the input in the world frame."""
+def policy_tick(mode: int, feat_i: np.ndarray, cond_i: np.ndarray, cond_v: np.ndarray,
+                scan_i: np.ndarray, scan_f: np.ndarray, groups: np.ndarray, trans: np.ndarray,
+                s: Record, sc: Record, obj: np.ndarray, radius: np.ndarray,
+                keypoints: np.ndarray, u: np.ndarray, dims: int, dt: float,
+                fv: np.ndarray) -> tuple[int, Pose7]:
+    """One controller tick on the input ``u`` (world frame, :func:`hand_input`): the active
+    phase (``-1`` none) and the end-effector command (``fv`` is scratch space for the
+    feature values)."""
     features(feat_i, obj, fv)
     c = sc.controlled
     pose = (obj[c, 0], obj[c, 1], obj[c, 2], obj[c, 3], obj[c, 4], obj[c, 5], obj[c, 6])

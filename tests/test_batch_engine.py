@@ -8,6 +8,7 @@ threshold that float order flips shows up as such instead of being hidden by a t
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from importlib import resources
@@ -16,17 +17,20 @@ from typing import Any
 
 import pytest
 
+from phast.baselines.direct import DirectController
 from phast.controller import TreeController
 from phast.eval import TrialSpec, plan, run_spec
 from phast.eval.batch import run_batch, support, unsupported_reason
 from phast.eval.sweep import resolve_baselines, resolve_operators, resolve_trees
 from phast.eval.trials import BATCH, REFERENCE
+from phast.inputs.participants import draw_participant, participant_name
 from phast.inputs.presets import PRESETS, OperatorPreset
 from phast.palette.conditions import Distance
 from phast.palette.scans import ProjectToLine
 from phast.scene import Scene, load_scene, scene_from_dict
 from phast.scene.file import scene_beside
-from phast.tasks.pour_compiled import NOT_YET
+from phast.tasks.pour import PourTask
+from phast.tasks.pour_compiled import NOT_YET, PourCompiled
 from phast.tree import Phase, PhastTree
 
 KERNELS_BEHIND = ("the batch kernels predate the study's pouring model (collisions, the operator's "
@@ -227,6 +231,84 @@ def test_virtual_participants_with_their_own_plans_in_one_batch():
     finally:
         for p in people:
             PRESETS.remove(p.name)
+
+
+def test_the_operator_and_the_direct_baselines_match_the_reference_in_short_trials(monkeypatch):
+    """Until the kernels measure clearances (``NOT_YET``), short trials of every pouring
+    controller and direct baseline (modal in the hand frame, six-axis in the world frame,
+    automatic switching) × every preset and participants without perception errors, run on
+    the kernels anyway, give the reference's rows but for the clearance: the operator's
+    interfaces, noise, switches, lapses, intended effort, switch time and phase transitions
+    as the reference's, trial for trial."""
+    monkeypatch.setattr(PourCompiled, "unsupported", lambda self, task: None)
+    controllers = _controllers() + resolve_baselines(["direct6", "autoswitch"])
+    specs = [dataclasses.replace(s, duration_s=12.0)
+             for s in plan(controllers, resolve_operators(None), 1, 3)]
+    # participants with every effect of a person but the perception errors (the compiled
+    # plan's), often: lapses, unmeant and failed switches, lognormal switch times, fatigue
+    people = [dataclasses.replace(draw_participant(PRESETS.get(name), 0, seed=9),
+                                  perception_sigma_m=(0.0, 0.0), fill_sigma=0.0,
+                                  onset_sigma_deg=0.0, lapse_rate_hz=0.3,
+                                  spurious_switch_hz=0.3, wrong_mode_p=0.3,
+                                  fatigue_per_min=2.0)
+              for name in PRESETS.names()]
+    specs += [TrialSpec(name, p.name, i, 40 + i, duration_s=12.0, policy=c,
+                        participant=participant_name(p.name, 0), preset=p)
+              for name, c in controllers for i, p in enumerate(people)]
+    run = run_batch(specs)
+    assert run.engines == [BATCH] * len(specs), run.reasons
+    report = []
+    for spec, row in zip(specs, run.rows, strict=True):
+        want = run_spec(spec)
+        problems = [p for p in row_problems(want, row) if not p.startswith("min_clearance_m")]
+        if problems:
+            report.append(f"{spec.controller} × {spec.operator}: " + "; ".join(problems))
+    assert not report, "\n".join(report)
+    switching = [r for r in run.rows if r["controller"] == "direct"]
+    assert any(r["mode_switches"] for r in switching)
+    assert len({r["mode_switch_s"] for r in switching}) > 3  # drawn durations
+    assert any(r["phase_transitions"] for r in run.rows)
+
+
+def test_the_plan_is_handed_the_participants_settings_as_the_reference_hands_them(monkeypatch):
+    """A drawn participant (the spec's ``preset``) is the batch trial's operator, and the
+    compiled plan is filled with the settings the reference operator hands its plan: the
+    preset's, then the perception errors drawn from the trial's seed (what the compiled plan
+    makes of them is its own test). Both engines are asked on trials of a few ticks."""
+    seen: list[dict[str, float]] = []
+    filled: list[dict[str, float]] = []
+    operator_plan = PourTask.operator_plan
+    fill = PourCompiled.fill
+
+    def spy_plan(self, settings):  # type: ignore[no-untyped-def]
+        seen.append(dict(settings))
+        return operator_plan(self, settings)
+
+    def spy_fill(self, tp, ts, task, plan_settings, bank):  # type: ignore[no-untyped-def]
+        filled.append(dict(plan_settings))
+        return fill(self, tp, ts, task, plan_settings, bank)
+
+    monkeypatch.setattr(PourTask, "operator_plan", spy_plan)
+    monkeypatch.setattr(PourCompiled, "fill", spy_fill)
+    monkeypatch.setattr(PourCompiled, "unsupported", lambda self, task: None)
+    base = dataclasses.replace(PRESETS.get("bci"), plan=(("near_m", 0.03),))
+    people = [draw_participant(base, i, seed=5) for i in range(3)]
+    direct = DirectController()
+    specs = [TrialSpec("direct", "bci", i, 100 + i, duration_s=0.05, policy=direct,
+                       participant=participant_name("bci", i), preset=p)
+             for i, p in enumerate(people)]
+    specs.append(TrialSpec("direct", "joystick", 3, 103, duration_s=0.05, policy=direct))
+    run = run_batch(specs)
+    assert run.engines == [BATCH] * len(specs), run.reasons
+    assert len(filled) == len(specs)
+    seen.clear()
+    for spec in specs:
+        run_spec(spec)
+    assert filled == seen
+    assert all({"seen_offset_x_m", "fill_error", "onset_error_deg", "near_m"} <= set(f)
+               for f in filled[:3])
+    assert filled[3] == dict(PRESETS.get("joystick").plan)
+    assert len({f["fill_error"] for f in filled[:3]}) == 3  # per participant and seed
 
 
 def test_chunk_and_batch_sizes_do_not_change_rows():

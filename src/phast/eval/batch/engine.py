@@ -93,6 +93,10 @@ def _scene_of(spec: TrialSpec) -> Scene:
 
 
 def _preset_of(spec: TrialSpec) -> OperatorPreset:
+    """The trial's operator: its drawn participant, else its preset (as
+    ``TrialSpec.config`` gives the reference)."""
+    if spec.preset is not None:
+        return spec.preset
     op: Any = spec.operator
     if isinstance(op, OperatorPreset):
         return op

@@ -37,7 +37,7 @@ def trial_result(spec: TrialSpec, program: Program, task: type[Task], s: Record,
         reason = "time limit" if limit_is_duration else "duration over"
     return TrialResult(
         controller=program.name,
-        operator=spec.operator,
+        operator=spec.preset.name if spec.preset is not None else spec.operator,
         seed=spec.seed,
         sim=spec.sim,
         rate_hz=spec.rate_hz,

@@ -23,10 +23,27 @@ from numba import njit
 from phast.kernels.mathlib import borrow
 from phast.kernels.operator import operator_read
 from phast.kernels.policy import hand_input, policy_tick
-from phast.kernels.records import ENDED_BY_TASK, FAULT, TICKS_USED_UP, Record
+from phast.kernels.records import ENDED_BY_TASK, FAULT, SAMPLE_FIELDS, TICKS_USED_UP, Record
 from phast.kernels.robot import robot_step
 from phast.kernels.stages import input_update, safety_apply
 from phast.kernels.task import task_step
+
+_SAMPLE = 0
+_NOISE = _SAMPLE + SAMPLE_FIELDS
+_ZERO_U = _NOISE + 9
+_HU = _ZERO_U + 6
+_FV = _HU + 6
+
+
+def work_space(n_features: int) -> np.ndarray:
+    """The scratch space of :func:`run_chunk` for a controller of ``n_features`` features: a
+    sample, a tick's noise, a zero input, the controller's input and the feature values.
+
+    The caller allocates it and holds it for the call: an array allocated inside the kernel
+    and borrowed would be freed after its last use as an array of its own, and the next
+    allocation could take its memory.
+    """
+    return np.zeros(_FV + max(1, n_features))
 
 
 @njit(cache=True)
@@ -70,19 +87,21 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
               keypoints: np.ndarray, phase_time: np.ndarray, obs_ring: np.ndarray,
               send_ring: np.ndarray, motor: np.ndarray, signal: np.ndarray,
               decoder: np.ndarray, tremor: np.ndarray, drops: np.ndarray,
-              n_drops: np.ndarray, person) -> int:
+              n_drops: np.ndarray, person, work: np.ndarray) -> int:
     """Advance the trials ``live`` (indices) from tick ``k0`` to at most ``k1``; returns how
     many of them are still running. ``prog`` is the controller's
     :class:`~phast.eval.batch.program.ProgramArrays`, ``person`` the participants' draws
-    (:class:`~phast.eval.batch.person.PersonArrays`)."""
-    sample = borrow(np.zeros(8))
-    noise = borrow(np.zeros(9))
-    zero_u = borrow(np.zeros(6))
-    hu = borrow(np.zeros(6))  # the controller's input (world frame)
+    (:class:`~phast.eval.batch.person.PersonArrays`), ``work`` the kernel's scratch space
+    (:func:`work_space`)."""
+    work = borrow(work)
+    sample = work[_SAMPLE:_NOISE]
+    noise = work[_NOISE:_ZERO_U]
+    zero_u = work[_ZERO_U:_HU]
+    hu = work[_HU:_FV]  # the controller's input (world frame)
+    fv = work[_FV:]
     mode = prog.mode
     frame = prog.frame
     feat_i, cond_i, cond_v = borrow(prog.feat_i), borrow(prog.cond_i), borrow(prog.cond_v)
-    fv = borrow(np.zeros(max(1, feat_i.shape[0])))
     scan_i, scan_f = borrow(prog.scan_i), borrow(prog.scan_f)
     groups, trans = borrow(prog.groups), borrow(prog.trans)
     live, state, trial, oper = borrow(live), borrow(state), borrow(trial), borrow(oper)

@@ -188,7 +188,9 @@ def _borrow(typingctx, arr):  # type: ignore[no-untyped-def]
     Numba counts references to an array at every call that passes it on; each count is an
     atomic operation, and a kernel tick passes arrays to a few dozen calls. A kernel borrows
     the arrays it was given (the caller holds them for the whole call) so that its views and
-    calls cost no atomics. The view must not outlive the kernel call.
+    calls cost no atomics. The view must not outlive the kernel call, and ``arr`` must be
+    held by the caller: an array allocated in the kernel itself is freed after its last use
+    (its borrowed view then points at memory the next allocation may take).
     """
     if not isinstance(arr, types.Array):
         return None

@@ -46,7 +46,7 @@ from phast.eval.batch.rows import batch_row, trial_result
 from phast.eval.batch.scenes import fill_objects, fill_trial, trial_ticks
 from phast.eval.trials import BATCH, REFERENCE, TrialSpec, run_spec
 from phast.inputs.presets import PRESETS, OperatorPreset
-from phast.kernels.loop import run_chunk
+from phast.kernels.loop import run_chunk, work_space
 from phast.kernels.records import (
     ENDED_BY_TASK,
     FAULT,
@@ -312,6 +312,7 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
     live = np.arange(n, dtype=np.int64)
     k0 = 0
     arrays = program.arrays
+    work = work_space(arrays.feat_i.shape[0])
     while live.size:
         count = k_buf
         for i in live.tolist():
@@ -322,7 +323,7 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
                    decoder[i], tremor[i])
         run_chunk(arrays, live, k0, k0 + count, state, trial, oper, task_params, task_state,
                   data, obj, radius, keypoints, phase_time, obs_ring, send_ring, motor, signal,
-                  decoder, tremor, drops, n_drops, person)
+                  decoder, tremor, drops, n_drops, person, work)
         live = live[state["done"][live] == 0]
         k0 += count
     out: list[dict[str, Any] | None] = []

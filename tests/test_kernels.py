@@ -268,8 +268,8 @@ def test_controllers_tick_like_the_reference(name, states):
 # --- input interfaces ----------------------------------------------------------------------------------
 
 @njit(cache=False)
-def _axes(state, oper, t, obj, c, switch_s, switch_fail):
-    return device_axes(state[0], oper[0], t, False, obj[0], c, switch_s, switch_fail)
+def _axes(state, oper, t, obj, c, switch_s, switch_fails):
+    return device_axes(state[0], oper[0], t, False, obj[0], c, switch_s, switch_fails)
 
 
 @settings(max_examples=200, deadline=None)
@@ -288,8 +288,7 @@ def test_modal_device_switches_modes_like_the_reference(intents):
         h = (math.cos(heading), math.sin(heading), 0.0)
         s = tr.state[0]
         s["i_v"], s["i_tilt"], s["i_lean"], s["i_toward"] = v, tilt, lean, h
-        got = _axes(tr.state, tr.oper, t, tr.obj, tr.layout.index("bottle"), np.full(256, 0.5),
-                    np.zeros(256, dtype=np.bool_))
+        got = _axes(tr.state, tr.oper, t, tr.obj, tr.layout.index("bottle"), 0.5, False)
         want = device.axes(Intent(tuple(v), tilt, tuple(lean), h), t)
         assert got[0] == (want is not None)
         if want is not None:

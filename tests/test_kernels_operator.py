@@ -36,8 +36,8 @@ from phast.inputs.interfaces import INTERFACES
 from phast.inputs.operators import SimulatedOperator
 from phast.inputs.participants import draw_participant
 from phast.inputs.presets import PRESETS, OperatorPreset
-from phast.kernels.loop import _dropped, _noise
-from phast.kernels.operator import operator_read
+from phast.kernels.loop import _dropped, _lapsed, _noise, _spurious
+from phast.kernels.operator import next_switch, operator_read
 from phast.kernels.records import OPERATOR, SAMPLE_FIELDS, STATE, TRIAL
 from phast.kernels.task import task_decide, task_perceive
 from phast.scene import load_scene
@@ -152,9 +152,11 @@ def _run(state, oper, tp, ts, obs, send, quats, obj, c, motor, signal, decoder, 
         t = k * dt
         _noise(0, k, s, op, motor, signal, decoder, tremor, k, noise)
         dropped = _dropped(0, s, k, drops, n_drops) if n_drops[0] > 0 else False
-        operator_read(s, op, tp[0], ts[0], k, t, obs, send, obj, c, noise, dropped,
-                      person.switch_s[0], person.switch_fail[0], person.spurious_s[0],
-                      person.n_spurious[0], person.lapses[0], person.n_lapses[0], data, sample)
+        lapsed = _lapsed(0, s, k, person.lapses, person.n_lapses)
+        spurious = _spurious(0, s, t, person.spurious_s, person.n_spurious)
+        d_switch, fails = next_switch(s, op, person.switch_s[0], person.switch_fail[0])
+        operator_read(s, op, tp[0], ts[0], k, t, obs, send, obj, c, noise, dropped, lapsed,
+                      spurious, d_switch, fails, data, sample)
         for j in range(SAMPLE_FIELDS):
             out[k, j] = sample[j]
         out[k, 8] = s.mode

@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from phast.kernels.mathlib import borrow
-from phast.kernels.operator import operator_read
+from phast.kernels.operator import next_switch, operator_read
 from phast.kernels.policy import hand_input, policy_tick
 from phast.kernels.records import ENDED_BY_TASK, FAULT, SAMPLE_FIELDS, TICKS_USED_UP, Record
 from phast.kernels.robot import robot_step
@@ -81,6 +81,26 @@ def _dropped(i: int, s: Record, k: int, drops: np.ndarray, n_drops: np.ndarray) 
 
 
 @njit(cache=True)
+def _lapsed(i: int, s: Record, k: int, lapses: np.ndarray, n_lapses: np.ndarray) -> bool:
+    n = n_lapses[i]
+    while s.lapse_next < n and lapses[i, s.lapse_next, 1] <= k:
+        s.lapse_next += 1
+    return s.lapse_next < n and lapses[i, s.lapse_next, 0] <= k
+
+
+@njit(cache=True)
+def _spurious(i: int, s: Record, t: float, spurious_s: np.ndarray,
+              n_spurious: np.ndarray) -> bool:
+    """Whether the next unmeant switch is due at ``t`` (one a tick, as the reference pops
+    them); it is then used up."""
+    j = s.spurious_next
+    if j < n_spurious[i] and t >= spurious_s[i, j]:
+        s.spurious_next = j + 1
+        return True
+    return False
+
+
+@njit(cache=True)
 def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # type: ignore[no-untyped-def]
               trial: np.ndarray, oper: np.ndarray, task_params: np.ndarray,
               task_state: np.ndarray, data: np.ndarray, obj: np.ndarray, radius: np.ndarray,
@@ -130,10 +150,7 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
         sent = send_ring[i]
         sw_s = switch_s[i]
         sw_fail = switch_fail[i]
-        spur = spurious_s[i]
-        n_spur = n_spurious[i]
-        lapse = lapses[i]
-        n_lapse = n_lapses[i]
+        lapsing = n_lapses[i] > 0
         c = sc.controlled
         dt = sc.dt
         n_ticks = sc.n_ticks
@@ -143,8 +160,11 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
             t = k * dt
             _noise(i, k - k0, s, op, motor, signal, decoder, tremor, k, noise)
             dropped = _dropped(i, s, k, drops, n_drops) if n_drops[i] > 0 else False
-            operator_read(s, op, tp, ts, k, t, obs, sent, o, c, noise, dropped, sw_s, sw_fail,
-                          spur, n_spur, lapse, n_lapse, data, sample)
+            lapsed = _lapsed(i, s, k, lapses, n_lapses) if lapsing else False
+            spurious = _spurious(i, s, t, spurious_s, n_spurious)
+            d_switch, fails = next_switch(s, op, sw_s, sw_fail)
+            operator_read(s, op, tp, ts, k, t, obs, sent, o, c, noise, dropped, lapsed,
+                          spurious, d_switch, fails, data, sample)
             ok = input_update(s, sc, t, sample[0] != 0.0, int(sample[1]), sample, t)
             if ok:
                 hand_input(frame, o, c, s.u, s.u_dims, hu)

@@ -71,13 +71,14 @@ def device_spurious(s: Record, op: Record, t: float) -> None:
 
 @njit(cache=True)
 def device_axes(s: Record, op: Record, t: float, still: bool, obj: np.ndarray, c: int,
-                switch_s: np.ndarray, switch_fail: np.ndarray) -> tuple[bool, float, float, float]:
+                switch_s: float, switch_fails: bool) -> tuple[bool, float, float, float]:
     """The interface's three axes for the current intent (``still``: no motion wanted, the
     intent's ``toward`` kept: an attention lapse); ``False`` while a mode switch is under way
     (``AssistedInterface.axes`` / ``ModalInterface.axes`` / ``SixAxisInterface.axes``).
 
     ``obj[c]`` is the controlled object's pose now (a hand-frame interface's orientation);
-    ``switch_s`` and ``switch_fail`` the trial's drawn switch durations (s) and failures.
+    ``switch_s`` and ``switch_fails`` the duration (s) of the operator's next switch and
+    whether it fails to take (``s.switch_i`` counts the switches drawn so far).
     """
     kv = op.k_v
     h = s.i_toward
@@ -125,17 +126,10 @@ def device_axes(s: Record, op: Record, t: float, still: bool, obj: np.ndarray, c
             s.next_mode = target
             s.auto_switches += 1
         else:
-            i = s.switch_i
-            s.switch_i = i + 1
-            if i < op.switch_draws:
-                took = not switch_fail[i]
-                duration = switch_s[i]
-            else:
-                took = True
-                duration = op.switch_time_s
-            s.next_mode = target if took else s.mode
-            s.switch_until = t + duration
-            s.switch_s += duration
+            s.switch_i += 1
+            s.next_mode = s.mode if switch_fails else target
+            s.switch_until = t + switch_s
+            s.switch_s += switch_s
             s.mode_switches += 1
             return False, 0.0, 0.0, 0.0
     if s.mode == TRANSLATE:
@@ -187,30 +181,32 @@ def device_sample(sample: np.ndarray, present: bool, s: Record, op: Record, x: f
 
 
 @njit(cache=True)
-def _in_interval(cursor: int, n: int, intervals: np.ndarray, k: int) -> tuple[int, bool]:
-    """Whether tick ``k`` is in one of the ``n`` sorted intervals ``[a, b)`` (rows of
-    ``intervals``), and the cursor moved past the intervals that ended."""
-    while cursor < n and intervals[cursor, 1] <= k:
-        cursor += 1
-    return cursor, cursor < n and intervals[cursor, 0] <= k
+def next_switch(s: Record, op: Record, switch_s: np.ndarray,
+                switch_fail: np.ndarray) -> tuple[float, bool]:
+    """The duration (s) of the operator's next mode switch and whether it fails to take: the
+    trial's draws (``switch_s``, ``switch_fail``) in turn, then the interface's fixed time
+    (``ModalInterface.set_draws``)."""
+    i = s.switch_i
+    if i < op.switch_draws:
+        return switch_s[i], switch_fail[i]
+    return op.switch_time_s, False
 
 
 @njit(cache=True)
 def operator_read(s: Record, op: Record, tp: Record, ts: Record, k: int, t: float,
                   obs_ring: np.ndarray, send_ring: np.ndarray, obj: np.ndarray, c: int,
-                  noise: np.ndarray, dropped: bool, switch_s: np.ndarray,
-                  switch_fail: np.ndarray, spurious_s: np.ndarray, n_spurious: int,
-                  lapses: np.ndarray, n_lapses: int, data: np.ndarray,
+                  noise: np.ndarray, dropped: bool, lapsed: bool, spurious: bool,
+                  switch_s: float, switch_fails: bool, data: np.ndarray,
                   out: np.ndarray) -> None:
     """The operator's reading at tick ``k`` (time ``t``): the sample that reaches the input
     stage now, written to ``out`` (present, dims, 6 components) (``SimulatedOperator.read``).
 
     ``noise`` holds this tick's additive noise (3), signal-dependent draws scaled (3) and
     decoder noise (3); ``tp``, ``ts`` and ``data`` are the task's (its perception and plan);
-    ``obj[c]`` is the controlled object's pose now. The trial's participant draws
-    (:class:`~phast.eval.batch.person.PersonArrays` rows): ``switch_s`` and ``switch_fail``
-    its switches', ``spurious_s[:n_spurious]`` its unmeant switches' times,
-    ``lapses[:n_lapses]`` its lapses' tick intervals.
+    ``obj[c]`` is the controlled object's pose now. This tick's draws of the participant
+    (:class:`~phast.eval.batch.person.PersonArrays`, read by the loop): whether the sample is
+    ``dropped``, the operator ``lapsed``, an unmeant switch is due (``spurious``), and its
+    next switch's duration and failure (:func:`next_switch`).
     """
     see = op.see
     task_perceive(tp, ts, obj, c, obs_ring, k % (see + 1))
@@ -227,14 +223,9 @@ def operator_read(s: Record, op: Record, tp: Record, ts: Record, k: int, t: floa
             s.i_tilt = 0.0
     elif k % op.every == 0:
         task_decide(tp, ts, s, obs_ring, seen, t, data)
-    if s.spurious_next < n_spurious and t >= spurious_s[s.spurious_next]:
-        s.spurious_next += 1
+    if spurious:
         device_spurious(s, op, t)
-    lapsed = False
-    if n_lapses > 0:
-        cursor, lapsed = _in_interval(s.lapse_next, n_lapses, lapses, k)
-        s.lapse_next = cursor
-    moving, x, y, z = device_axes(s, op, t, lapsed, obj, c, switch_s, switch_fail)
+    moving, x, y, z = device_axes(s, op, t, lapsed, obj, c, switch_s, switch_fails)
     if s.mode != s.seen_mode:
         s.seen_mode = s.mode
         lp = s.lp

@@ -2,8 +2,9 @@
 
 :func:`run_chunk` advances every live trial from tick ``k0`` to tick ``k1`` (or to its end):
 per tick the operator's noise, its reading (the task's perception and plan through the hooks
-of :mod:`phast.kernels.task`), the input stage, the controller, the safety stage, the arm,
-the task's step and the loop's metrics, in the reference loop's order. Trials run one after
+of :mod:`phast.kernels.task`, the participant's draws), the input stage, the controller, the
+safety stage, the arm, the task's step and the loop's metrics (path, effort, phase time and
+phase transitions), in the reference loop's order. Trials run one after
 another inside the chunk (each trial's state stays in the cache); a trial that ends is
 marked ``done`` and skipped from then on. The chunk's noise arrays hold ticks
 ``k0 .. k1 - 1``, so memory does not grow with the trial length.
@@ -20,12 +21,29 @@ import numpy as np
 from numba import njit
 
 from phast.kernels.mathlib import borrow
-from phast.kernels.operator import operator_read
-from phast.kernels.policy import policy_tick
-from phast.kernels.records import ENDED_BY_TASK, FAULT, TICKS_USED_UP, Record
+from phast.kernels.operator import next_switch, operator_read
+from phast.kernels.policy import hand_input, policy_tick
+from phast.kernels.records import ENDED_BY_TASK, FAULT, SAMPLE_FIELDS, TICKS_USED_UP, Record
 from phast.kernels.robot import robot_step
 from phast.kernels.stages import input_update, safety_apply
 from phast.kernels.task import task_step
+
+_SAMPLE = 0
+_NOISE = _SAMPLE + SAMPLE_FIELDS
+_ZERO_U = _NOISE + 9
+_HU = _ZERO_U + 6
+_FV = _HU + 6
+
+
+def work_space(n_features: int) -> np.ndarray:
+    """The scratch space of :func:`run_chunk` for a controller of ``n_features`` features: a
+    sample, a tick's noise, a zero input, the controller's input and the feature values.
+
+    The caller allocates it and holds it for the call: an array allocated inside the kernel
+    and borrowed would be freed after its last use as an array of its own, and the next
+    allocation could take its memory.
+    """
+    return np.zeros(_FV + max(1, n_features))
 
 
 @njit(cache=True)
@@ -63,22 +81,47 @@ def _dropped(i: int, s: Record, k: int, drops: np.ndarray, n_drops: np.ndarray) 
 
 
 @njit(cache=True)
+def _lapsed(i: int, s: Record, k: int, lapses: np.ndarray, n_lapses: np.ndarray) -> bool:
+    n = n_lapses[i]
+    while s.lapse_next < n and lapses[i, s.lapse_next, 1] <= k:
+        s.lapse_next += 1
+    return s.lapse_next < n and lapses[i, s.lapse_next, 0] <= k
+
+
+@njit(cache=True)
+def _spurious(i: int, s: Record, t: float, spurious_s: np.ndarray,
+              n_spurious: np.ndarray) -> bool:
+    """Whether the next unmeant switch is due at ``t`` (one a tick, as the reference pops
+    them); it is then used up."""
+    j = s.spurious_next
+    if j < n_spurious[i] and t >= spurious_s[i, j]:
+        s.spurious_next = j + 1
+        return True
+    return False
+
+
+@njit(cache=True)
 def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # type: ignore[no-untyped-def]
               trial: np.ndarray, oper: np.ndarray, task_params: np.ndarray,
               task_state: np.ndarray, data: np.ndarray, obj: np.ndarray, radius: np.ndarray,
               keypoints: np.ndarray, phase_time: np.ndarray, obs_ring: np.ndarray,
               send_ring: np.ndarray, motor: np.ndarray, signal: np.ndarray,
               decoder: np.ndarray, tremor: np.ndarray, drops: np.ndarray,
-              n_drops: np.ndarray) -> int:
+              n_drops: np.ndarray, person, work: np.ndarray) -> int:
     """Advance the trials ``live`` (indices) from tick ``k0`` to at most ``k1``; returns how
     many of them are still running. ``prog`` is the controller's
-    :class:`~phast.eval.batch.program.ProgramArrays`."""
-    sample = borrow(np.zeros(8))
-    noise = borrow(np.zeros(9))
-    zero_u = borrow(np.zeros(6))
+    :class:`~phast.eval.batch.program.ProgramArrays`, ``person`` the participants' draws
+    (:class:`~phast.eval.batch.person.PersonArrays`), ``work`` the kernel's scratch space
+    (:func:`work_space`)."""
+    work = borrow(work)
+    sample = work[_SAMPLE:_NOISE]
+    noise = work[_NOISE:_ZERO_U]
+    zero_u = work[_ZERO_U:_HU]
+    hu = work[_HU:_FV]  # the controller's input (world frame)
+    fv = work[_FV:]
     mode = prog.mode
+    frame = prog.frame
     feat_i, cond_i, cond_v = borrow(prog.feat_i), borrow(prog.cond_i), borrow(prog.cond_v)
-    fv = borrow(np.zeros(max(1, feat_i.shape[0])))
     scan_i, scan_f = borrow(prog.scan_i), borrow(prog.scan_f)
     groups, trans = borrow(prog.groups), borrow(prog.trans)
     live, state, trial, oper = borrow(live), borrow(state), borrow(trial), borrow(oper)
@@ -87,6 +130,9 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
     phase_time, obs_ring, send_ring = borrow(phase_time), borrow(obs_ring), borrow(send_ring)
     motor, signal, decoder = borrow(motor), borrow(signal), borrow(decoder)
     tremor, drops, n_drops = borrow(tremor), borrow(drops), borrow(n_drops)
+    switch_s, switch_fail = borrow(person.switch_s), borrow(person.switch_fail)
+    spurious_s, n_spurious = borrow(person.spurious_s), borrow(person.n_spurious)
+    lapses, n_lapses = borrow(person.lapses), borrow(person.n_lapses)
     running = 0
     for idx in range(live.shape[0]):
         i = live[idx]
@@ -102,6 +148,9 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
         kps = keypoints[i]
         obs = obs_ring[i]
         sent = send_ring[i]
+        sw_s = switch_s[i]
+        sw_fail = switch_fail[i]
+        lapsing = n_lapses[i] > 0
         c = sc.controlled
         dt = sc.dt
         n_ticks = sc.n_ticks
@@ -111,11 +160,17 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
             t = k * dt
             _noise(i, k - k0, s, op, motor, signal, decoder, tremor, k, noise)
             dropped = _dropped(i, s, k, drops, n_drops) if n_drops[i] > 0 else False
-            operator_read(s, op, tp, ts, k, t, obs, sent, o, c, noise, dropped, data, sample)
+            lapsed = _lapsed(i, s, k, lapses, n_lapses) if lapsing else False
+            spurious = _spurious(i, s, t, spurious_s, n_spurious)
+            d_switch, fails = next_switch(s, op, sw_s, sw_fail)
+            operator_read(s, op, tp, ts, k, t, obs, sent, o, c, noise, dropped, lapsed,
+                          spurious, d_switch, fails, data, sample)
             ok = input_update(s, sc, t, sample[0] != 0.0, int(sample[1]), sample, t)
             if ok:
+                hand_input(frame, o, c, s.u, s.u_dims, hu)
                 active, cmd = policy_tick(mode, feat_i, cond_i, cond_v, scan_i, scan_f, groups,
-                                          trans, s, sc, o, rad, kps, s.u, s.u_dims, dt, fv, data)
+                                          trans, s, sc, o, rad, kps, hu, s.u_dims, dt, fv,
+                                          data)
                 command = safety_apply(s, sc, cmd)
             else:
                 active, cmd = policy_tick(mode, feat_i, cond_i, cond_v, scan_i, scan_f, groups,
@@ -138,6 +193,10 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
                 break
             over = task_step(tp, ts, o, c, dt, data)
             phase_time[i, active + 1] += dt
+            if active != s.prev_active:
+                if s.prev_active != -2:
+                    s.phase_transitions += 1
+                s.prev_active = active
             b0, b1, b2 = o[c, 0], o[c, 1], o[c, 2]
             last = s.last_pos
             dx, dy, dz = b0 - last[0], b1 - last[1], b2 - last[2]

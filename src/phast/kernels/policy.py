@@ -37,6 +37,8 @@ from phast.kernels.mathlib import (
 from phast.kernels.records import Record
 
 TREE, MACHINE = 0, 1
+WORLD_FRAME, HAND_FRAME = 0, 1
+"""The frame of a controller's angular input (``DirectController.frame``)."""
 DISTANCE, TILT = 0, 1
 LT, LE, GT, GE = 0, 1, 2, 3
 DIRECT, PROJECT_TO_LINE, ROTATE_ABOUT = 0, 1, 2
@@ -216,6 +218,22 @@ def _scan(scan_i: np.ndarray, scan_f: np.ndarray, j: int, pose: Pose7, u: np.nda
     return _rotate_about(pose, u, dt, obj[t, 0], obj[t, 1], obj[t, 2], radius[t],
                          keypoints[o, kp, 0], keypoints[o, kp, 1], keypoints[o, kp, 2],
                          scan_f[j, S_RATE], scan_f[j, S_MAX_TILT])
+
+
+@njit(cache=True)
+def hand_input(frame: int, obj: np.ndarray, c: int, u: np.ndarray, dims: int,
+               out: np.ndarray) -> None:
+    """The controller's input: ``u`` (``dims`` components) into ``out``; with ``frame``
+    :data:`HAND_FRAME` the angular half of a 6-D input is about the controlled object's
+    (``obj[c]``) own axes and is turned into the world frame, ``R(q) u[3:6]``
+    (``HandFramePolicy.tick``)."""
+    for j in range(dims):
+        out[j] = u[j]
+    if frame == HAND_FRAME and dims == 6 and (u[3] != 0.0 or u[4] != 0.0 or u[5] != 0.0):
+        w0, w1, w2 = rotated(obj[c, 3], obj[c, 4], obj[c, 5], obj[c, 6], u[3], u[4], u[5])
+        out[3] = w0
+        out[4] = w1
+        out[5] = w2
 
 
 @njit(cache=True)

@@ -11,9 +11,12 @@ ran where and why.
 How a group of specs with the same controller runs:
 
 1. every trial gets its records — the trial's (:mod:`~phast.eval.batch.scenes`), the
-   operator's (:mod:`~phast.eval.batch.operators`), the loop's state and the task's own,
-   filled by the task's compiled form from the reference task object of the trial
-   (:data:`~phast.tasks.registry.COMPILED_TASKS`) — and its world arrays;
+   operator's (:mod:`~phast.eval.batch.operators`) and its participant's draws
+   (:mod:`~phast.eval.batch.person`), the loop's state and the task's own, filled by the
+   task's compiled form from the reference task object of the trial
+   (:data:`~phast.tasks.registry.COMPILED_TASKS`) with the operator's plan settings (the
+   preset's, then the participant's perception errors, as ``SimulatedOperator.start`` hands
+   them to the plan) — and its world arrays;
 2. time advances in chunks of ``chunk_ticks``: the noise of the chunk is drawn for the
    trials still running (:class:`~phast.eval.batch.noise.TrialNoise`), then
    :func:`~phast.kernels.loop.run_chunk` steps them; finished trials drop out of the live
@@ -37,13 +40,14 @@ import numpy as np
 from phast.catalog import EntryUnavailable, UnknownName
 from phast.eval.batch.assist import assist_unsupported, fill_assist
 from phast.eval.batch.noise import TrialNoise
-from phast.eval.batch.operators import fill_operator
+from phast.eval.batch.operators import fill_operator, operator_switches
+from phast.eval.batch.person import TrialPerson, draw_trial_person, person_arrays, person_settings
 from phast.eval.batch.program import BatchUnsupported, Layout, Program, compile_controller
 from phast.eval.batch.rows import batch_row, trial_result
 from phast.eval.batch.scenes import fill_objects, fill_trial, trial_ticks
 from phast.eval.trials import BATCH, REFERENCE, TrialSpec, run_spec
 from phast.inputs.presets import PRESETS, OperatorPreset
-from phast.kernels.loop import run_chunk
+from phast.kernels.loop import run_chunk, work_space
 from phast.kernels.records import (
     ENDED_BY_TASK,
     FAULT,
@@ -90,7 +94,9 @@ def _scene_of(spec: TrialSpec) -> Scene:
 
 
 def _preset_of(spec: TrialSpec) -> OperatorPreset:
-    if spec.preset is not None:  # a virtual participant drawn around the operator preset
+    """The trial's operator: its drawn participant, else its preset (as
+    ``TrialSpec.config`` gives the reference)."""
+    if spec.preset is not None:
         return spec.preset
     op: Any = spec.operator
     if isinstance(op, OperatorPreset):
@@ -236,14 +242,17 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
     radius = np.zeros((n, n_obj))
     keypoints = np.zeros((n, n_obj, max(1, layout.max_keypoints), 3))
     noises: list[TrialNoise] = []
+    people: list[TrialPerson] = []
     tasks: list[Task] = []
     interface = str(specs[0].policy.interface)  # type: ignore[union-attr]
+    switches = operator_switches(interface)
     # Trials share scenes, rates and presets: set each combination up once, copy it after
-    # (a task whose start draws from the trial's seed gets an object per trial).
+    # (a task whose start draws from the trial's seed gets an object per trial; a
+    # participant's perception errors, drawn per trial, make the plan's settings).
     firsts: dict[tuple[int, float, float | None], int] = {}
     by_scene: dict[tuple[int, float, float | None, int], Task] = {}
     operators: dict[tuple[int, float], int] = {}
-    plans: dict[tuple[int, int], int] = {}
+    plans: dict[tuple[int, int, tuple[tuple[str, float], ...]], int] = {}
     seeded = bool(getattr(compiled, "SEEDED_START", True))
     for i, spec in enumerate(specs):
         sc = _scene_of(spec)
@@ -267,9 +276,12 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
             by_scene[task_key] = task
         task = by_scene[task_key]
         tasks.append(task)
-        plan_first = plans.setdefault((id(task), id(preset)), i)
+        settings = person_settings(preset, spec.seed)
+        plan_first = plans.setdefault((id(task), id(preset), settings), i)
         if plan_first == i:
-            compiled.fill(task_params[i], task_state[i], task, dict(preset.plan), bank)
+            # as SimulatedOperator.start hands them to the task's plan
+            compiled.fill(task_params[i], task_state[i], task,
+                          dict(preset.plan) | dict(settings), bank)
         else:
             task_params[i] = task_params[plan_first]
             task_state[i] = task_state[plan_first]
@@ -281,6 +293,9 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
             oper[i] = oper[op_first]
         start_state(state[i], trial[i], obj[i], program)
         noises.append(TrialNoise(preset, spec.seed, int(trial[i]["n_ticks"]) + 1, dt))
+        people.append(draw_trial_person(preset, spec.seed, int(trial[i]["n_ticks"]) + 1, dt,
+                                        switches))
+    person = person_arrays(people)
     data = bank.array()
     obs_ring = np.zeros((n, int(oper["see"].max()) + 1, compiled.OBS_FIELDS))
     send_ring = np.zeros((n, int(oper["send"].max()) + 1, SAMPLE_FIELDS))
@@ -300,6 +315,7 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
     live = np.arange(n, dtype=np.int64)
     k0 = 0
     arrays = program.arrays
+    work = work_space(arrays.feat_i.shape[0])
     while live.size:
         count = k_buf
         for i in live.tolist():
@@ -310,7 +326,7 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
                    decoder[i], tremor[i])
         run_chunk(arrays, live, k0, k0 + count, state, trial, oper, task_params, task_state,
                   data, obj, radius, keypoints, phase_time, obs_ring, send_ring, motor, signal,
-                  decoder, tremor, drops, n_drops)
+                  decoder, tremor, drops, n_drops, person, work)
         live = live[state["done"][live] == 0]
         k0 += count
     out: list[dict[str, Any] | None] = []
@@ -348,6 +364,7 @@ def start_state(s: Record, sc: Record, obj: np.ndarray, program: Program) -> Non
     s["belief_dt"] = -1.0
     s["belief_decay"] = 1.0
     s["locked_goal"] = 0 if n == 1 else -1
+    s["prev_active"] = -2
 
 
 def trial_ticks_of(spec: TrialSpec) -> int:

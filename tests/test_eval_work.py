@@ -131,8 +131,8 @@ def test_a_sweep_says_which_trials_ran_where(tmp_path, monkeypatch, capsys):
     out = tmp_path / "mixed"
     real_resolve = sweep_module.resolve_trees
 
-    def with_mine(paths, main=None):
-        return [*real_resolve(paths, main), ("mine", _user_tree(), Path(POUR))]
+    def with_mine(paths, *args, **kwargs):
+        return [*real_resolve(paths, *args, **kwargs), ("mine", _user_tree(), Path(POUR))]
 
     monkeypatch.setattr(sweep_module, "resolve_trees", with_mine)  # a user's tree too
     outcome = run_eval(_opts(out, figures=True, trials=2, operators=["ideal"]))

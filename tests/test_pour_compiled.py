@@ -23,7 +23,7 @@ from phast.scene import Scene, load_scene, scene_from_dict
 from phast.sim.liquid import pour_onset_deg
 from phast.tasks.pour import Observation, PouringPlan, PourTask
 from phast.tasks.pour_choice import PourChoiceTask
-from phast.tasks.pour_compiled import NOT_YET, OBS_FIELDS, PARAMS, POUR_COMPILED
+from phast.tasks.pour_compiled import OBS_FIELDS, PARAMS, POUR_COMPILED
 from phast.tasks.pour_compiled import STATE as POUR_STATE
 from phast.tasks.pour_scenes import random_pour_scene
 from phast.tasks.registry import COMPILED_TASKS, task_class

@@ -28,11 +28,6 @@ from phast.tasks.pour_compiled import STATE as POUR_STATE
 from phast.tasks.pour_scenes import random_pour_scene
 from phast.tasks.registry import COMPILED_TASKS, task_class
 
-KERNELS_BEHIND = ("the batch kernels predate the study's pouring model (collisions, the operator's "
-                  "judged fill, intended effort, hand-frame direct): until they are brought up to "
-                  "it every pouring trial runs on the reference engine (tasks/pour_compiled.py)")
-
-
 SCENE = load_scene()
 
 

@@ -415,15 +415,6 @@ def _task_decide(tp, ts, s, ring, r, now, data):  # type: ignore[no-untyped-def]
 
 # --- the Python side ------------------------------------------------------------------------
 
-NOT_YET = ("the kernels do not yet model pouring as the study defines it: collisions and the "
-           "smallest clearance (MuJoCo's distance between the bottle and the cup, the table "
-           "and obstacles, docs/design.md §7), and the operator's judged fill and onset and "
-           "intended effort (§8)")
-"""Why every pouring trial runs on the reference engine: the kernels were written for the
-pouring task before collisions failed a trial and before the operator judged the fill itself;
-until they measure both, the batch engine hands these trials to the reference engine."""
-
-
 class PourCompiled:
     """The pouring task's :class:`~phast.kernels.task.CompiledTask`."""
 

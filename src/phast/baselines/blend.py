@@ -60,6 +60,12 @@ def cup_candidates(world: World) -> list[WorldObject]:
     return out
 
 
+def goal_candidates(world: World, names: Sequence[str] = ()) -> list[WorldObject]:
+    """The goals a shared-autonomy baseline weighs: the objects ``names``, else the world's
+    cups (:func:`cup_candidates`)."""
+    return [world.get(c) for c in names] if names else cup_candidates(world)
+
+
 class GoalBelief:
     """The predictor of ``InferGoal`` over ``candidates`` (see the module docstring)."""
 
@@ -202,7 +208,7 @@ class BlendPolicy:
     def __init__(self, world: World, candidates: Sequence[str], alpha_max: float,
                  p0: float, avoid: bool) -> None:
         obj = world.get(world.controlled)
-        cands = [world.get(c) for c in candidates] if candidates else cup_candidates(world)
+        cands = goal_candidates(world, candidates)
         self._obj = obj
         self._boxes = [obstacle_boxes(world, [c.name]) if avoid else [] for c in cands]
         self._belief = GoalBelief(obj, cands)
@@ -252,7 +258,7 @@ class AutoPolicy:
     def __init__(self, world: World, candidates: Sequence[str], confidence: float,
                  gate: float, tilt_rate: float, avoid: bool) -> None:
         obj = world.get(world.controlled)
-        cands = [world.get(c) for c in candidates] if candidates else cup_candidates(world)
+        cands = goal_candidates(world, candidates)
         self._obj = obj
         self._world = world
         self.avoid = avoid

@@ -118,7 +118,7 @@ def _lift(p0: float, p1: float, p2: float, g0: float, g1: float, g2: float, heig
 
 
 @njit(cache=True)
-def stance_velocity(sc: Record, obj: np.ndarray, goal: int,
+def stance_command(sc: Record, obj: np.ndarray, goal: int,
                     data: np.ndarray) -> tuple[float, float, float, float]:
     """``stance_velocity`` towards candidate ``goal`` (an index into ``sc.goal``): the
     normalised linear command and the distance (m) still to go to the stance."""
@@ -178,7 +178,7 @@ def _blend(s: Record, sc: Record, obj: np.ndarray, data: np.ndarray, u: np.ndarr
         q = q if q > 0.0 else 0.0
         alpha = sc.assist[A_ALPHA_MAX] * (q if q < 1.0 else 1.0)
         if alpha > 0.0:
-            r0, r1, r2, _ = stance_velocity(sc, obj, best, data)
+            r0, r1, r2, _ = stance_command(sc, obj, best, data)
             b = 1.0 - alpha
             out[0] = b * u[0] + alpha * r0
             out[1] = b * u[1] + alpha * r1
@@ -204,7 +204,7 @@ def _auto(s: Record, sc: Record, obj: np.ndarray, data: np.ndarray, u: np.ndarra
         out[4] = 0.0
         out[5] = 0.0
         return 6
-    r0, r1, r2, err = stance_velocity(sc, obj, goal, data)
+    r0, r1, r2, err = stance_command(sc, obj, goal, data)
     w0 = 0.0
     w1 = 0.0
     if dims == 6 and err < 0.02:

@@ -1,5 +1,5 @@
 """Clearances in the kernels, computed as :class:`phast.collision.ClearanceQuery` computes them
-(docs/design.md §7, §17).
+(docs/design.md §7 and docs/design.md §17).
 
 A clearance is MuJoCo's signed distance between two convex geoms (``mj_geomDistance``) on
 the two-geom pair model of the reference's query. The kernels call the same C function on

@@ -13,7 +13,7 @@ in the trial record.
 
 from __future__ import annotations
 
-from phast.baselines.blend import cup_candidates, obstacle_boxes
+from phast.baselines.blend import goal_candidates, obstacle_boxes
 from phast.eval.batch.program import Assist, Layout, Program
 from phast.kernels.records import MAX_GOALS, Record
 from phast.kernels.task import DataBank
@@ -21,9 +21,7 @@ from phast.world import World, WorldObject
 
 
 def _candidates(assist: Assist, world: World) -> list[WorldObject]:
-    if assist.candidates:
-        return [world.get(c) for c in assist.candidates]
-    return cup_candidates(world)
+    return goal_candidates(world, assist.candidates)
 
 
 def assist_unsupported(program: Program, world: World) -> str | None:

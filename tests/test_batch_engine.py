@@ -412,7 +412,11 @@ def test_the_other_activities_say_why_they_run_on_the_reference_engine():
     assert "InferGoal" in (why[("pour_choice", "pour_choice")] or "")
     assert "'serve' has no compiled form" in (why[("direct", "serve")] or "")
     assert "'serve' has no compiled form" in (why[("sct", "serve")] or "")
-    assert "'pour_choice' has no compiled form" in (why[("direct", "pour_choice")] or "")
+    # pouring into the cup meant is compiled: the baselines run in the kernels, the trees
+    # that infer the goal say which node they need
+    assert "InferGoal" in (why[("pour_any", "pour_choice")] or "")
+    assert all(why[(name, "pour_choice")] is None
+               for name in ("direct", "direct6", "autoswitch", "blend", "auto"))
 
 
 def test_a_blackboard_entry_is_not_compiled():

@@ -8,7 +8,11 @@ the step it leaves. Tables live in a task's flat ``data`` array: the surface tab
 starts to pour, which the simulated operator consults) at ``onset_at``.
 
 ``lp`` holds the liquid's constants and ``ls`` its state: the fields of the pouring task's
-records (:mod:`phast.tasks.pour_compiled`), read by name.
+records (:mod:`phast.tasks.pour_compiled`), read by name. Records that also have the other
+cups' fields (``n_others`` of them: ``other_rim``, ``other_r``, ``other_h``,
+``other_capacity_ml`` in ``lp``, ``other_ml`` in ``ls``; :mod:`phast.tasks.pour_choice_compiled`)
+count what lands in those cups apart, as ``LiquidModel.others`` does; for records without
+them the other cups' test compiles to nothing.
 """
 
 from __future__ import annotations
@@ -16,7 +20,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from phast.kernels.records import Record
 
@@ -65,6 +70,51 @@ def onset_deg(data: np.ndarray, at: int, volume_ml: float, capacity_ml: float) -
     if j > N_VOLUME - 2:
         j = N_VOLUME - 2
     return data[at + j] + (f - j) * (data[at + j + 1] - data[at + j])
+
+
+def into_other_cup(lp: Record, ls: Record, lip0: float, lip1: float, lip2: float,
+                   speed: float, ax: float, ay: float, az: float, ml: float) -> bool:
+    """Whether the ``ml`` that missed the cup poured into land in one of the other cups
+    (then counted there, what overflows it spilled); the stream leaves the lip at ``speed``
+    along the axis ``a``. Compiled per record type (:func:`_into_other_cup`)."""
+    raise NotImplementedError
+
+
+@overload(into_other_cup)
+def _into_other_cup(lp, ls, lip0, lip1, lip2, speed, ax, ay, az, ml):  # type: ignore[no-untyped-def]
+    if not (isinstance(lp, types.Record) and "n_others" in lp.fields):
+        def none(lp, ls, lip0, lip1, lip2, speed, ax, ay, az, ml):  # type: ignore[no-untyped-def]
+            return False
+
+        return none
+
+    def others(lp, ls, lip0, lip1, lip2, speed, ax, ay, az, ml):  # type: ignore[no-untyped-def]
+        g = lp.gravity
+        for i in range(lp.n_others):
+            rim = lp.other_rim[i]
+            r = lp.other_r[i]
+            r2 = r * r
+            drop = lip2 - rim[2]
+            if drop < 0.0:
+                dx = lip0 - rim[0]
+                dy = lip1 - rim[1]
+                inside = dx * dx + dy * dy < r2 and lip2 > rim[2] - lp.other_h[i]
+            else:
+                vz = speed * az
+                tf = (vz + math.sqrt(vz * vz + 2.0 * g * drop)) / g
+                dx = lip0 + speed * ax * tf - rim[0]
+                dy = lip1 + speed * ay * tf - rim[1]
+                inside = dx * dx + dy * dy < r2
+            if inside:
+                room = lp.other_capacity_ml[i] - ls.other_ml[i]
+                room = 0.0 if room < 0.0 else room
+                kept = room if room < ml else ml
+                ls.other_ml[i] += kept
+                ls.spilled_ml += ml - kept
+                return True
+        return False
+
+    return others
 
 
 @njit(cache=True)
@@ -152,5 +202,5 @@ def liquid_step(lp: Record, ls: Record, obj: np.ndarray, c: int, dt: float,
             kept = 0.0 if room < 0.0 else room
             ls.poured_ml += kept
             ls.spilled_ml += ml - kept
-    else:
+    elif not into_other_cup(lp, ls, lip0, lip1, lip2, speed, ax, ay, az, ml):
         ls.spilled_ml += ml

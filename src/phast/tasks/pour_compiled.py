@@ -144,31 +144,39 @@ def rim_clearance(obj: np.ndarray, c: int, half_h: float, radius: float, cup: np
     return math.sqrt(best) - radius
 
 
+@register_jitable
+def pour_step(tp: Record, ts: Record, obj: np.ndarray, c: int, dt: float,
+              data: np.ndarray) -> bool:
+    """The task's step (``PourTask.step``): the liquid, the rim clearance, the tilts, the
+    collisions; ``True`` when the trial is over."""
+    liquid_step(tp, ts, obj, c, dt, data)
+    cup = tp.cup_pos
+    p0, p1, p2 = obj[c, 0], obj[c, 1], obj[c, 2]
+    hx, hy = p0 - cup[0], p1 - cup[1]
+    if hx * hx + hy * hy < tp.near_h2:
+        clear = rim_clearance(obj, c, tp.half_h, tp.bottle_r, cup, tp.cup_r)
+        if clear < ts.min_clear_m:
+            ts.min_clear_m = clear
+    tilt = ts.tilt_deg
+    if tilt > ts.max_tilt_far_deg:
+        cx, cy, cz = p0 - cup[0], p1 - cup[1], p2 - cup[2]
+        d2 = cx * cx + cy * cy + cz * cz
+        if tilt > ts.max_tilt_deg:
+            ts.max_tilt_deg = tilt
+            ts.dist_at_max_m = math.sqrt(d2)
+        if d2 > tp.far2:
+            ts.max_tilt_far_deg = tilt
+    hit = watch_step(tp, ts, obj, c)
+    return hit or ts.poured_ml >= tp.target_ml or ts.in_bottle_ml <= 0.0
+
+
 @overload(task_step)
 def _task_step(tp, ts, obj, c, dt, data):  # type: ignore[no-untyped-def]
     if not _ours(ts):
         return None
 
     def step(tp, ts, obj, c, dt, data):  # type: ignore[no-untyped-def]
-        liquid_step(tp, ts, obj, c, dt, data)
-        cup = tp.cup_pos
-        p0, p1, p2 = obj[c, 0], obj[c, 1], obj[c, 2]
-        hx, hy = p0 - cup[0], p1 - cup[1]
-        if hx * hx + hy * hy < tp.near_h2:
-            clear = rim_clearance(obj, c, tp.half_h, tp.bottle_r, cup, tp.cup_r)
-            if clear < ts.min_clear_m:
-                ts.min_clear_m = clear
-        tilt = ts.tilt_deg
-        if tilt > ts.max_tilt_far_deg:
-            cx, cy, cz = p0 - cup[0], p1 - cup[1], p2 - cup[2]
-            d2 = cx * cx + cy * cy + cz * cz
-            if tilt > ts.max_tilt_deg:
-                ts.max_tilt_deg = tilt
-                ts.dist_at_max_m = math.sqrt(d2)
-            if d2 > tp.far2:
-                ts.max_tilt_far_deg = tilt
-        hit = watch_step(tp, ts, obj, c)
-        return hit or ts.poured_ml >= tp.target_ml or ts.in_bottle_ml <= 0.0
+        return pour_step(tp, ts, obj, c, dt, data)
 
     return step
 
@@ -224,30 +232,37 @@ def watch_step(tp: Record, ts: Record, obj: np.ndarray, c: int) -> bool:
 
 # --- what the operator sees -----------------------------------------------------------------
 
+@register_jitable
+def perceive(tp: Record, ts: Record, obj: np.ndarray, c: int, ring: np.ndarray,
+             r: int) -> None:
+    """What the operator sees (``PourTask.perceive``), into ``ring[r]``."""
+    w, x, y, z = obj[c, 3], obj[c, 4], obj[c, 5], obj[c, 6]
+    ring[r, 0] = obj[c, 0]
+    ring[r, 1] = obj[c, 1]
+    ring[r, 2] = obj[c, 2]
+    ring[r, 3] = 2.0 * (x * z + w * y)
+    ring[r, 4] = 2.0 * (y * z - w * x)
+    ring[r, 5] = 1.0 - 2.0 * (x * x + y * y)
+    ring[r, O_IN_BOTTLE] = ts.in_bottle_ml
+    ring[r, O_POURED] = ts.poured_ml
+    ring[r, O_SPILLED] = ts.spilled_ml
+    ring[r, O_HEAD] = ts.head_m
+    ring[r, O_FLOW] = ts.flow_ml_s
+    ring[r, O_INTO_CUP] = ts.into_cup
+    ring[r, O_HAS_LANDING] = ts.has_landing
+    ring[r, O_LANDING] = ts.landing[0]
+    ring[r, O_LANDING + 1] = ts.landing[1]
+
+
 @overload(task_perceive)
 def _task_perceive(tp, ts, obj, c, ring, r):  # type: ignore[no-untyped-def]
     if not _ours(ts):
         return None
 
-    def perceive(tp, ts, obj, c, ring, r):  # type: ignore[no-untyped-def]
-        w, x, y, z = obj[c, 3], obj[c, 4], obj[c, 5], obj[c, 6]
-        ring[r, 0] = obj[c, 0]
-        ring[r, 1] = obj[c, 1]
-        ring[r, 2] = obj[c, 2]
-        ring[r, 3] = 2.0 * (x * z + w * y)
-        ring[r, 4] = 2.0 * (y * z - w * x)
-        ring[r, 5] = 1.0 - 2.0 * (x * x + y * y)
-        ring[r, O_IN_BOTTLE] = ts.in_bottle_ml
-        ring[r, O_POURED] = ts.poured_ml
-        ring[r, O_SPILLED] = ts.spilled_ml
-        ring[r, O_HEAD] = ts.head_m
-        ring[r, O_FLOW] = ts.flow_ml_s
-        ring[r, O_INTO_CUP] = ts.into_cup
-        ring[r, O_HAS_LANDING] = ts.has_landing
-        ring[r, O_LANDING] = ts.landing[0]
-        ring[r, O_LANDING + 1] = ts.landing[1]
+    def see(tp, ts, obj, c, ring, r):  # type: ignore[no-untyped-def]
+        perceive(tp, ts, obj, c, ring, r)
 
-    return perceive
+    return see
 
 
 # --- what the operator wants ----------------------------------------------------------------
@@ -428,6 +443,11 @@ class PourCompiled:
         liquid = task.liquid
         if liquid.cup is None or liquid.others:
             return "the compiled liquid pours into one cup"
+        return self._watch_unsupported(task)
+
+    @staticmethod
+    def _watch_unsupported(task: PourTask) -> str | None:
+        """Why the task's obstacles are beyond the compiled collision test, or ``None``."""
         watch = task.obstacles
         if len(watch._queries) > MAX_OBSTACLES:
             return (f"the compiled pouring task measures the clearance to {MAX_OBSTACLES} "

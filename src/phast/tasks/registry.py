@@ -4,7 +4,8 @@ Each entry is a :class:`~phast.tasks.base.Task` subclass. Built in, named lazily
 (:mod:`phast.tasks.pour`), ``serve`` (:mod:`phast.tasks.serve`) and ``pour_choice``
 (:mod:`phast.tasks.pour_choice`). Add your own with ``TASKS.add("serve", ServeTask)`` or
 ``TASKS.add("serve", "mypackage.serve:ServeTask")``. :data:`COMPILED_TASKS` holds the tasks'
-compiled forms for the batch evaluator (``pour``: :mod:`phast.tasks.pour_compiled`).
+compiled forms for the batch evaluator (``pour``: :mod:`phast.tasks.pour_compiled`,
+``pour_choice``: :mod:`phast.tasks.pour_choice_compiled`).
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ TASKS: Catalog[type[Task]] = Catalog("task", {
 
 COMPILED_TASKS: Catalog[CompiledTask] = Catalog("compiled task", {
     "pour": "phast.tasks.pour_compiled:POUR_COMPILED",
+    "pour_choice": "phast.tasks.pour_choice_compiled:POUR_CHOICE_COMPILED",
 })
 """Task name → the task's compiled form for the batch kernels (docs/design.md §17); a task
 without one runs on the reference engine only."""

@@ -17,7 +17,7 @@ from numba import njit
 
 from phast.eval import TrialSpec, plan
 from phast.eval.batch import run_batch, support
-from phast.eval.sweep import resolve_baselines, resolve_operators
+from phast.eval.sweep import resolve_baselines, resolve_operators, resolve_trees
 from phast.eval.trials import BATCH
 from phast.geometry import Pose, quat_from_axis_angle
 from phast.inputs.participants import draw_participants, participant_name
@@ -261,3 +261,24 @@ def test_trials_that_pour_into_the_wrong_cup_match_the_reference():
     wrong = [r for r in run.rows if r["reason"] == "poured into the wrong cup"]
     assert wrong and all(r["wrong_cup_ml"] >= 150.0 and r["right_cup"] == 0 for r in wrong)
     assert all(r["goal_index"] == 0 for r in run.rows)
+
+
+def test_a_tree_of_built_in_nodes_on_the_studys_scenes_matches_the_reference(tmp_path):
+    """The pouring tree aimed at ``cup_a`` (whichever cup the operator means) on the
+    ``pour_any`` scene and on random scenes of one and three cups: a tree of built-in nodes
+    on this task runs in the kernels, trial for trial as on the reference engine."""
+    text = (ROOT / "activities" / "pour.xml").read_text("utf-8")
+    text = text.replace('b="cup"', 'b="cup_a"').replace('target="cup"', 'target="cup_a"')
+    tree = tmp_path / "pour_a.xml"
+    tree.write_text(text, "utf-8")
+    controllers = [(n, c) for n, c, _ in resolve_trees([str(tree)])]
+    randoms = _random_scenes()
+    specs: list[TrialSpec] = []
+    for scene_id, scene in [("pour_any", POUR_ANY), randoms[0], randoms[-1]]:
+        for spec in plan(controllers, resolve_operators(None), 3, 23, scene=scene):
+            specs.append(dataclasses.replace(spec, scene_id=scene_id))
+    run = run_batch(specs, chunk_ticks=300)
+    assert run.engines == [BATCH] * len(specs), run.reasons
+    report = differences(specs, run.rows)
+    assert not report, f"{len(report)} of {len(specs)} trials differ:\n" + "\n".join(report)
+    assert any(r["phase_transitions"] for r in run.rows)

@@ -33,19 +33,16 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[1]
 RATE_HZ = 100.0
 FULL_TRIAL_TICKS = 6000.0
 
 
 def workload(trials: int, seed: int) -> list:
-    from phast.eval import plan
-    from phast.eval.sweep import resolve_baselines, resolve_operators, resolve_trees
+    """The throughput benchmark's mix (``eval_throughput.workload``), imported when asked so
+    that a worker's start includes importing the evaluator."""
+    from eval_throughput import workload as mix
 
-    trees = resolve_trees([str(ROOT / "activities" / "pour.xml"),
-                           str(ROOT / "activities" / "pour_paper.xml")])
-    controllers = [(n, c) for n, c, _ in trees] + resolve_baselines(["direct", "sct"])
-    return plan(controllers, resolve_operators(None), trials, seed, rate_hz=RATE_HZ)
+    return mix(trials, seed)
 
 
 def _share(trials: int, seed: int, part: int, parts: int, t_spawn: float) -> dict[str, Any]:

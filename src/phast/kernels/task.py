@@ -16,9 +16,10 @@ objects ``obj`` (``c`` the controlled one) and ``data``, a flat array of the tas
     how long a move-and-wait operator holds it (``OperatorPlan.decide``).
 
 A task's compiled form (:class:`CompiledTask`) implements the hooks for its state record type
-with :func:`numba.extending.overload`, and fills the records from the reference task object
-of the trial after its :meth:`~phast.tasks.base.Task.start`. Numba picks the implementation by
-the record type when it compiles the loop.
+(:func:`implement_hooks`: :func:`numba.extending.overload` on that type), and fills the
+records from the reference task object of the trial after its
+:meth:`~phast.tasks.base.Task.start`. Numba picks the implementation by the record type when
+it compiles the loop.
 """
 
 from __future__ import annotations
@@ -27,6 +28,8 @@ from collections.abc import Hashable, Mapping
 from typing import Any, Protocol
 
 import numpy as np
+from numba import types
+from numba.extending import overload
 
 from phast.kernels.records import Record
 
@@ -47,6 +50,32 @@ def task_decide(tp: Record, ts: Record, s: Record, ring: np.ndarray, r: int, now
                 data: np.ndarray) -> float:
     """Hook: the operator's intent into ``s``; returns the hold time (implemented per task)."""
     raise NotImplementedError
+
+
+def implement_hooks(state: np.dtype, step: Any, perceive: Any, decide: Any) -> None:
+    """Make the jitable ``step``, ``perceive`` and ``decide`` the hooks of tasks whose state
+    record has the dtype ``state`` (numba picks them by the record type)."""
+
+    def ours(ts: Any) -> bool:
+        return isinstance(ts, types.Record) and ts.dtype == state
+
+    @overload(task_step)
+    def _step(tp, ts, obj, c, dt, data):  # type: ignore[no-untyped-def]
+        if not ours(ts):
+            return None
+        return lambda tp, ts, obj, c, dt, data: step(tp, ts, obj, c, dt, data)
+
+    @overload(task_perceive)
+    def _perceive(tp, ts, obj, c, ring, r):  # type: ignore[no-untyped-def]
+        if not ours(ts):
+            return None
+        return lambda tp, ts, obj, c, ring, r: perceive(tp, ts, obj, c, ring, r)
+
+    @overload(task_decide)
+    def _decide(tp, ts, s, ring, r, now, data):  # type: ignore[no-untyped-def]
+        if not ours(ts):
+            return None
+        return lambda tp, ts, s, ring, r, now, data: decide(tp, ts, s, ring, r, now, data)
 
 
 class DataBank:

@@ -23,11 +23,10 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-from numba import types
-from numba.extending import overload, register_jitable
+from numba.extending import register_jitable
 
 from phast.kernels.records import Record
-from phast.kernels.task import DataBank, task_decide, task_perceive, task_step
+from phast.kernels.task import DataBank, implement_hooks
 from phast.tasks import pour_compiled
 from phast.tasks.pour_choice import PourChoiceTask
 from phast.tasks.pour_compiled import PourCompiled, decide, perceive, pour_step
@@ -60,10 +59,6 @@ STATE = np.dtype([("other_ml", F8, (MAX_OTHERS,)), *_fields(pour_compiled.STATE)
 OBS_FIELDS = pour_compiled.OBS_FIELDS
 
 
-def _ours(ts: Any) -> bool:
-    return isinstance(ts, types.Record) and ts.dtype == STATE
-
-
 @register_jitable
 def choice_step(tp: Record, ts: Record, obj: np.ndarray, c: int, dt: float,
                 data: np.ndarray) -> bool:
@@ -80,37 +75,7 @@ def choice_step(tp: Record, ts: Record, obj: np.ndarray, c: int, dt: float,
     return over or most >= tp.target_ml
 
 
-@overload(task_step)
-def _task_step(tp, ts, obj, c, dt, data):  # type: ignore[no-untyped-def]
-    if not _ours(ts):
-        return None
-
-    def step(tp, ts, obj, c, dt, data):  # type: ignore[no-untyped-def]
-        return choice_step(tp, ts, obj, c, dt, data)
-
-    return step
-
-
-@overload(task_perceive)
-def _task_perceive(tp, ts, obj, c, ring, r):  # type: ignore[no-untyped-def]
-    if not _ours(ts):
-        return None
-
-    def see(tp, ts, obj, c, ring, r):  # type: ignore[no-untyped-def]
-        perceive(tp, ts, obj, c, ring, r)
-
-    return see
-
-
-@overload(task_decide)
-def _task_decide(tp, ts, s, ring, r, now, data):  # type: ignore[no-untyped-def]
-    if not _ours(ts):
-        return None
-
-    def plan(tp, ts, s, ring, r, now, data):  # type: ignore[no-untyped-def]
-        return decide(tp, ts, s, ring, r, now, data)
-
-    return plan
+implement_hooks(STATE, choice_step, perceive, decide)
 
 
 class PourChoiceCompiled(PourCompiled):

@@ -29,14 +29,13 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-from numba import types
-from numba.extending import overload, register_jitable
+from numba.extending import register_jitable
 
 from phast.kernels.clearance import bounding_radius, pair_distance, place_geom, query_addresses
 from phast.kernels.liquid import liquid_step, onset_deg
 from phast.kernels.mathlib import hypot
 from phast.kernels.records import Record
-from phast.kernels.task import DataBank, task_decide, task_perceive, task_step
+from phast.kernels.task import DataBank, implement_hooks
 from phast.palette.scans import NOMINAL_RATE_DEG_S, NOMINAL_SPEED_M_S
 from phast.sim.liquid import _onset_table, _surface_table
 from phast.tasks.pour import PourTask
@@ -111,10 +110,6 @@ RAD_TO_DEG = 180.0 / math.pi
 DEG_TO_RAD = math.pi / 180.0
 
 
-def _ours(ts: Any) -> bool:
-    return isinstance(ts, types.Record) and ts.dtype == STATE
-
-
 # --- the task's step ------------------------------------------------------------------------
 
 @register_jitable
@@ -168,17 +163,6 @@ def pour_step(tp: Record, ts: Record, obj: np.ndarray, c: int, dt: float,
             ts.max_tilt_far_deg = tilt
     hit = watch_step(tp, ts, obj, c)
     return hit or ts.poured_ml >= tp.target_ml or ts.in_bottle_ml <= 0.0
-
-
-@overload(task_step)
-def _task_step(tp, ts, obj, c, dt, data):  # type: ignore[no-untyped-def]
-    if not _ours(ts):
-        return None
-
-    def step(tp, ts, obj, c, dt, data):  # type: ignore[no-untyped-def]
-        return pour_step(tp, ts, obj, c, dt, data)
-
-    return step
 
 
 @register_jitable
@@ -252,17 +236,6 @@ def perceive(tp: Record, ts: Record, obj: np.ndarray, c: int, ring: np.ndarray,
     ring[r, O_HAS_LANDING] = ts.has_landing
     ring[r, O_LANDING] = ts.landing[0]
     ring[r, O_LANDING + 1] = ts.landing[1]
-
-
-@overload(task_perceive)
-def _task_perceive(tp, ts, obj, c, ring, r):  # type: ignore[no-untyped-def]
-    if not _ours(ts):
-        return None
-
-    def see(tp, ts, obj, c, ring, r):  # type: ignore[no-untyped-def]
-        perceive(tp, ts, obj, c, ring, r)
-
-    return see
 
 
 # --- what the operator wants ----------------------------------------------------------------
@@ -417,15 +390,7 @@ def decide(tp: Record, ts: Record, s: Record, ring: np.ndarray, r: int, now: flo
     return abs(error) * DEG_TO_RAD / abs(rate) if rate != 0.0 else 0.0
 
 
-@overload(task_decide)
-def _task_decide(tp, ts, s, ring, r, now, data):  # type: ignore[no-untyped-def]
-    if not _ours(ts):
-        return None
-
-    def plan(tp, ts, s, ring, r, now, data):  # type: ignore[no-untyped-def]
-        return decide(tp, ts, s, ring, r, now, data)
-
-    return plan
+implement_hooks(STATE, pour_step, perceive, decide)
 
 
 # --- the Python side ------------------------------------------------------------------------

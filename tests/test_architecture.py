@@ -19,7 +19,8 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     # bottom first; a module belongs to the layer of its longest listed prefix
-    ("foundation", ("phast.geometry", "phast.diagnostics", "phast.catalog", "phast.colours",
+    ("arithmetic", ("phast.arith", "phast.geometry")),
+    ("foundation", ("phast.diagnostics", "phast.catalog", "phast.colours",
                     "phast.files", "phast.printable",
                     "phast.images", "phast.bt", "phast.shapes", "phast.collision",
                     "phast.paths", "phast.outputs")),

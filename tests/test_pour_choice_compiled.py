@@ -15,6 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
 
+from phast.arith.liquid import liquid_step
 from phast.eval import TrialSpec, plan
 from phast.eval.batch import run_batch, support
 from phast.eval.sweep import resolve_baselines, resolve_operators, resolve_trees
@@ -22,9 +23,9 @@ from phast.eval.trials import BATCH
 from phast.geometry import Pose, quat_from_axis_angle
 from phast.inputs.participants import draw_participants, participant_name
 from phast.inputs.presets import PRESETS, OperatorPreset
-from phast.kernels.liquid import liquid_step
 from phast.kernels.task import DataBank, task_step
 from phast.scene import Scene, load_scene, scene_from_dict
+from phast.sim.liquid import LiquidError, LiquidModel
 from phast.tasks.pour_choice import PourChoiceTask
 from phast.tasks.pour_choice_compiled import (
     MAX_OTHERS,
@@ -94,7 +95,9 @@ def test_the_cup_meant_and_the_others_are_the_tasks():
 @njit(cache=False)
 def _liquid(tp, ts, poses, dts, data, out):  # type: ignore[no-untyped-def]
     for k in range(poses.shape[0]):
-        liquid_step(tp[0], ts[0], poses, k, dts[k], data)
+        liquid_step(tp[0], ts[0], ((poses[k, 0], poses[k, 1], poses[k, 2]),
+                                   (poses[k, 3], poses[k, 4], poses[k, 5], poses[k, 6])),
+                    dts[k], data)
         s = ts[0]
         out[k, 0] = s.in_bottle_ml
         out[k, 1] = s.poured_ml
@@ -179,13 +182,12 @@ def test_task_step_and_metrics_like_the_task(seed, path):
     _step_alike([_pose(*q) for q in path], seed)
 
 
-def test_the_compiled_form_says_which_scenes_it_cannot_run():
+def test_the_compiled_form_runs_the_scenes_of_the_task():
     assert POUR_CHOICE_COMPILED.unsupported(Choice().task) is None
-    # a scene with more cups than the compiled liquid counts
-    many = Choice().task
-    many.liquid.others = many.liquid.others * (MAX_OTHERS // 2 + 1)
-    assert f"{MAX_OTHERS} cups not meant at most" in (POUR_CHOICE_COMPILED.unsupported(many)
-                                                       or "")
+    # more cups than the liquid counts are refused where the liquid is made, for both engines
+    other = Choice().task.liquid.others[0]
+    with pytest.raises(LiquidError, match=f"at most {MAX_OTHERS} other cups"):
+        LiquidModel(Choice().task.liquid.shape, 100.0, other, others=(other,) * (MAX_OTHERS + 1))
 
 
 # --- whole trials against the reference engine ---------------------------------------------

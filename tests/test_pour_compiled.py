@@ -15,8 +15,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
 
+from phast.arith.liquid import liquid_step, onset_deg
 from phast.geometry import Pose, quat_from_axis_angle
-from phast.kernels.liquid import liquid_step, onset_deg
 from phast.kernels.records import STATE
 from phast.kernels.task import DataBank, task_decide, task_perceive, task_step
 from phast.scene import Scene, load_scene, scene_from_dict
@@ -68,7 +68,9 @@ def test_it_is_the_registered_compiled_form_of_pouring():
 @njit(cache=False)
 def _liquid(tp, ts, poses, dts, data, out):
     for k in range(poses.shape[0]):
-        liquid_step(tp[0], ts[0], poses, k, dts[k], data)
+        liquid_step(tp[0], ts[0], ((poses[k, 0], poses[k, 1], poses[k, 2]),
+                                   (poses[k, 3], poses[k, 4], poses[k, 5], poses[k, 6])),
+                    dts[k], data)
         s = ts[0]
         out[k, 0] = s.in_bottle_ml
         out[k, 1] = s.poured_ml
@@ -336,12 +338,13 @@ def test_the_plan_lifts_over_an_obstacle_like_the_pouring_plan():
     assert float(p.ts[0]["judged_fill_ml"]) == 700.0 * (1.0 - 0.1)
 
 
-def test_the_compiled_form_pours_into_one_cup_and_says_so_otherwise():
-    # One cup, its clearances and the table's are within the compiled form.
+def test_the_compiled_form_runs_the_scenes_of_the_task():
+    # One cup, its clearances and the table's are within the compiled form, and so are
+    # scenes with further cups (the liquid counts them apart, as the reference does).
     assert POUR_COMPILED.unsupported(Pour().task) is None
     assert POUR_COMPILED.SEEDED_START is False
     scene = load_scene(str(Path(__file__).resolve().parents[1] / "activities" / "pour_choice.toml"))
     several = PourChoiceTask(scene, scene.build_world())
     several.start(3)
     assert several.liquid.others  # the cups not meant are counted apart
-    assert "one cup" in (POUR_COMPILED.unsupported(several) or "")
+    assert POUR_COMPILED.unsupported(several) is None

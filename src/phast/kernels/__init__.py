@@ -1,9 +1,10 @@
 """Compiled kernels: the closed loop of a kinematic trial for many trials at once (numba).
 
-The batch evaluator (:mod:`phast.eval.batch`, docs/design.md §17) runs its trials here.
-Each kernel is the compiled form of a reference component, operation for operation, so the
-two give the same numbers: the kinematic arm (:mod:`~phast.kernels.robot`), the liquid
-(:mod:`~phast.kernels.liquid`), the input and safety stages (:mod:`~phast.kernels.stages`),
+The batch evaluator (:mod:`phast.eval.batch`, docs/design.md §17) runs its trials here. The
+components' arithmetic is :mod:`phast.arith`'s, the same functions the reference engine
+calls (the liquid, :mod:`phast.arith.liquid`), compiled when this package loads
+(:func:`phast.arith.register_marked`); what is still written here: the kinematic arm
+(:mod:`~phast.kernels.robot`), the input and safety stages (:mod:`~phast.kernels.stages`),
 controllers as tables (:mod:`~phast.kernels.policy`; the shared-autonomy baselines'
 goal belief and arbitration, :mod:`~phast.kernels.assist`), the simulated operator's interface,
 noise and delays (:mod:`~phast.kernels.operator`) and the loop (:mod:`~phast.kernels.loop`).
@@ -13,8 +14,10 @@ compiled form implements for its own record type. Trials are rows of structured 
 
 Kernels are compiled once and cached on disk. Numba's cache notices a change to the file of
 a cached function but not to the files of the functions it calls, so the cache lives in a
-directory named after a digest of this package's sources, the tasks' (whose compiled forms
-the loop calls) and numba's version: changing any of them compiles afresh. It is under the
+directory named after a digest of numba's version and of every module whose code the
+kernels compile: this package's, and every module of ``phast`` that holds arithmetic marked
+:func:`~phast.arith.jitable` or implements a kernel hook (:func:`compiled_sources`).
+Changing any of them compiles afresh. It is under the
 user's cache directory, else under the temporary directory (shared by the user's processes,
 so that worker processes load what one of them compiled), else a fresh temporary directory.
 ``NUMBA_CACHE_DIR``, when set, is respected.
@@ -30,12 +33,33 @@ from pathlib import Path
 import numba
 from numba.core import config
 
+from phast.arith import register_marked
+
+_COMPILED_MARKS = (b"@jitable", b"register_jitable", b"implement_hooks", b"@overload",
+                   b"@njit", b"@intrinsic")
+"""What makes a module's code part of the kernels (its text, for :func:`compiled_sources`)."""
+
+
+def compiled_sources() -> list[Path]:
+    """The source files whose code the kernels compile: this package's and every module of
+    ``phast`` that marks arithmetic for them or implements their hooks."""
+    here = Path(__file__).resolve().parent
+    package = here.parent
+    out = [*sorted(here.glob("*.py")), *sorted((package / "arith").glob("*.py"))]
+    for path in sorted(package.rglob("*.py")):
+        if path in out:
+            continue
+        text = path.read_bytes()
+        if any(mark in text for mark in _COMPILED_MARKS):
+            out.append(path)
+    return out
+
 
 def _digest() -> str:
-    here = Path(__file__).resolve().parent
+    package = Path(__file__).resolve().parent.parent
     h = hashlib.sha256(numba.__version__.encode())
-    for path in [*sorted(here.glob("*.py")), *sorted((here.parent / "tasks").glob("*.py"))]:
-        h.update(path.name.encode())
+    for path in compiled_sources():
+        h.update(str(path.relative_to(package)).encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
 
@@ -64,3 +88,5 @@ def _cache_dir() -> str:
 
 if not config.CACHE_DIR:  # type: ignore[attr-defined]
     config.CACHE_DIR = _cache_dir()  # type: ignore[attr-defined]
+
+register_marked()

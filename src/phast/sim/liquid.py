@@ -50,13 +50,25 @@ from functools import lru_cache
 
 import numpy as np
 
+from phast.arith.liquid import (
+    LIQUID,
+    LIQUID_STATE,
+    MAX_OTHER_CUPS,
+    N_TILT,
+    N_VOLUME,
+    TILT_STEP_DEG,
+    lands_in,
+    liquid_step,
+    onset_deg,
+    surface_height,
+)
 from phast.geometry import Pose, Vec3, pose_transform_point, quat_up
 
 GRAVITY_M_S2 = 9.81
 ML_PER_M3 = 1e6
-_TILT_STEP_DEG = 0.5
-_N_TILT = round(180.0 / _TILT_STEP_DEG) + 1
-_N_VOLUME = 257  # volume grid: capacity / 256 steps
+_TILT_STEP_DEG = TILT_STEP_DEG
+_N_TILT = N_TILT
+_N_VOLUME = N_VOLUME
 _N_LEVEL = 513  # surface levels per tilt used to invert V(h)
 
 
@@ -182,30 +194,17 @@ def _surface_table(shape: BottleShape) -> tuple[tuple[float, ...], ...]:
     return tuple(rows)
 
 
+@lru_cache(maxsize=16)
+def surface_table_flat(shape: BottleShape) -> list[float]:
+    """The surface table, row-major (tilt × volume) in one list: what
+    :func:`phast.arith.liquid.surface_height` reads (a copy is made per call site that
+    writes nothing, so the cached list is shared)."""
+    return [h for row in _surface_table(shape) for h in row]
+
+
 def surface_height_m(shape: BottleShape, tilt_rad: float, volume_m3: float) -> float:
     """Height of the free surface above the base centre, from the tabulated geometry."""
-    table = _surface_table(shape)
-    return _interp_surface(table, tilt_rad, volume_m3 / shape.capacity_m3)
-
-
-def _interp_surface(table: tuple[tuple[float, ...], ...], tilt_rad: float, fill: float) -> float:
-    fi = math.degrees(tilt_rad) / _TILT_STEP_DEG
-    i = int(fi)
-    if i >= _N_TILT - 1:
-        i, a = _N_TILT - 2, 1.0
-    else:
-        a = fi - i
-    fj = min(max(fill, 0.0), 1.0) * (_N_VOLUME - 1)
-    j = int(fj)
-    if j >= _N_VOLUME - 1:
-        j, b = _N_VOLUME - 2, 1.0
-    else:
-        b = fj - j
-    r0 = table[i]
-    r1 = table[i + 1]
-    h0 = r0[j] + b * (r0[j + 1] - r0[j])
-    h1 = r1[j] + b * (r1[j + 1] - r1[j])
-    return h0 + a * (h1 - h0)
+    return surface_height(surface_table_flat(shape), 0, tilt_rad, volume_m3 / shape.capacity_m3)
 
 
 def lip_height_m(shape: BottleShape, tilt_rad: float) -> float:
@@ -266,10 +265,7 @@ def _onset_table(shape: BottleShape) -> tuple[float, ...]:
 
 def pour_onset_deg(shape: BottleShape, volume_ml: float) -> float:
     """:func:`critical_tilt_deg` from a table: fast, within a few tenths of a degree."""
-    table = _onset_table(shape)
-    f = min(max(volume_ml / shape.capacity_ml, 0.0), 1.0) * (_N_VOLUME - 1)
-    j = min(int(f), _N_VOLUME - 2)
-    return table[j] + (f - j) * (table[j + 1] - table[j])
+    return onset_deg(_onset_table(shape), 0, volume_ml, shape.capacity_ml)
 
 
 def outflow_m3_s(head: float, neck_radius_m: float, discharge_coefficient: float = 0.6,
@@ -287,12 +283,9 @@ def ballistic_landing(start: Vec3, velocity: Vec3, plane_z: float,
     Solves ``z0 + v_z t − ½ g t² = plane_z`` for the positive root; ``None`` when ``start`` is
     below the plane (it never comes down through it).
     """
-    drop = start[2] - plane_z
-    if drop < 0.0:
-        return None
-    vz = velocity[2]
-    t = (vz + math.sqrt(vz * vz + 2.0 * gravity * drop)) / gravity
-    return (start[0] + velocity[0] * t, start[1] + velocity[1] * t)
+    _, landed, x, y = lands_in(0.0, 0.0, plane_z, 0.0, 0.0, start[0], start[1], start[2],
+                               velocity[0], velocity[1], velocity[2], gravity)
+    return (x, y) if landed else None
 
 
 # --- the model ------------------------------------------------------------------------------
@@ -306,36 +299,18 @@ class LiquidModel:
     (a full cup: its opening is its whole top, ``neck_radius_m = radius_m``), where whatever
     leaves it is spilled.
 
-    State after each :meth:`step` (read the attributes): ``in_bottle_ml``, ``poured_ml`` (in
-    the cup), ``other_ml`` (in each of the other cups), ``spilled_ml`` (missed every cup or
+    The model owns its constants (:attr:`params`, a :data:`~phast.arith.liquid.LIQUID`
+    record) and its state (:attr:`state`, a :data:`~phast.arith.liquid.LIQUID_STATE`
+    record); :meth:`step` is :func:`phast.arith.liquid.liquid_step`, the batch kernels'
+    arithmetic too. State after each step: ``in_bottle_ml``, ``poured_ml`` (in the cup),
+    ``other_ml`` (in each of the other cups), ``spilled_ml`` (missed every cup or
     overflowed), ``flow_ml_s`` (leaving the bottle this step), ``head_m`` (surface above the
     lip; negative while nothing pours), ``tilt_deg``, ``landing`` (where the stream crosses
     the rim plane, or ``None``) and ``into_cup``.
     """
 
-    __slots__ = (
-        "_cap",
-        "_cup_cap_ml",
-        "_k",
-        "_table",
-        "base_offset",
-        "cup",
-        "discharge_coefficient",
-        "flow_ml_s",
-        "gravity",
-        "head_m",
-        "in_bottle_ml",
-        "into_cup",
-        "landing",
-        "left_ml",
-        "other_ml",
-        "others",
-        "poured_ml",
-        "shape",
-        "spilled_ml",
-        "tilt_deg",
-        "volume_m3",
-    )
+    __slots__ = ("base_offset", "cup", "discharge_coefficient", "gravity", "others", "params",
+                 "shape", "state", "table")
 
     def __init__(self, shape: BottleShape, fill_ml: float, cup: CupOpening | None, *,
                  discharge_coefficient: float = 0.6, gravity: float = GRAVITY_M_S2,
@@ -347,115 +322,93 @@ class LiquidModel:
                 raise LiquidError("cup radius and height must be positive")
         if not 0.0 < discharge_coefficient <= 1.0:
             raise LiquidError("discharge coefficient must be in (0, 1]")
+        if len(others) > MAX_OTHER_CUPS:
+            raise LiquidError(f"the liquid counts at most {MAX_OTHER_CUPS} other cups, got "
+                              f"{len(others)}")
         self.shape = shape
         self.cup = cup
         self.discharge_coefficient = discharge_coefficient
         self.gravity = gravity
         self.base_offset: Vec3 = base_offset if base_offset is not None else (
             0.0, 0.0, -0.5 * shape.height_m)
-        self._table = _surface_table(shape)
-        self._cap = shape.capacity_m3
-        self._k = discharge_coefficient * math.pi * shape.neck_radius_m**2
-        self._cup_cap_ml = cup.capacity_ml if cup is not None else 0.0
         self.others = others
-        self.other_ml = [0.0] * len(others)
-        self.volume_m3 = min(fill_ml / ML_PER_M3, self._cap)
-        self.in_bottle_ml = self.volume_m3 * ML_PER_M3
-        self.poured_ml = 0.0
-        self.spilled_ml = 0.0
-        self.left_ml = 0.0
-        self.flow_ml_s = 0.0
+        self.table = surface_table_flat(shape)
+        cap = shape.capacity_m3
+        p = LIQUID.new(
+            bottle_h=shape.height_m, neck_r=shape.neck_radius_m, capacity_m3=cap,
+            outflow_k=discharge_coefficient * math.pi * shape.neck_radius_m**2,
+            base_offset=list(self.base_offset), gravity=gravity, surface_at=0,
+            has_cup=int(cup is not None), n_others=len(others))
+        if cup is not None:
+            p.cup_rim = list(cup.rim_centre)
+            p.cup_r = cup.radius_m
+            p.cup_h = cup.height_m
+            p.cup_capacity_ml = cup.capacity_ml
+        for i, other in enumerate(others):
+            p.other_rim[i] = list(other.rim_centre)
+            p.other_r[i] = other.radius_m
+            p.other_h[i] = other.height_m
+            p.other_capacity_ml[i] = other.capacity_ml
+        self.params = p
+        volume = min(fill_ml / ML_PER_M3, cap)
         # Upright until told otherwise (:meth:`look`).
-        self.head_m = self.volume_m3 / (math.pi * shape.radius_m**2) - shape.height_m
-        self.tilt_deg = 0.0
-        self.landing: tuple[float, float] | None = None
-        self.into_cup = False
+        self.state = LIQUID_STATE.new(
+            volume_m3=volume, in_bottle_ml=volume * ML_PER_M3,
+            head_m=volume / (math.pi * shape.radius_m**2) - shape.height_m)
 
     def look(self, bottle_pose: Pose) -> None:
         """Update ``tilt_deg`` and ``head_m`` for the bottle at ``bottle_pose``; nothing flows."""
-        self.step(bottle_pose, 0.0)
+        liquid_step(self.params, self.state, bottle_pose, 0.0, self.table)
 
     def step(self, bottle_pose: Pose, dt: float) -> None:
         """Advance by ``dt`` seconds with the bottle at ``bottle_pose`` (world frame)."""
-        w, x, y, z = bottle_pose.quat
-        # Bottle axis (body z) in the world.
-        ax = 2.0 * (x * z + w * y)
-        ay = 2.0 * (y * z - w * x)
-        az = 1.0 - 2.0 * (x * x + y * y)
-        az = 1.0 if az > 1.0 else (-1.0 if az < -1.0 else az)
-        tilt = math.acos(az)
-        self.tilt_deg = tilt * (180.0 / math.pi)
-        shape = self.shape
-        sin_t = math.sqrt(max(0.0, 1.0 - az * az))
-        lip_h = shape.height_m * az - shape.neck_radius_m * sin_t
-        if self.volume_m3 <= 0.0:
-            self.head_m = -shape.height_m
-        else:
-            surf = _interp_surface(self._table, tilt, self.volume_m3 / self._cap)
-            self.head_m = surf - lip_h
-        if self.head_m <= 1e-7 or self.volume_m3 <= 0.0 or dt <= 0.0:
-            self.flow_ml_s = 0.0
-            self.landing = None
-            self.into_cup = False
-            return
-        speed = math.sqrt(2.0 * self.gravity * self.head_m)
-        q = self._k * speed
-        dv = q * dt
-        if dv > self.volume_m3:
-            dv = self.volume_m3
-        self.volume_m3 -= dv
-        ml = dv * ML_PER_M3
-        self.in_bottle_ml = self.volume_m3 * ML_PER_M3
-        self.flow_ml_s = ml / dt
-        self.left_ml += ml
-        # Lip: neck centre plus r_n along the downhill direction in the neck's plane,
-        # b = (−ẑ + (ẑ·a) a) / sin θ (upside down, any point of the rim is lowest).
-        if sin_t > 1e-9:
-            bx = az * ax / sin_t
-            by = az * ay / sin_t
-            bz = (az * az - 1.0) / sin_t
-        else:
-            bx = by = bz = 0.0
-        base = self.base_offset
-        p = bottle_pose.position
-        # neck centre = origin + R(q)·(base + H·ẑ_body) = origin + R(q)·base + H·a
-        tx = 2.0 * (y * base[2] - z * base[1])
-        ty = 2.0 * (z * base[0] - x * base[2])
-        tz = 2.0 * (x * base[1] - y * base[0])
-        bw = (base[0] + w * tx + (y * tz - z * ty),
-              base[1] + w * ty + (z * tx - x * tz),
-              base[2] + w * tz + (x * ty - y * tx))
-        hgt = shape.height_m
-        rn = shape.neck_radius_m
-        lip = (p[0] + bw[0] + hgt * ax + rn * bx,
-               p[1] + bw[1] + hgt * ay + rn * by,
-               p[2] + bw[2] + hgt * az + rn * bz)
-        cup = self.cup
-        if cup is None:
-            self.landing = None
-            self.into_cup = False
-            self.spilled_ml += ml
-            return
-        vel = (speed * ax, speed * ay, speed * az)
-        inside, land = _lands_in(cup, lip, vel, self.gravity)
-        self.landing = land
-        self.into_cup = inside
-        if not inside and self.others:
-            for i, other in enumerate(self.others):
-                if _lands_in(other, lip, vel, self.gravity)[0]:
-                    room = other.capacity_ml - self.other_ml[i]
-                    self.other_ml[i] += min(ml, max(room, 0.0))
-                    self.spilled_ml += ml - min(ml, max(room, 0.0))
-                    return
-        if inside:
-            room = self._cup_cap_ml - self.poured_ml
-            if ml <= room:
-                self.poured_ml += ml
-            else:
-                self.poured_ml += max(room, 0.0)
-                self.spilled_ml += ml - max(room, 0.0)
-        else:
-            self.spilled_ml += ml
+        liquid_step(self.params, self.state, bottle_pose, dt, self.table)
+
+    # --- the state, by name -------------------------------------------------------------
+    @property
+    def volume_m3(self) -> float:
+        return float(self.state.volume_m3)
+
+    @property
+    def in_bottle_ml(self) -> float:
+        return float(self.state.in_bottle_ml)
+
+    @property
+    def poured_ml(self) -> float:
+        return float(self.state.poured_ml)
+
+    @property
+    def spilled_ml(self) -> float:
+        return float(self.state.spilled_ml)
+
+    @property
+    def left_ml(self) -> float:
+        return float(self.state.left_ml)
+
+    @property
+    def flow_ml_s(self) -> float:
+        return float(self.state.flow_ml_s)
+
+    @property
+    def head_m(self) -> float:
+        return float(self.state.head_m)
+
+    @property
+    def tilt_deg(self) -> float:
+        return float(self.state.tilt_deg)
+
+    @property
+    def into_cup(self) -> bool:
+        return bool(self.state.into_cup)
+
+    @property
+    def landing(self) -> tuple[float, float] | None:
+        s = self.state
+        return (float(s.landing[0]), float(s.landing[1])) if s.has_landing else None
+
+    @property
+    def other_ml(self) -> list[float]:
+        return [float(v) for v in self.state.other_ml[:len(self.others)]]
 
     def snapshot(self) -> dict[str, float | bool | list[float] | None]:
         """The state as plain data (recordings, reports)."""
@@ -463,27 +416,13 @@ class LiquidModel:
             "in_bottle_ml": self.in_bottle_ml,
             "poured_ml": self.poured_ml,
             "spilled_ml": self.spilled_ml,
-            **({"other_ml": list(self.other_ml)} if self.others else {}),
+            **({"other_ml": self.other_ml} if self.others else {}),
             "flow_ml_s": self.flow_ml_s,
             "head_m": self.head_m,
             "tilt_deg": self.tilt_deg,
             "into_cup": self.into_cup,
             "landing": None if self.landing is None else list(self.landing),
         }
-
-
-def _lands_in(cup: CupOpening, lip: Vec3, velocity: Vec3,
-              gravity: float) -> tuple[bool, tuple[float, float] | None]:
-    """Whether a stream leaving ``lip`` with ``velocity`` goes into ``cup``, and where it
-    crosses the cup's rim plane (``None`` when the lip is below it)."""
-    c = cup.rim_centre
-    r2 = cup.radius_m * cup.radius_m
-    land = ballistic_landing(lip, velocity, c[2], gravity)
-    if land is not None:
-        dx, dy = land[0] - c[0], land[1] - c[1]
-        return dx * dx + dy * dy < r2, land
-    dx, dy = lip[0] - c[0], lip[1] - c[1]
-    return dx * dx + dy * dy < r2 and lip[2] > c[2] - cup.height_m, None
 
 
 def stream_points(liquid: LiquidModel, bottle_pose: Pose, floor_z: float,

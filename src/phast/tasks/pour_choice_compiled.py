@@ -25,36 +25,25 @@ from typing import Any
 import numpy as np
 from numba.extending import register_jitable
 
+from phast.arith.liquid import MAX_OTHER_CUPS
+from phast.arith.records import I8, field, merged
 from phast.kernels.records import Record
 from phast.kernels.task import DataBank, implement_hooks
 from phast.tasks import pour_compiled
 from phast.tasks.pour_choice import PourChoiceTask
 from phast.tasks.pour_compiled import PourCompiled, decide, perceive, pour_step
 
-F8 = "f8"
-I8 = "i8"
-MAX_OTHERS = 7
-"""Cups not meant whose volumes a compiled trial counts apart, at most (eight cups in all)."""
+MAX_OTHERS = MAX_OTHER_CUPS
+"""Cups not meant whose volumes a compiled trial counts apart, at most."""
 
+PARAMS = pour_compiled.PARAMS
+"""Pouring's constants (:data:`phast.tasks.pour_compiled.PARAMS`): the liquid's hold the cups
+not meant."""
 
-def _fields(dtype: np.dtype) -> list[tuple[Any, ...]]:
-    return [(name, dtype.fields[name][0]) for name in dtype.names or ()]  # type: ignore[index]
-
-
-# The cups not meant come first: with pouring's fields at other offsets, numba does not take
-# these records for a subtype of pouring's (which would let a function compiled for pouring's
-# records accept them).
-PARAMS = np.dtype([
-    ("n_others", I8), ("other_rim", F8, (MAX_OTHERS, 3)), ("other_r", F8, (MAX_OTHERS,)),
-    ("other_h", F8, (MAX_OTHERS,)), ("other_capacity_ml", F8, (MAX_OTHERS,)),
-    *_fields(pour_compiled.PARAMS),
-], align=True)
-"""The ``n_others`` cups not meant: rim centre (world, m), radius and height (m), capacity
-(ml); and pouring's constants (:data:`phast.tasks.pour_compiled.PARAMS`)."""
-
-STATE = np.dtype([("other_ml", F8, (MAX_OTHERS,)), *_fields(pour_compiled.STATE)], align=True)
-"""What each cup not meant holds (ml); and pouring's state
-(:data:`phast.tasks.pour_compiled.STATE`)."""
+# The cup meant first: a field of its own makes these records a type apart from pouring's,
+# so that numba picks this task's hooks for them.
+STATE = merged("PourChoiceState", [field("goal_index", I8)], pour_compiled.STATE_TYPE).dtype
+"""The index of the cup meant; and pouring's state (:data:`phast.tasks.pour_compiled.STATE`)."""
 
 OBS_FIELDS = pour_compiled.OBS_FIELDS
 
@@ -87,31 +76,13 @@ class PourChoiceCompiled(PourCompiled):
     STATE = STATE
     OBS_FIELDS = OBS_FIELDS
 
-    def unsupported(self, task: PourChoiceTask) -> str | None:  # type: ignore[override]
-        liquid = task.liquid
-        if liquid.cup is None:
-            return "the compiled liquid pours into a cup"
-        if len(liquid.others) > MAX_OTHERS:
-            return (f"the compiled liquid counts {MAX_OTHERS} cups not meant at most, the "
-                    f"scene has {len(liquid.others)}")
-        return self._watch_unsupported(task)
-
     def fill(self, tp: Record, ts: Record, task: PourChoiceTask,  # type: ignore[override]
              plan_settings: Mapping[str, float], bank: DataBank) -> None:
         super().fill(tp, ts, task, plan_settings, bank)
-        liquid = task.liquid
-        tp["n_others"] = len(liquid.others)
-        for i, other in enumerate(liquid.others):
-            tp["other_rim"][i] = other.rim_centre
-            tp["other_r"][i] = other.radius_m
-            tp["other_h"][i] = other.height_m
-            tp["other_capacity_ml"][i] = other.capacity_ml
-            ts["other_ml"][i] = liquid.other_ml[i]
+        ts["goal_index"] = task.goal_index
 
     def result(self, task: PourChoiceTask, tp: Record, ts: Record,  # type: ignore[override]
                ended: bool, end_s: float) -> tuple[tuple[bool, str] | None, dict[str, Any]]:
-        liquid = task.liquid
-        liquid.other_ml = [float(ts["other_ml"][i]) for i in range(len(liquid.others))]
         return super().result(task, tp, ts, ended, end_s)
 
 

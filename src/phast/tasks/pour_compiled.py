@@ -31,13 +31,14 @@ from typing import Any
 import numpy as np
 from numba.extending import register_jitable
 
+from phast.arith.liquid import LIQUID, LIQUID_STATE, liquid_step, onset_deg
+from phast.arith.records import fields, merged
 from phast.kernels.clearance import bounding_radius, pair_distance, place_geom, query_addresses
-from phast.kernels.liquid import liquid_step, onset_deg
 from phast.kernels.mathlib import hypot
 from phast.kernels.records import Record
 from phast.kernels.task import DataBank, implement_hooks
 from phast.palette.scans import NOMINAL_RATE_DEG_S, NOMINAL_SPEED_M_S
-from phast.sim.liquid import _onset_table, _surface_table
+from phast.sim.liquid import _onset_table, surface_table_flat
 from phast.tasks.pour import PourTask
 
 F8 = "f8"
@@ -48,11 +49,8 @@ SKIP_MARGIN_M = 1e-4
 """How far (m) beyond the smallest clearance so far a pair's bounding spheres must be apart
 for its distance to be left unasked in a tick (well above MuJoCo's distance tolerance)."""
 
-PARAMS = np.dtype([
-    # the liquid (phast.sim.liquid.LiquidModel)
-    ("bottle_h", F8), ("neck_r", F8), ("capacity_m3", F8), ("outflow_k", F8),
-    ("cup_capacity_ml", F8), ("cup_rim", F8, (3,)), ("cup_r", F8), ("cup_h", F8),
-    ("base_offset", F8, (3,)), ("gravity", F8), ("surface_at", I8), ("onset_at", I8),
+PARAMS_TYPE = merged("PourParams", LIQUID, fields(*[
+    ("onset_at", I8),
     # the task's end and metrics
     ("target_ml", F8), ("far2", F8), ("near_h2", F8), ("half_h", F8), ("bottle_r", F8),
     ("cup_pos", F8, (3,)),
@@ -71,7 +69,8 @@ PARAMS = np.dtype([
     ("miss_cup", F8, (3,)), ("fill_error", F8), ("onset_error_deg", F8),
     ("lift_margin_m", F8), ("lift_half_h", F8), ("lift_reach_m", F8),
     ("obstacles_at", I8), ("n_obstacles", I8),
-], align=True)
+]))
+PARAMS = PARAMS_TYPE.dtype
 """A trial's constants: the liquid's, the end rule's and metrics', the plan's (SI; ml).
 
 The plan's ``plan_cup`` is where the operator sees the cup (``PouringPlan.cup_centre``, with
@@ -80,11 +79,7 @@ the seen offset), ``miss_cup`` the true centre a stream's miss is measured again
 of ``(x, y, horizontal radius, top z)`` (m) in ``data`` from ``obstacles_at`` (row-major, 4
 numbers a row; a batch stores each distinct set once)."""
 
-STATE = np.dtype([
-    # the liquid
-    ("volume_m3", F8), ("in_bottle_ml", F8), ("poured_ml", F8), ("spilled_ml", F8),
-    ("left_ml", F8), ("flow_ml_s", F8), ("head_m", F8), ("tilt_deg", F8),
-    ("landing", F8, (2,)), ("has_landing", I8), ("into_cup", I8),
+STATE_TYPE = merged("PourState", LIQUID_STATE, fields(*[
     # metrics
     ("max_tilt_deg", F8), ("dist_at_max_m", F8), ("max_tilt_far_deg", F8),
     ("min_clear_m", F8),
@@ -95,7 +90,8 @@ STATE = np.dtype([
     # the plan's state
     ("in_position", I8), ("offset", F8, (2,)), ("last_decision", F8), ("toward", F8, (3,)),
     ("margin_deg", F8), ("judged_fill_ml", F8),
-], align=True)
+]))
+STATE = STATE_TYPE.dtype
 """A trial's state: the liquid, the metrics, the plan's own state (``judged_fill_ml``: the
 fill the operator judged at its first look, ml; negative until then)."""
 
@@ -144,7 +140,8 @@ def pour_step(tp: Record, ts: Record, obj: np.ndarray, c: int, dt: float,
               data: np.ndarray) -> bool:
     """The task's step (``PourTask.step``): the liquid, the rim clearance, the tilts, the
     collisions; ``True`` when the trial is over."""
-    liquid_step(tp, ts, obj, c, dt, data)
+    liquid_step(tp, ts, ((obj[c, 0], obj[c, 1], obj[c, 2]),
+                         (obj[c, 3], obj[c, 4], obj[c, 5], obj[c, 6])), dt, data)
     cup = tp.cup_pos
     p0, p1, p2 = obj[c, 0], obj[c, 1], obj[c, 2]
     hx, hy = p0 - cup[0], p1 - cup[1]
@@ -405,9 +402,6 @@ class PourCompiled:
     OBS_FIELDS = OBS_FIELDS
 
     def unsupported(self, task: PourTask) -> str | None:
-        liquid = task.liquid
-        if liquid.cup is None or liquid.others:
-            return "the compiled liquid pours into one cup"
         return self._watch_unsupported(task)
 
     @staticmethod
@@ -422,20 +416,9 @@ class PourCompiled:
     def fill(self, tp: Record, ts: Record, task: PourTask, plan_settings: Mapping[str, float],
              bank: DataBank) -> None:
         liquid = task.liquid
-        cup = liquid.cup
-        assert cup is not None  # unsupported() said so
         shape = liquid.shape
-        tp["bottle_h"] = shape.height_m
-        tp["neck_r"] = shape.neck_radius_m
-        tp["capacity_m3"] = liquid._cap
-        tp["outflow_k"] = liquid._k
-        tp["cup_capacity_ml"] = liquid._cup_cap_ml
-        tp["cup_rim"] = cup.rim_centre
-        tp["cup_r"] = cup.radius_m
-        tp["cup_h"] = cup.height_m
-        tp["base_offset"] = liquid.base_offset
-        tp["gravity"] = liquid.gravity
-        tp["surface_at"] = bank.offset(("surface", shape), lambda: _surface_table(shape))
+        LIQUID.put(liquid.params, tp)
+        tp["surface_at"] = bank.offset(("surface", shape), lambda: surface_table_flat(shape))
         tp["onset_at"] = bank.offset(("onset", shape), lambda: _onset_table(shape))
         tp["target_ml"] = task.target_ml
         tp["far2"] = task._far2
@@ -468,18 +451,7 @@ class PourCompiled:
         tp["obstacles_at"] = (bank.offset(("obstacles", boxes.tobytes()), lambda: boxes)
                               if len(boxes) else 0)
         # The state after the task's start(): the liquid's first look, the first distance.
-        ts["volume_m3"] = liquid.volume_m3
-        ts["in_bottle_ml"] = liquid.in_bottle_ml
-        ts["poured_ml"] = liquid.poured_ml
-        ts["spilled_ml"] = liquid.spilled_ml
-        ts["left_ml"] = liquid.left_ml
-        ts["flow_ml_s"] = liquid.flow_ml_s
-        ts["head_m"] = liquid.head_m
-        ts["tilt_deg"] = liquid.tilt_deg
-        ts["has_landing"] = liquid.landing is not None
-        if liquid.landing is not None:
-            ts["landing"] = liquid.landing
-        ts["into_cup"] = liquid.into_cup
+        LIQUID_STATE.put(liquid.state, ts)
         ts["max_tilt_deg"] = task._max_tilt
         ts["dist_at_max_m"] = task._dist_at_max
         ts["max_tilt_far_deg"] = task._max_tilt_far
@@ -521,12 +493,7 @@ class PourCompiled:
 
     def result(self, task: PourTask, tp: Record, ts: Record, ended: bool,
                end_s: float) -> tuple[tuple[bool, str] | None, dict[str, Any]]:
-        liquid = task.liquid
-        liquid.volume_m3 = float(ts["volume_m3"])
-        liquid.in_bottle_ml = float(ts["in_bottle_ml"])
-        liquid.poured_ml = float(ts["poured_ml"])
-        liquid.spilled_ml = float(ts["spilled_ml"])
-        liquid.left_ml = float(ts["left_ml"])
+        LIQUID_STATE.take(ts, task.liquid.state)
         task._max_tilt = float(ts["max_tilt_deg"])
         task._dist_at_max = float(ts["dist_at_max_m"])
         task._max_tilt_far = float(ts["max_tilt_far_deg"])

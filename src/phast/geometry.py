@@ -9,12 +9,18 @@ The maths is written by hand on tuples rather than with numpy or ``scipy.spatial
 for single 3-vectors a numpy call costs about a microsecond while a tuple expression costs tens
 of nanoseconds, and this module sits on the tick's hot path. ``tests/test_geometry.py`` checks
 every function against scipy's ``Rotation`` with property tests.
+
+The functions are the arithmetic layer's (:mod:`phast.arith`): marked :func:`~phast.arith.jitable`,
+they are what the batch kernels compile too (a :class:`Pose` is a tuple ``((x, y, z), (w, x,
+y, z))`` there).
 """
 
 from __future__ import annotations
 
 import math
 from typing import NamedTuple
+
+from phast.arith import jitable
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
@@ -39,22 +45,27 @@ IDENTITY_POSE = Pose(ZERO, IDENTITY_QUAT)
 # --- vectors -------------------------------------------------------------------------------
 
 
+@jitable
 def add(a: Vec3, b: Vec3) -> Vec3:
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
+@jitable
 def sub(a: Vec3, b: Vec3) -> Vec3:
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
+@jitable
 def scale(a: Vec3, s: float) -> Vec3:
     return (a[0] * s, a[1] * s, a[2] * s)
 
 
+@jitable
 def dot(a: Vec3, b: Vec3) -> float:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
+@jitable
 def cross(a: Vec3, b: Vec3) -> Vec3:
     return (
         a[1] * b[2] - a[2] * b[1],
@@ -63,10 +74,12 @@ def cross(a: Vec3, b: Vec3) -> Vec3:
     )
 
 
+@jitable
 def norm(a: Vec3) -> float:
     return math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
 
 
+@jitable
 def distance(a: Vec3, b: Vec3) -> float:
     dx = a[0] - b[0]
     dy = a[1] - b[1]
@@ -99,6 +112,7 @@ def is_finite_vec(values: tuple[float, ...] | list[float]) -> bool:
 # --- quaternions ---------------------------------------------------------------------------
 
 
+@jitable
 def quat_mul(a: Quat, b: Quat) -> Quat:
     """Hamilton product ``a ⊗ b`` (apply ``b`` first, then ``a``)."""
     aw, ax, ay, az = a
@@ -111,10 +125,12 @@ def quat_mul(a: Quat, b: Quat) -> Quat:
     )
 
 
+@jitable
 def quat_conj(q: Quat) -> Quat:
     return (q[0], -q[1], -q[2], -q[3])
 
 
+@jitable
 def quat_normalize(q: Quat) -> Quat:
     n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     if n < _EPS:
@@ -122,6 +138,7 @@ def quat_normalize(q: Quat) -> Quat:
     return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
 
 
+@jitable
 def quat_from_axis_angle(axis: Vec3, angle_rad: float) -> Quat:
     """Rotation of ``angle_rad`` about the **unit** vector ``axis`` (right-hand rule)."""
     half = 0.5 * angle_rad
@@ -129,6 +146,7 @@ def quat_from_axis_angle(axis: Vec3, angle_rad: float) -> Quat:
     return (math.cos(half), axis[0] * s, axis[1] * s, axis[2] * s)
 
 
+@jitable
 def quat_rotate(q: Quat, v: Vec3) -> Vec3:
     """Rotate vector ``v`` by unit quaternion ``q`` (``q v q*``, expanded)."""
     w, x, y, z = q
@@ -144,12 +162,14 @@ def quat_rotate(q: Quat, v: Vec3) -> Vec3:
     )
 
 
+@jitable
 def quat_up(q: Quat) -> Vec3:
     """The body z axis (``q`` applied to (0, 0, 1)) in world coordinates."""
     w, x, y, z = q
     return (2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y))
 
 
+@jitable
 def quat_from_rotvec(rv: Vec3) -> Quat:
     angle = norm(rv)
     if angle < 1e-12:
@@ -157,6 +177,7 @@ def quat_from_rotvec(rv: Vec3) -> Quat:
     return quat_from_axis_angle(scale(rv, 1.0 / angle), angle)
 
 
+@jitable
 def quat_to_rotvec(q: Quat) -> Vec3:
     w, x, y, z = q
     if w < 0.0:
@@ -169,12 +190,14 @@ def quat_to_rotvec(q: Quat) -> Vec3:
     return (x * k, y * k, z * k)
 
 
+@jitable
 def quat_angle(a: Quat, b: Quat) -> float:
     """Angle in radians of the rotation taking ``a`` to ``b`` (0 … π)."""
     d = abs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3])
     return 2.0 * math.acos(min(1.0, d))
 
 
+@jitable
 def tilt_rad(q: Quat) -> float:
     """Angle between the body z axis and world vertical, radians (0 upright, π/2 lying)."""
     x, y = q[1], q[2]
@@ -187,44 +210,51 @@ def tilt_rad(q: Quat) -> float:
 
 
 # --- poses ---------------------------------------------------------------------------------
+# (read by index, ``p[0]`` the position and ``p[1]`` the quaternion, so that a plain tuple of
+# the two is a pose too: what the compiled kernels pass)
 
 
+@jitable
 def pose_compose(a: Pose, b: Pose) -> Pose:
     """``a ∘ b``: the pose ``b`` expressed in ``a``'s frame, mapped to the world."""
-    return Pose(add(a.position, quat_rotate(a.quat, b.position)), quat_mul(a.quat, b.quat))
+    return Pose(add(a[0], quat_rotate(a[1], b[0])), quat_mul(a[1], b[1]))
 
 
+@jitable
 def pose_inverse(p: Pose) -> Pose:
-    qi = quat_conj(p.quat)
-    return Pose(scale(quat_rotate(qi, p.position), -1.0), qi)
+    qi = quat_conj(p[1])
+    return Pose(scale(quat_rotate(qi, p[0]), -1.0), qi)
 
 
+@jitable
 def pose_transform_point(p: Pose, local: Vec3) -> Vec3:
     """A point given in the pose's body frame, in world coordinates."""
-    return add(p.position, quat_rotate(p.quat, local))
+    return add(p[0], quat_rotate(p[1], local))
 
 
+@jitable
 def rotate_pose_about(p: Pose, pivot: Vec3, axis: Vec3, angle_rad: float) -> Pose:
     """Rotate pose ``p`` by ``angle_rad`` about the world line through ``pivot`` along unit ``axis``.
 
     The pivot keeps its world position; every body point moves on a circle around the line.
     """
     r = quat_from_axis_angle(axis, angle_rad)
-    offset = quat_rotate(r, sub(p.position, pivot))
-    return Pose(add(pivot, offset), quat_normalize(quat_mul(r, p.quat)))
+    offset = quat_rotate(r, sub(p[0], pivot))
+    return Pose(add(pivot, offset), quat_normalize(quat_mul(r, p[1])))
 
 
+@jitable
 def pose_step_toward(current: Pose, goal: Pose, max_m: float, max_rad: float) -> Pose:
     """``current`` moved toward ``goal`` by at most ``max_m`` metres and ``max_rad`` radians
     (a straight line in position, the shortest rotation in orientation)."""
-    d = sub(goal.position, current.position)
+    d = sub(goal[0], current[0])
     n = norm(d)
     k = 1.0 if n <= max_m else max_m / n
-    rv = quat_to_rotvec(quat_mul(goal.quat, quat_conj(current.quat)))
+    rv = quat_to_rotvec(quat_mul(goal[1], quat_conj(current[1])))
     a = norm(rv)
     kr = 1.0 if a <= max_rad else max_rad / a
-    return Pose(add(current.position, scale(d, k)),
-                quat_normalize(quat_mul(quat_from_rotvec(scale(rv, kr)), current.quat)))
+    return Pose(add(current[0], scale(d, k)),
+                quat_normalize(quat_mul(quat_from_rotvec(scale(rv, kr)), current[1])))
 
 
 def pose_from_vec6(v: tuple[float, ...] | list[float]) -> Pose:

@@ -27,6 +27,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numba.extending import register_jitable
 
 Record = Any
 """One row of a structured array of these dtypes, as the kernels see it (field access by
@@ -127,3 +128,23 @@ SAMPLE_FIELDS = 8
 
 # How a trial ended (``STATE.reason``).
 RUNNING, ENDED_BY_TASK, TICKS_USED_UP, FAULT = range(4)
+
+
+@register_jitable
+def pose_at(a: np.ndarray) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+    """The pose ``((x, y, z), (w, x, y, z))`` held in the 7-vector ``a`` (an object's row, a
+    record's pose field), as the arithmetic takes it."""
+    return ((a[0], a[1], a[2]), (a[3], a[4], a[5], a[6]))
+
+
+@register_jitable
+def put_pose(a: np.ndarray, pose: tuple[tuple[float, float, float],
+                                        tuple[float, float, float, float]]) -> None:
+    """Write ``pose`` into the 7-vector ``a``."""
+    (a[0], a[1], a[2]), (a[3], a[4], a[5], a[6]) = pose
+
+
+@register_jitable
+def vec_at(a: np.ndarray) -> tuple[float, float, float]:
+    """The 3-vector held in ``a``."""
+    return (a[0], a[1], a[2])

@@ -1,34 +1,16 @@
-"""The input stage and the safety stage (:mod:`phast.runtime.input_stage`,
-:mod:`phast.runtime.safety`) for one trial of a batch."""
+"""The input stage and the safety stage (:mod:`phast.arith.stages`, as
+:class:`~phast.runtime.input_stage.InputStage` and :class:`~phast.runtime.safety.SafetyStage`
+apply it) for one trial of a batch: the trial's sample in, its counters in its state."""
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from numba import njit
 
-from phast.kernels.records import Record
+from phast.arith.stages import bound_command, components_valid, radial_deadband, stale
+from phast.kernels.records import Record, pose_at
 
-
-@njit(cache=True)
-def _radial(u: np.ndarray, at: int, x: float, y: float, z: float, db: float) -> None:
-    """The radial deadband of one 3-vector, written to ``u[at:at + 3]``."""
-    n = math.sqrt(x * x + y * y + z * z)
-    if n <= db:
-        u[at] = 0.0
-        u[at + 1] = 0.0
-        u[at + 2] = 0.0
-        return
-    if db == 0.0 or n >= 1.0:
-        u[at] = x
-        u[at + 1] = y
-        u[at + 2] = z
-        return
-    k = (n - db) / ((1.0 - db) * n)
-    u[at] = x * k
-    u[at + 1] = y * k
-    u[at + 2] = z * k
+Pose7 = tuple[float, float, float, float, float, float, float]
 
 
 @njit(cache=True)
@@ -37,19 +19,12 @@ def input_update(s: Record, sc: Record, t: float, present: bool, dims: int,
     """Take the tick's sample (if ``present``: ``dims`` components at ``values[2:]``);
     ``True`` when the stage passes ``s.u`` on, ``False`` for hold (``InputStage.update``)."""
     if present:
-        good = dims == 3 or dims == 6
-        if good:
-            for j in range(2, 2 + dims):
-                v = values[j]
-                if not (-1.0 <= v <= 1.0):
-                    good = False
-                    break
-        if good:
+        if (dims == 3 or dims == 6) and components_valid(values, 2, dims):
             db = sc.deadband
             u = s.u
-            _radial(u, 0, values[2], values[3], values[4], db)
+            u[0], u[1], u[2] = radial_deadband(values[2], values[3], values[4], db)
             if dims == 6:
-                _radial(u, 3, values[5], values[6], values[7], db)
+                u[3], u[4], u[5] = radial_deadband(values[5], values[6], values[7], db)
             s.u_dims = dims
             s.has_u = 1
             s.t_u = ts
@@ -59,58 +34,22 @@ def input_update(s: Record, sc: Record, t: float, present: bool, dims: int,
             s.has_u = 0
     if not s.has_u:
         return False
-    if t - s.t_u > sc.timeout_s + 1e-9:
+    if stale(t, s.t_u, sc.timeout_s):
         s.stale_ticks += 1
         return False
     return True
 
 
 @njit(cache=True)
-def safety_apply(s: Record, sc: Record,
-                 cmd: tuple[float, float, float, float, float, float, float]
-                 ) -> tuple[float, float, float, float, float, float, float]:
+def safety_apply(s: Record, sc: Record, cmd: Pose7) -> Pose7:
     """The bounded command for the arm now at ``s.ee`` (``SafetyStage.apply``)."""
-    cur = s.ee
-    px, py, pz, qw, qx, qy, qz = cmd
-    n2 = qw * qw + qx * qx + qy * qy + qz * qz
-    if not (math.isfinite(px + py + pz) and math.isfinite(n2)) or n2 < 1e-12:
+    pose, refused, limited = bound_command(((cmd[0], cmd[1], cmd[2]),
+                                            (cmd[3], cmd[4], cmd[5], cmd[6])),
+                                           pose_at(s.ee), sc.ws_lo, sc.ws_hi, sc.max_step_m,
+                                           sc.max_half_rad)
+    if refused:
         s.rejected_commands += 1
-        return (cur[0], cur[1], cur[2], cur[3], cur[4], cur[5], cur[6])
-    n = math.sqrt(n2)
-    qw, qx, qy, qz = qw / n, qx / n, qy / n, qz / n
-    limited = False
-    lo = sc.ws_lo
-    hi = sc.ws_hi
-    if px < lo[0] or px > hi[0] or py < lo[1] or py > hi[1] or pz < lo[2] or pz > hi[2]:
-        px = lo[0] if px < lo[0] else (hi[0] if px > hi[0] else px)
-        py = lo[1] if py < lo[1] else (hi[1] if py > hi[1] else py)
-        pz = lo[2] if pz < lo[2] else (hi[2] if pz > hi[2] else pz)
-        limited = True
-    dx = px - cur[0]
-    dy = py - cur[1]
-    dz = pz - cur[2]
-    d = math.sqrt(dx * dx + dy * dy + dz * dz)
-    if d > sc.max_step_m:
-        k = sc.max_step_m / d
-        k *= 1.0 - 1e-12
-        px = cur[0] + dx * k
-        py = cur[1] + dy * k
-        pz = cur[2] + dz * k
-        limited = True
-    cw, cx, cy, cz = cur[3], cur[4], cur[5], cur[6]
-    dot = cw * qw + cx * qx + cy * qy + cz * qz
-    if dot < 0.0:
-        qw, qx, qy, qz, dot = -qw, -qx, -qy, -qz, -dot
-    half = math.acos(dot if dot < 1.0 else 1.0)
-    max_half = sc.max_half_rad
-    if half > max_half:
-        sh = math.sin(half)
-        a = math.sin(half - max_half) / sh
-        b = math.sin(max_half) / sh
-        qw, qx, qy, qz = (a * cw + b * qw, a * cx + b * qx, a * cy + b * qy, a * cz + b * qz)
-        n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-        qw, qx, qy, qz = qw / n, qx / n, qy / n, qz / n
-        limited = True
-    if limited:
+    elif limited:
         s.limited += 1
+    (px, py, pz), (qw, qx, qy, qz) = pose
     return (px, py, pz, qw, qx, qy, qz)

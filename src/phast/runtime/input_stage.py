@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 
+from phast.arith.stages import components_valid, radial_deadband, stale
 from phast.inputs.base import Sample
 
 
@@ -70,19 +71,15 @@ class InputStage:
 
     def valid(self, values: Sequence[float]) -> bool:
         """Right length, every component finite and within [-1, 1]."""
-        if len(values) not in self.dims:
-            return False
-        for v in values:  # noqa: SIM110 (a plain loop: no generator on the tick's path)
-            if not -1.0 <= v <= 1.0:  # also false for NaN
-                return False
-        return True
+        n = len(values)
+        return n in self.dims and components_valid(values, 0, n)
 
     def filter(self, values: Sequence[float]) -> tuple[float, ...]:
         """The radial deadband on the linear (and angular) part of a valid sample."""
         db = self.deadband
-        out: tuple[float, ...] = _radial(values[0], values[1], values[2], db)
+        out: tuple[float, ...] = radial_deadband(values[0], values[1], values[2], db)
         if len(values) == 6:
-            out = out + _radial(values[3], values[4], values[5], db)
+            out = out + radial_deadband(values[3], values[4], values[5], db)
         return out
 
     def update(self, t: float, samples: Iterable[Sample]) -> tuple[tuple[float, ...], bool]:
@@ -106,19 +103,9 @@ class InputStage:
         if u is None:
             self._stale = False
             return self._zero, False
-        if t - self._t > self.timeout_s + 1e-9:
+        if stale(t, self._t, self.timeout_s):
             self.stale_ticks += 1
             self._stale = True
             return self._zero, False
         self._stale = False
         return u, True
-
-
-def _radial(x: float, y: float, z: float, db: float) -> tuple[float, float, float]:
-    n = math.sqrt(x * x + y * y + z * z)
-    if n <= db:
-        return (0.0, 0.0, 0.0)
-    if db == 0.0 or n >= 1.0:
-        return (float(x), float(y), float(z))
-    k = (n - db) / ((1.0 - db) * n)  # ≤ 1, so components stay within [-1, 1]
-    return (x * k, y * k, z * k)

@@ -22,14 +22,18 @@ from __future__ import annotations
 
 import math
 
+from phast.arith.stages import bound_command
 from phast.geometry import Pose
 from phast.scene.model import SafetyLimits
+
+_new = tuple.__new__
 
 
 class SafetyStage:
     """Bounds on steps, speeds and the workspace for one tick period ``dt``."""
 
     __slots__ = (
+        "_max_half",
         "dt",
         "hi",
         "limited",
@@ -47,6 +51,7 @@ class SafetyStage:
         self.dt = dt
         self.max_step_m = limits.max_speed_m_s * dt
         self.max_angle_rad = math.radians(limits.max_rate_deg_s) * dt
+        self._max_half = 0.5 * self.max_angle_rad
         self.lo = limits.workspace_min_m
         self.hi = limits.workspace_max_m
         self.rejected = 0
@@ -57,50 +62,16 @@ class SafetyStage:
         return all(lo[i] <= position[i] <= hi[i] for i in range(3))
 
     def apply(self, command: Pose, current: Pose) -> Pose:
-        """The bounded command for a robot now at ``current``."""
+        """The bounded command for a robot now at ``current``
+        (:func:`phast.arith.stages.bound_command`)."""
         try:
-            px, py, pz = command.position
-            qw, qx, qy, qz = command.quat
-            n2 = qw * qw + qx * qx + qy * qy + qz * qz
-            finite = math.isfinite(px + py + pz) and math.isfinite(n2)
-        except (TypeError, ValueError):
-            finite = False
-        if not finite or n2 < 1e-12:
+            pose, refused, limited = bound_command(command, current, self.lo, self.hi,
+                                                   self.max_step_m, self._max_half)
+        except (TypeError, ValueError):  # not a pose of numbers (a user's SCAN's return)
+            pose, refused, limited = current, True, False
+        if refused:
             self.rejected += 1
             return current
-        n = math.sqrt(n2)
-        qw, qx, qy, qz = qw / n, qx / n, qy / n, qz / n
-        limited = False
-        lo, hi = self.lo, self.hi
-        if px < lo[0] or px > hi[0] or py < lo[1] or py > hi[1] or pz < lo[2] or pz > hi[2]:
-            px = lo[0] if px < lo[0] else (hi[0] if px > hi[0] else px)
-            py = lo[1] if py < lo[1] else (hi[1] if py > hi[1] else py)
-            pz = lo[2] if pz < lo[2] else (hi[2] if pz > hi[2] else pz)
-            limited = True
-        c = current.position
-        dx, dy, dz = px - c[0], py - c[1], pz - c[2]
-        d = math.sqrt(dx * dx + dy * dy + dz * dz)
-        if d > self.max_step_m:
-            k = self.max_step_m / d
-            # Rounding could leave the step a hair above the bound; shrink by one part in 1e12.
-            k *= 1.0 - 1e-12
-            px, py, pz = c[0] + dx * k, c[1] + dy * k, c[2] + dz * k
-            limited = True
-        cw, cx, cy, cz = current.quat
-        dot = cw * qw + cx * qx + cy * qy + cz * qz
-        if dot < 0.0:
-            qw, qx, qy, qz, dot = -qw, -qx, -qy, -qz, -dot
-        half = math.acos(dot if dot < 1.0 else 1.0)  # half the rotation angle
-        max_half = 0.5 * self.max_angle_rad
-        if half > max_half:
-            # Slerp from the current orientation by the allowed fraction of the way.
-            s = math.sin(half)
-            a = math.sin(half - max_half) / s
-            b = math.sin(max_half) / s
-            qw, qx, qy, qz = (a * cw + b * qw, a * cx + b * qx, a * cy + b * qy, a * cz + b * qz)
-            n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-            qw, qx, qy, qz = qw / n, qx / n, qy / n, qz / n
-            limited = True
         if limited:
             self.limited += 1
-        return Pose((px, py, pz), (qw, qx, qy, qz))
+        return _new(Pose, pose)

@@ -19,7 +19,8 @@ speed limit after an acceleration ramp and without overshoot, and a stream that 
 suddenly is overshot by at most ``v²/(2a)`` (2.5 mm from 0.1 m/s at 2 m/s²). The runtime's
 safety stage keeps every setpoint within one bounded step of the current pose.
 
-A command that is not finite or has a degenerate quaternion raises
+The law is :func:`phast.arith.arm.arm_step`, which the batch kernels compile too. A command
+that is not finite or has a degenerate quaternion raises
 :class:`~phast.robots.RobotFault` (a real controller would refuse it; the runtime's safety
 stage never sends one).
 """
@@ -28,28 +29,13 @@ from __future__ import annotations
 
 import math
 
-from phast.geometry import Pose, Vec3
+from phast.arith.arm import arm_step
+from phast.geometry import Pose
 from phast.robots.base import RobotFault, RobotState
 from phast.scene import RobotLimits, Scene
 from phast.world import World
 
-
-def _track(ex: float, ey: float, ez: float, d: float, v: Vec3, v_max: float, a_max: float,
-           dt: float, streaming: bool) -> Vec3:
-    """The next velocity towards an error vector ``e`` of length ``d`` (module doc, 1-2)."""
-    if d > 0.0:
-        reach = d / dt if streaming else a_max * (math.sqrt(dt * dt + 2.0 * d / a_max) - dt)
-        s = min(reach, v_max) / d
-        wx, wy, wz = ex * s, ey * s, ez * s
-    else:
-        wx = wy = wz = 0.0
-    dx, dy, dz = wx - v[0], wy - v[1], wz - v[2]
-    dv = math.sqrt(dx * dx + dy * dy + dz * dz)
-    lim = a_max * dt
-    if dv > lim:
-        k = lim / dv
-        dx, dy, dz = dx * k, dy * k, dz * k
-    return (v[0] + dx, v[1] + dy, v[2] + dz)
+_new = tuple.__new__
 
 
 class KinematicRobot:
@@ -102,50 +88,17 @@ class KinematicRobot:
     def step(self, dt: float) -> None:
         if self.world is None:
             raise RobotFault("the robot was stepped before connect()")
-        sqrt = math.sqrt
-        p = self.pose.position
-        q = self.pose.quat
         t = self.target
         streaming = t != self._previous
         self._previous = t
-        # --- position ---
-        tp = t.position
-        ex, ey, ez = tp[0] - p[0], tp[1] - p[1], tp[2] - p[2]
-        v = _track(ex, ey, ez, sqrt(ex * ex + ey * ey + ez * ez), self.velocity,
-                   self.max_speed, self.max_accel, dt, streaming)
-        pos = (p[0] + v[0] * dt, p[1] + v[1] * dt, p[2] + v[2] * dt)
-        # --- orientation: remaining rotation r = q_t ⊗ q⁻¹ as a world-frame rotation vector ---
-        tw, tx, ty, tz = t.quat
-        w, x, y, z = q
-        rw = tw * w + tx * x + ty * y + tz * z
-        rx = -tw * x + tx * w - ty * z + tz * y
-        ry = -tw * y + tx * z + ty * w - tz * x
-        rz = -tw * z - tx * y + ty * x + tz * w
-        if rw < 0.0:
-            rw, rx, ry, rz = -rw, -rx, -ry, -rz
-        sn = sqrt(rx * rx + ry * ry + rz * rz)
-        angle = 2.0 * math.atan2(sn, rw) if sn > 1e-12 else 0.0
-        k = angle / sn if sn > 1e-12 else 0.0
-        om = _track(rx * k, ry * k, rz * k, angle, self.angular_velocity, self.max_rate,
-                    self.max_ang_accel, dt, streaming)
-        wn = sqrt(om[0] * om[0] + om[1] * om[1] + om[2] * om[2])
-        if wn > 0.0:
-            half = 0.5 * wn * dt
-            sh = math.sin(half) / wn
-            aw, ax, ay, az = math.cos(half), om[0] * sh, om[1] * sh, om[2] * sh
-            nw = aw * w - ax * x - ay * y - az * z
-            nx = aw * x + ax * w + ay * z - az * y
-            ny = aw * y - ax * z + ay * w + az * x
-            nz = aw * z + ax * y - ay * x + az * w
-            n = sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
-            quat = (nw / n, nx / n, ny / n, nz / n)
-        else:
-            quat = q
-        if not math.isfinite(pos[0] + pos[1] + pos[2] + quat[0]):
+        pose, v, om, finite = arm_step(self.pose, t, streaming, self.velocity,
+                                       self.angular_velocity, self.max_speed, self.max_accel,
+                                       self.max_rate, self.max_ang_accel, dt)
+        if not finite:
             raise RobotFault("the kinematic state became non-finite")
         self.velocity = v
         self.angular_velocity = om
-        self.pose = Pose(pos, quat)
+        self.pose = _new(Pose, pose)
         self.time_s += dt
         self.world.set_ee_pose(self.pose)
 

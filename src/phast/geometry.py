@@ -41,6 +41,9 @@ class Pose(NamedTuple):
 
 IDENTITY_POSE = Pose(ZERO, IDENTITY_QUAT)
 
+PoseLike = tuple[Vec3, Quat]
+"""A :class:`Pose` or a plain tuple of the two (what the compiled kernels pass)."""
+
 
 # --- vectors -------------------------------------------------------------------------------
 
@@ -215,25 +218,25 @@ def tilt_rad(q: Quat) -> float:
 
 
 @jitable
-def pose_compose(a: Pose, b: Pose) -> Pose:
+def pose_compose(a: PoseLike, b: PoseLike) -> Pose:
     """``a ∘ b``: the pose ``b`` expressed in ``a``'s frame, mapped to the world."""
     return Pose(add(a[0], quat_rotate(a[1], b[0])), quat_mul(a[1], b[1]))
 
 
 @jitable
-def pose_inverse(p: Pose) -> Pose:
+def pose_inverse(p: PoseLike) -> Pose:
     qi = quat_conj(p[1])
     return Pose(scale(quat_rotate(qi, p[0]), -1.0), qi)
 
 
 @jitable
-def pose_transform_point(p: Pose, local: Vec3) -> Vec3:
+def pose_transform_point(p: PoseLike, local: Vec3) -> Vec3:
     """A point given in the pose's body frame, in world coordinates."""
     return add(p[0], quat_rotate(p[1], local))
 
 
 @jitable
-def rotate_pose_about(p: Pose, pivot: Vec3, axis: Vec3, angle_rad: float) -> Pose:
+def rotate_pose_about(p: PoseLike, pivot: Vec3, axis: Vec3, angle_rad: float) -> Pose:
     """Rotate pose ``p`` by ``angle_rad`` about the world line through ``pivot`` along unit ``axis``.
 
     The pivot keeps its world position; every body point moves on a circle around the line.
@@ -244,7 +247,7 @@ def rotate_pose_about(p: Pose, pivot: Vec3, axis: Vec3, angle_rad: float) -> Pos
 
 
 @jitable
-def pose_step_toward(current: Pose, goal: Pose, max_m: float, max_rad: float) -> Pose:
+def pose_step_toward(current: PoseLike, goal: PoseLike, max_m: float, max_rad: float) -> Pose:
     """``current`` moved toward ``goal`` by at most ``max_m`` metres and ``max_rad`` radians
     (a straight line in position, the shortest rotation in orientation)."""
     d = sub(goal[0], current[0])

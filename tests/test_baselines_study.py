@@ -16,7 +16,7 @@ from phast.geometry import quat_from_axis_angle
 from phast.runtime.config import TrialConfig
 from phast.runtime.trial import run_trial
 from phast.scene import load_scene
-from phast.tasks.pour_scenes import random_pour_scene, scene_summary
+from phast.tasks.pour.scenes import random_pour_scene, scene_summary
 
 STUDY = ("direct", "direct6", "autoswitch", "blend", "auto")
 

@@ -31,7 +31,6 @@ from phast.palette.scans import ProjectToLine
 from phast.scene import Scene, load_scene, scene_from_dict
 from phast.scene.file import scene_beside
 from phast.tasks.pour import PourTask
-from phast.tasks.pour_compiled import PourCompiled
 from phast.tree import Phase, PhastTree
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -314,24 +313,17 @@ def test_the_operator_and_the_direct_baselines_match_the_reference_in_short_tria
 
 def test_the_plan_is_handed_the_participants_settings_as_the_reference_hands_them(monkeypatch):
     """A drawn participant (the spec's ``preset``) is the batch trial's operator, and the
-    compiled plan is filled with the settings the reference operator hands its plan: the
-    preset's, then the perception errors drawn from the trial's seed (what the compiled plan
-    makes of them is its own test). Both engines are asked on trials of a few ticks."""
+    batch's task object is handed the settings the reference operator hands its task's plan:
+    the preset's, then the perception errors drawn from the trial's seed (what the plan makes
+    of them is its own test). Both engines are asked on trials of a few ticks."""
     seen: list[dict[str, float]] = []
-    filled: list[dict[str, float]] = []
     operator_plan = PourTask.operator_plan
-    fill = PourCompiled.fill
 
     def spy_plan(self, settings):  # type: ignore[no-untyped-def]
         seen.append(dict(settings))
         return operator_plan(self, settings)
 
-    def spy_fill(self, tp, ts, task, plan_settings, bank):  # type: ignore[no-untyped-def]
-        filled.append(dict(plan_settings))
-        return fill(self, tp, ts, task, plan_settings, bank)
-
     monkeypatch.setattr(PourTask, "operator_plan", spy_plan)
-    monkeypatch.setattr(PourCompiled, "fill", spy_fill)
     base = dataclasses.replace(PRESETS.get("bci"), plan=(("near_m", 0.03),))
     people = [draw_participant(base, i, seed=5) for i in range(3)]
     direct = DirectController()
@@ -341,6 +333,7 @@ def test_the_plan_is_handed_the_participants_settings_as_the_reference_hands_the
     specs.append(TrialSpec("direct", "joystick", 3, 103, duration_s=0.05, policy=direct))
     run = run_batch(specs)
     assert run.engines == [BATCH] * len(specs), run.reasons
+    filled = list(seen)
     assert len(filled) == len(specs)
     seen.clear()
     for spec in specs:
@@ -410,10 +403,9 @@ def test_the_other_activities_say_why_they_run_on_the_reference_engine():
            for s, r in zip(specs, support(specs), strict=True)}
     assert "PathProgress" in (why[("serve", "serve")] or "")
     assert "InferGoal" in (why[("pour_choice", "pour_choice")] or "")
-    assert "'serve' has no compiled form" in (why[("direct", "serve")] or "")
-    assert "'serve' has no compiled form" in (why[("sct", "serve")] or "")
-    # pouring into the cup meant is compiled: the baselines run in the kernels, the trees
-    # that infer the goal say which node they need
+    # every task runs in the kernels: the baselines do, the trees whose nodes the kernels
+    # do not run yet say which node they need
+    assert why[("direct", "serve")] is None and why[("sct", "serve")] is None
     assert "InferGoal" in (why[("pour_any", "pour_choice")] or "")
     assert all(why[(name, "pour_choice")] is None
                for name in ("direct", "direct6", "autoswitch", "blend", "auto"))

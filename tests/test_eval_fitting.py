@@ -9,7 +9,7 @@ from phast.formats.btcpp import load_tree
 from phast.runtime.config import TrialConfig
 from phast.runtime.trial import run_trial
 from phast.scene import load_scene
-from phast.tasks.pour_scenes import random_pour_scene, scene_summary
+from phast.tasks.pour.scenes import random_pour_scene, scene_summary
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -15,6 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
 
+from phast.arith.operator import OPERATOR
 from phast.baselines import blend as reference_blend
 from phast.baselines.blend import AutoController, BlendController, cup_candidates
 from phast.baselines.direct import DirectController, autoswitch, direct6
@@ -23,24 +24,21 @@ from phast.baselines.registry import load_controller
 from phast.baselines.sct import SCTController
 from phast.eval.batch.assist import fill_assist
 from phast.eval.batch.engine import start_state
-from phast.eval.batch.operators import fill_operator
 from phast.eval.batch.program import Layout, compile_controller, compile_machine
 from phast.eval.batch.scenes import fill_objects, fill_trial
 from phast.geometry import Pose, quat_from_axis_angle, quat_mul, quat_normalize
-from phast.inputs.interfaces import ModalInterface
+from phast.inputs.operators import operator_constants
 from phast.inputs.presets import PRESETS
 from phast.kernels import assist as kernel_assist
-from phast.kernels.operator import device_axes
 from phast.kernels.policy import hand_input, policy_tick
-from phast.kernels.records import OPERATOR, STATE, TRIAL
+from phast.kernels.records import STATE_TYPE, TRIAL
 from phast.kernels.robot import robot_step
 from phast.kernels.stages import input_update, safety_apply
-from phast.kernels.task import DataBank
 from phast.runtime.input_stage import InputStage
 from phast.runtime.safety import SafetyStage
 from phast.scene import Scene, load_scene, scene_from_dict
 from phast.sim.kinematic import KinematicRobot
-from phast.tasks.base import Intent
+from phast.tasks.base import DataBank
 
 ACTIVITIES = Path(__file__).resolve().parents[1] / "activities"
 SCENE_ = load_scene()
@@ -56,15 +54,15 @@ class Trial:
         self.world = world
         self.layout = Layout.of(world)
         self.trial = np.zeros(1, TRIAL)
-        self.oper = np.zeros(1, OPERATOR)
-        self.state = np.zeros(1, STATE)
+        self.oper = OPERATOR.zeros(1)
+        self.state = STATE_TYPE.zeros(1)
         n = len(self.layout.objects)
         self.obj = np.zeros((1, n, 7))
         self.radius = np.zeros((1, n))
         self.kps = np.zeros((1, n, self.layout.max_keypoints, 3))
         fill_trial(self.trial[0], scene, world, self.layout, 100.0, None)
         fill_objects(self.obj[0], self.radius[0], self.kps[0], world, self.layout)
-        fill_operator(self.oper[0], PRESETS.get("ideal"), interface, DT)
+        OPERATOR.put(operator_constants(PRESETS.get("ideal"), interface, DT), self.oper[0])
         self.data = np.zeros(1)
 
     def start(self, program) -> None:
@@ -426,35 +424,3 @@ def test_each_candidate_gets_its_own_obstacles_per_trial():
         assert len(want) == 3  # the two other cups and the obstacle
     tr.start(compile_controller(BlendController(avoid=False), tr.layout))
     assert list(tr.trial[0]["goal_n_boxes"][:3]) == [0, 0, 0]
-
-
-# --- input interfaces ----------------------------------------------------------------------------------
-
-@njit(cache=False)
-def _axes(state, oper, t, obj, c, switch_s, switch_fails):
-    return device_axes(state[0], oper[0], t, False, obj[0], c, switch_s, switch_fails)
-
-
-@settings(max_examples=200, deadline=None)
-@given(st.lists(st.tuples(st.lists(st.floats(-0.3, 0.3), min_size=3, max_size=3),
-                          st.floats(-1.0, 1.0), st.lists(st.floats(-0.2, 0.2), min_size=3,
-                                                         max_size=3),
-                          st.floats(-math.pi, math.pi), st.floats(0.0, 0.3)),
-                min_size=1, max_size=30))
-def test_modal_device_switches_modes_like_the_reference(intents):
-    tr = Trial("modal")
-    tr.start(compile_controller(DirectController(), tr.layout))
-    device = ModalInterface()
-    t = 0.0
-    for v, tilt, lean, heading, gap in intents:
-        t += gap
-        h = (math.cos(heading), math.sin(heading), 0.0)
-        s = tr.state[0]
-        s["i_v"], s["i_tilt"], s["i_lean"], s["i_toward"] = v, tilt, lean, h
-        got = _axes(tr.state, tr.oper, t, tr.obj, tr.layout.index("bottle"), 0.5, False)
-        want = device.axes(Intent(tuple(v), tilt, tuple(lean), h), t)
-        assert got[0] == (want is not None)
-        if want is not None:
-            assert got[1:] == want
-        assert (int(tr.state[0]["mode_switches"]), int(tr.state[0]["mode"])) == \
-            (device.mode_switches, device.mode)

@@ -10,7 +10,7 @@ import pytest
 from phast.scene import load_scene
 from phast.tasks import task_class
 from phast.tasks.pour import PourTask
-from phast.tasks.pour_scenes import (
+from phast.tasks.pour.scenes import (
     CUP_NAMES,
     FILL_ML,
     random_pour_scene,

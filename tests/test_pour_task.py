@@ -8,9 +8,11 @@ import math
 import pytest
 
 from phast import geometry as g
+from phast.arith.operator import OPERATOR_STATE
 from phast.scene import load_scene
 from phast.tasks import TASKS, TaskError, task_class
-from phast.tasks.pour import Observation, PouringPlan, PourTask
+from phast.tasks.pour import PourTask
+from phast.tasks.pour.records import O_AXIS, O_IN_BOTTLE, OBS_FIELDS
 
 
 def _task(cup_obstacle: bool = True, **settings):
@@ -110,14 +112,17 @@ def test_pouring_beside_the_cup_spills_and_the_sample_follows():
 def test_what_the_operator_sees_and_wants():
     _, world, task = _task()
     seen = task.perceive()
-    assert isinstance(seen, Observation)
-    assert seen.centre == world.pose_of("bottle").position and seen.axis == pytest.approx((0, 0, 1))
-    plan = task.operator_plan({"stance_margin_m": 0.02})
-    assert isinstance(plan, PouringPlan) and plan.stance_margin_m == 0.02
-    intent, hold = plan.decide(seen, 0.0)
-    cup, bottle = world.pose_of("cup").position, seen.centre
+    assert len(seen) == OBS_FIELDS
+    assert seen[:3] == world.pose_of("bottle").position
+    assert seen[O_AXIS:O_AXIS + 3] == pytest.approx((0, 0, 1))
+    task.operator_plan({"stance_margin_m": 0.02})
+    assert task.params.stance_back_m == pytest.approx(0.5 * task.shape.height_m + 0.02)
+    operator = OPERATOR_STATE.new()
+    hold = task.decide(seen, 0.0, operator)
+    cup, bottle = world.pose_of("cup").position, seen[:3]
     toward = (cup[0] - bottle[0], cup[1] - bottle[1])
-    assert intent.v[0] * toward[0] + intent.v[1] * toward[1] > 0.0 and hold > 0.0
+    v = operator.intent_v
+    assert v[0] * toward[0] + v[1] * toward[1] > 0.0 and hold > 0.0
     with pytest.raises(TaskError, match="no setting 'cup_centre'"):
         task.operator_plan({"cup_centre": 1.0})
 
@@ -137,20 +142,22 @@ def test_the_operator_judges_the_fill_once_and_then_only_watches_what_leaves():
     """The plan's expected onset comes from the fill it judged at its first look (off by its
     fill error) less what it saw pour out, never from the liquid's state later."""
     _scene, _world, task = _task()
-    plan = task.operator_plan({"fill_error": 0.1, "onset_error_deg": 3.0})
-    assert plan.fill_error == 0.1 and plan.onset_error_deg == 3.0
+    task.operator_plan({"fill_error": 0.1, "onset_error_deg": 3.0})
+    assert task.params.fill_error == 0.1 and task.params.onset_error_deg == 3.0
     obs = task.perceive()
-    plan.decide(obs, 0.0)
-    assert plan.judged_fill_ml == pytest.approx(1.1 * obs.in_bottle_ml)
+    operator = OPERATOR_STATE.new()
+    task.decide(obs, 0.0, operator)
+    assert task.state.judged_fill_ml == pytest.approx(1.1 * obs[O_IN_BOTTLE])
     # a later look at a bottle whose content changed unseen does not change the judgement
-    later = obs._replace(in_bottle_ml=10.0)
-    plan.decide(later, 0.1)
-    assert plan.judged_fill_ml == pytest.approx(1.1 * obs.in_bottle_ml)
+    later = list(obs)
+    later[O_IN_BOTTLE] = 10.0
+    task.decide(later, 0.1, operator)
+    assert task.state.judged_fill_ml == pytest.approx(1.1 * obs[O_IN_BOTTLE])
 
 
 def test_a_participant_sees_the_cup_where_its_perception_puts_it():
     _scene, world, task = _task()
-    plan = task.operator_plan({"seen_offset_x_m": 0.02, "seen_offset_y_m": -0.01})
+    task.operator_plan({"seen_offset_x_m": 0.02, "seen_offset_y_m": -0.01})
     cup = world.pose_of("cup").position
-    assert plan.cup_centre == pytest.approx((cup[0] + 0.02, cup[1] - 0.01, cup[2]))
-    assert plan.miss_centre == pytest.approx(cup)  # a miss is judged against the cup itself
+    assert task.params.plan_cup == pytest.approx((cup[0] + 0.02, cup[1] - 0.01, cup[2]))
+    assert task.params.miss_cup == pytest.approx(cup)  # a miss is judged against the cup itself

@@ -8,12 +8,13 @@ from pathlib import Path
 
 import pytest
 
+from phast.arith.operator import OPERATOR_STATE
 from phast.baselines.registry import load_controller
 from phast.geometry import Pose, quat_from_axis_angle
 from phast.runtime.trial import TrialConfig, run_trial
 from phast.scene import load_scene
 from phast.tasks import TaskError, task_class
-from phast.tasks.serve import ServeTask, ServingPlan, path_markers
+from phast.tasks.serve import ServeTask, path_markers
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = load_scene(ROOT / "activities" / "serve.toml")
@@ -62,15 +63,16 @@ def test_tilting_the_full_cup_spills():
 
 
 def test_the_plan_follows_the_path_and_slows_at_its_end():
-    plan = ServingPlan(SCENE.paths[0])
     t = task()
-    intent, _ = plan.decide(t.perceive(), 0.0)
+    operator = OPERATOR_STATE.new()
+    t.decide(t.perceive(), 0.0, operator)
     tangent = SCENE.paths[0].closest(SCENE.paths[0].start).tangent
-    v = intent.v
+    v = list(operator.intent_v)
     assert sum(a * b for a, b in zip(v, tangent, strict=True)) > 0.5 * math.hypot(*v)
-    near_end = t.perceive()._replace(position=SCENE.paths[0].at(SCENE.paths[0].length_m - 0.01)[0])
-    slow, _ = plan.decide(near_end, 1.0)
-    assert math.hypot(*slow.v) < 0.5 * math.hypot(*v)
+    near_end = list(t.perceive())
+    near_end[:3] = SCENE.paths[0].at(SCENE.paths[0].length_m - 0.01)[0]
+    t.decide(near_end, 1.0, operator)
+    assert math.hypot(*operator.intent_v) < 0.5 * math.hypot(*v)
     with pytest.raises(TaskError, match="no setting 'hurry'"):
         t.operator_plan({"hurry": 1.0})
 

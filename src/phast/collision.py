@@ -29,11 +29,15 @@ from typing import Any
 
 import numpy as np
 
+from phast.arith.clearance import (
+    MAX_DISTANCE_M,
+    outward,
+    pair_distance,
+    pair_distance_dir,
+    place_geom,
+)
 from phast.geometry import Pose, Vec3
 from phast.shapes import Cuboid, Cylinder, Shape, Sphere
-
-MAX_DISTANCE_M = 100.0
-"""Distances beyond this are reported as this (no scene is that large)."""
 
 
 class CollisionError(ValueError):
@@ -83,12 +87,14 @@ def _pair_model(a: Shape, b: Shape) -> Any:
 class ClearanceQuery:
     """The clearance between a shape ``a`` and a shape ``b`` at any two poses.
 
-    Made once (for a node's compile, a task's start); each call writes the poses into its own
-    MuJoCo data and asks ``mj_geomDistance``. Not shared between threads.
+    Made once (for a node's compile, a task's start); each call places the two geoms in its
+    own MuJoCo data (:func:`~phast.arith.clearance.place_geom`) and asks ``mj_geomDistance``
+    (:func:`~phast.arith.clearance.pair_distance`, the call the batch kernels compile too).
+    Not shared between threads.
     """
 
-    __slots__ = ("_data", "_distance", "_fromto", "_mat", "_model", "_oa", "_ob", "_pos", "a",
-                 "b")
+    __slots__ = ("_data", "_fromto", "_model", "a", "addresses", "b", "bound_a", "bound_b",
+                 "offset_a", "offset_b")
 
     def __init__(self, a: Shape, b: Shape) -> None:
         self.a = a
@@ -96,51 +102,53 @@ class ClearanceQuery:
         mujoco = _mujoco()
         self._model = _pair_model(a, b)
         self._data = mujoco.MjData(self._model)
-        self._distance = mujoco.mj_geomDistance
-        self._pos = self._data.geom_xpos
-        self._mat = self._data.geom_xmat
         self._fromto = np.zeros(6)
-        self._oa = _centre_offset_z(a)
-        self._ob = _centre_offset_z(b)
+        self.offset_a = _centre_offset_z(a)
+        """Where ``a``'s geom centre is on its body z axis (m)."""
+        self.offset_b = _centre_offset_z(b)
+        self.bound_a = bounding_radius(a)
+        """The radius (m) of the smallest ball about ``a``'s geom centre that holds it."""
+        self.bound_b = bounding_radius(b)
+        data = self._data
+        self.addresses = (int(self._model._address), int(data._address),
+                          int(data.geom_xpos.ctypes.data), int(data.geom_xmat.ctypes.data))
+        """The pair model's model, data, ``geom_xpos`` and ``geom_xmat`` addresses (for
+        :func:`~phast.arith.clearance.pair_distance`)."""
 
-    def _place(self, i: int, pose: Pose, off: float) -> None:
-        (px, py, pz), (w, x, y, z) = pose
-        xx, yy, zz = x * x, y * y, z * z
-        xy, xz, yz, wx, wy, wz = x * y, x * z, y * z, w * x, w * y, w * z
-        # Rotation matrix of the unit quaternion (row-major), and the geom's centre.
-        m02 = 2.0 * (xz + wy)
-        m12 = 2.0 * (yz - wx)
-        m22 = 1.0 - 2.0 * (xx + yy)
-        self._mat[i] = (1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), m02,
-                        2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), m12,
-                        2.0 * (xz - wy), 2.0 * (yz + wx), m22)
-        self._pos[i] = (px + off * m02, py + off * m12, pz + off * m22)
+    def place_b(self, pose_b: Pose) -> tuple[float, float, float]:
+        """Place ``b`` at ``pose_b`` (it stays there for :func:`pair_distance` calls that
+        move ``a`` only); returns its geom centre."""
+        pos, mat = place_geom(pose_b, self.offset_b)
+        self._data.geom_xpos[1] = pos
+        self._data.geom_xmat[1] = mat
+        return pos
 
     def __call__(self, pose_a: Pose, pose_b: Pose) -> float:
         """The signed distance (m) between ``a`` at ``pose_a`` and ``b`` at ``pose_b``."""
-        self._place(0, pose_a, self._oa)
-        self._place(1, pose_b, self._ob)
-        return float(self._distance(self._model, self._data, 0, 1, MAX_DISTANCE_M, None))
+        self.place_b(pose_b)
+        pos, mat = place_geom(pose_a, self.offset_a)
+        m, d, xpos, xmat = self.addresses
+        return pair_distance(m, d, xpos, xmat, pos, mat)
 
     def with_direction(self, pose_a: Pose, pose_b: Pose) -> tuple[float, Vec3]:
         """The signed distance and the outward unit direction ``n̂`` for ``a`` (see the module
         docstring); when the shapes just touch, the direction between their centres."""
-        self._place(0, pose_a, self._oa)
-        self._place(1, pose_b, self._ob)
-        d = float(self._distance(self._model, self._data, 0, 1, MAX_DISTANCE_M, self._fromto))
-        if abs(d) > 1e-9:
-            fx, fy, fz, tx, ty, tz = self._fromto.tolist()
-            nx, ny, nz = (fx - tx) / d, (fy - ty) / d, (fz - tz) / d
-            n = math.sqrt(nx * nx + ny * ny + nz * nz)
-            if n > 0.5:
-                return d, (nx / n, ny / n, nz / n)
-        ax, ay, az = self._pos[0].tolist()
-        bx, by, bz = self._pos[1].tolist()
-        dx, dy, dz = ax - bx, ay - by, az - bz
-        n = math.sqrt(dx * dx + dy * dy + dz * dz)
-        if n < 1e-12:
-            return d, (0.0, 0.0, 1.0)
-        return d, (dx / n, dy / n, dz / n)
+        pb = self.place_b(pose_b)
+        pa, mat = place_geom(pose_a, self.offset_a)
+        m, d_addr, xpos, xmat = self.addresses
+        d = pair_distance_dir(m, d_addr, xpos, xmat, pa, mat, int(self._fromto.ctypes.data))
+        return d, outward(d, self._fromto.tolist(), pa, pb)
+
+
+def bounding_radius(shape: Shape) -> float:
+    """The radius (m) of the smallest ball about a shape's geom centre that holds it."""
+    if isinstance(shape, Cuboid):
+        x, y, z = shape.size_m
+        return 0.5 * math.sqrt(x * x + y * y + z * z)
+    if isinstance(shape, Cylinder):
+        r, h = shape.radius_m, 0.5 * shape.height_m
+        return math.sqrt(r * r + h * h)
+    return shape.radius_m
 
 
 def clearance_m(a: Shape, pose_a: Pose, b: Shape, pose_b: Pose) -> float:
@@ -149,4 +157,4 @@ def clearance_m(a: Shape, pose_a: Pose, b: Shape, pose_b: Pose) -> float:
     return ClearanceQuery(a, b)(pose_a, pose_b)
 
 
-__all__ = ["MAX_DISTANCE_M", "ClearanceQuery", "CollisionError", "clearance_m"]
+__all__ = ["MAX_DISTANCE_M", "ClearanceQuery", "CollisionError", "bounding_radius", "clearance_m"]

@@ -5,8 +5,8 @@ A scene names paths (docs/design.md §7): a route around an obstacle, the way to
 ``smooth`` the centripetal Catmull–Rom spline through them (Barry–Goldman form; it passes
 through every waypoint, makes no cusps or loops between them, and only neighbouring waypoints
 shape each piece), sampled every ``step_m`` at most; without, the straight segments between
-them. Either way the curve is kept as a dense polyline with its cumulative arc length, so
-that
+them. Either way the curve is kept as a dense polyline with its cumulative arc length (the arithmetic on it is
+:mod:`phast.arith.paths`, which the batch kernels compile too), so that
 
 - :meth:`PathCurve.at` gives the point and unit tangent at arc length ``σ`` (m from the
   start, clamped to ``[0, L]``), linearly between samples;
@@ -22,16 +22,14 @@ that
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from itertools import pairwise
 from typing import NamedTuple
 
+from phast.arith.paths import path_at, path_closest
 from phast.geometry import Vec3
-
-_WINDOW = 3
-"""Segments searched on either side of a hint before the whole curve is."""
 
 
 class PathError(ValueError):
@@ -136,58 +134,22 @@ class PathCurve:
     def end(self) -> Vec3:
         return self.points[-1]
 
+    @cached_property
+    def table(self) -> list[float]:
+        """The polyline as :mod:`phast.arith.paths` reads it: the points' coordinates, then
+        the arc lengths."""
+        return [c for p in self.points for c in p] + list(self.cumulative_m)
+
     def at(self, s_m: float) -> tuple[Vec3, Vec3]:
         """The point and unit tangent at arc length ``s_m`` (clamped to ``[0, L]``)."""
-        cum = self.cumulative_m
-        s = 0.0 if s_m < 0.0 else (cum[-1] if s_m > cum[-1] else s_m)
-        i = min(max(bisect_right(cum, s) - 1, 0), len(cum) - 2)
-        a, b = self.points[i], self.points[i + 1]
-        seg = cum[i + 1] - cum[i]
-        f = (s - cum[i]) / seg if seg > 0.0 else 0.0
-        tx, ty, tz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
-        inv = 1.0 / seg if seg > 0.0 else 0.0
-        return ((a[0] + f * tx, a[1] + f * ty, a[2] + f * tz), (tx * inv, ty * inv, tz * inv))
-
-    def _search(self, p: Vec3, lo: int, hi: int) -> PathPoint:
-        pts = self.points
-        cum = self.cumulative_m
-        best = math.inf
-        best_i = lo
-        best_f = 0.0
-        px, py, pz = p
-        for i in range(lo, hi):
-            a = pts[i]
-            b = pts[i + 1]
-            dx, dy, dz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
-            ex, ey, ez = px - a[0], py - a[1], pz - a[2]
-            ll = dx * dx + dy * dy + dz * dz
-            f = (ex * dx + ey * dy + ez * dz) / ll if ll > 0.0 else 0.0
-            f = 0.0 if f < 0.0 else (1.0 if f > 1.0 else f)
-            rx, ry, rz = ex - f * dx, ey - f * dy, ez - f * dz
-            d2 = rx * rx + ry * ry + rz * rz
-            if d2 < best:
-                best, best_i, best_f = d2, i, f
-        a = pts[best_i]
-        b = pts[best_i + 1]
-        seg = cum[best_i + 1] - cum[best_i]
-        inv = 1.0 / seg if seg > 0.0 else 0.0
-        t = ((b[0] - a[0]) * inv, (b[1] - a[1]) * inv, (b[2] - a[2]) * inv)
-        q = (a[0] + best_f * (b[0] - a[0]), a[1] + best_f * (b[1] - a[1]),
-             a[2] + best_f * (b[2] - a[2]))
-        return PathPoint(cum[best_i] + best_f * seg, q, t, math.sqrt(best), best_i)
+        x, y, z, tx, ty, tz = path_at(self.table, 0, len(self.points), s_m)
+        return (x, y, z), (tx, ty, tz)
 
     def closest(self, p: Vec3, hint: int = -1) -> PathPoint:
         """The closest point of the path to ``p`` (see the module docstring)."""
-        n = len(self.points) - 1
-        if 0 <= hint < n:
-            lo = max(0, hint - _WINDOW)
-            hi = min(n, hint + _WINDOW + 1)
-            local = self._search(p, lo, hi)
-            inner = (local.segment > lo or lo == 0) and (local.segment < hi - 1 or hi == n)
-            cum = self.cumulative_m
-            if inner and local.distance_m < 0.5 * (cum[hi] - cum[lo]):
-                return local
-        return self._search(p, 0, n)
+        s, x, y, z, tx, ty, tz, d, seg = path_closest(self.table, 0, len(self.points), p[0],
+                                                      p[1], p[2], hint)
+        return PathPoint(s, (x, y, z), (tx, ty, tz), d, seg)
 
     def progress(self, p: Vec3, hint: int = -1) -> float:
         """How far along the path the closest point to ``p`` is, 0 … 1."""

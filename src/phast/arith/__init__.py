@@ -31,6 +31,7 @@ F = TypeVar("F", bound=Callable[..., object])
 
 _MARKED: list[Callable[..., object]] = []
 _COMPILING: list[bool] = []
+_ON_COMPILE: list[Callable[[], None]] = []
 
 
 def jitable(fn: F) -> F:
@@ -52,14 +53,26 @@ def _register(fn: Callable[..., object]) -> None:
     register_jitable(fn)
 
 
+def when_compiling(register: Callable[[], None]) -> None:
+    """Run ``register`` (which may import numba: an ``overload`` of a hook, a compiled form
+    of a C call) when the kernels load, or at once if they have."""
+    if _COMPILING:
+        register()
+    else:
+        _ON_COMPILE.append(register)
+
+
 def register_marked() -> None:
     """Register every function marked :func:`jitable` so far, and every later one as it is
-    marked (called once, by :mod:`phast.kernels`)."""
+    marked, and run what :func:`when_compiling` was given (called once, by
+    :mod:`phast.kernels`)."""
     if _COMPILING:
         return
     for fn in _MARKED:
         _register(fn)
     _COMPILING.append(True)
+    for register in _ON_COMPILE:
+        register()
 
 
 def marked() -> tuple[Callable[..., object], ...]:

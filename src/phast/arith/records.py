@@ -84,6 +84,10 @@ class PyRecord:
         return out
 
 
+def _get(rec: Any, name: str) -> Any:
+    return getattr(rec, name) if isinstance(rec, PyRecord) else rec[name]
+
+
 def _copy(value: Any) -> Any:
     if isinstance(value, list):
         return [_copy(v) for v in value]
@@ -107,6 +111,8 @@ class RecordType:
             "__slots__": tuple(names), "__doc__": doc or f"A {name} record.",
             "TYPE": self})
         self._names = tuple(names)
+        self.hooks: Any = None
+        """What a task's state type's hooks are (:func:`phast.arith.tasks.implement_hooks`)."""
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -135,13 +141,22 @@ class RecordType:
         return rows
 
     def put(self, rec: Any, row: Any) -> None:
-        """Copy this type's fields from the Python record ``rec`` into ``row`` (a row of any
-        dtype holding them, e.g. a :func:`merged` one)."""
+        """Copy this type's fields from the record ``rec`` into ``row``: a row of any dtype
+        holding them (e.g. a :func:`merged` one), or a Python record of any type holding
+        them."""
+        if isinstance(row, PyRecord):
+            for name in self._names:
+                setattr(row, name, _copy(_get(rec, name)))
+            return
         for name in self._names:
-            row[name] = getattr(rec, name)
+            row[name] = _get(rec, name)
 
     def take(self, row: Any, rec: Any) -> None:
-        """Copy this type's fields from ``row`` into the Python record ``rec``."""
+        """Copy this type's fields from ``row`` (a numpy row or a Python record) into the
+        Python record ``rec``."""
+        if isinstance(row, PyRecord):
+            self.put(row, rec)
+            return
         for f in self.fields:
             value = row[f.name]
             if f.shape:

@@ -18,8 +18,7 @@ import math
 from typing import Any
 
 from phast.arith import jitable
-
-Vec3 = tuple[float, float, float]
+from phast.geometry import Vec3
 
 
 @jitable

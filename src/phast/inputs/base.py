@@ -64,7 +64,8 @@ class InputSource(Protocol):
     """
 
     name: str
-    mode_switches: int
+    @property
+    def mode_switches(self) -> int: ...
 
     def start(self, view: TrialView, seed: int) -> None:
         """Prepare for a trial (reset state, draw the trial's noise from ``seed``)."""

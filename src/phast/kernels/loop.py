@@ -20,24 +20,29 @@ import math
 import numpy as np
 from numba import njit
 
+from phast.arith.operator import (
+    SAMPLE_FIELDS,
+    interval_cursor,
+    next_switch,
+    noise_tick,
+    operator_read,
+)
+from phast.arith.tasks import task_step
 from phast.kernels.mathlib import borrow
-from phast.kernels.operator import next_switch, operator_read
 from phast.kernels.policy import hand_input, policy_tick
-from phast.kernels.records import ENDED_BY_TASK, FAULT, SAMPLE_FIELDS, TICKS_USED_UP, Record
+from phast.kernels.records import ENDED_BY_TASK, FAULT, TICKS_USED_UP, pose_at
 from phast.kernels.robot import robot_step
 from phast.kernels.stages import input_update, safety_apply
-from phast.kernels.task import task_step
 
 _SAMPLE = 0
-_NOISE = _SAMPLE + SAMPLE_FIELDS
-_ZERO_U = _NOISE + 9
+_ZERO_U = _SAMPLE + SAMPLE_FIELDS
 _HU = _ZERO_U + 6
 _FV = _HU + 6
 
 
 def work_space(n_features: int) -> np.ndarray:
     """The scratch space of :func:`run_chunk` for a controller of ``n_features`` features: a
-    sample, a tick's noise, a zero input, the controller's input and the feature values.
+    sample, a zero input, the controller's input and the feature values.
 
     The caller allocates it and holds it for the call: an array allocated inside the kernel
     and borrowed would be freed after its last use as an array of its own, and the next
@@ -47,57 +52,9 @@ def work_space(n_features: int) -> np.ndarray:
 
 
 @njit(cache=True)
-def _noise(i: int, kk: int, s: Record, op: Record, motor: np.ndarray, signal: np.ndarray,
-           decoder: np.ndarray, tremor: np.ndarray, k: int, out: np.ndarray) -> None:
-    """This tick's noise (``draw_noise`` row ``k``), advancing the noise filters."""
-    for j in range(3):
-        m = 0.0
-        if op.motor:
-            e = motor[i, kk, j]
-            if op.motor_filtered:
-                y = s.motor_z[j] + op.motor_a * e
-                s.motor_z[j] = y * op.motor_c
-                m = y * op.motor_scale
-            else:
-                m = op.motor_sigma * e
-        tr = tremor[i, kk, j] if op.tremor else 0.0
-        out[j] = m + tr
-        out[3 + j] = signal[i, kk, j] * op.signal_noise if op.signal else 0.0
-        d = 0.0
-        if op.decoder:
-            e = decoder[i, kk, j]
-            drive = op.decoder_sigma * e if k == 0 else op.decoder_drive * e
-            d = s.decoder_z[j] + drive
-            s.decoder_z[j] = d * op.decoder_phi
-        out[6 + j] = d
-
-
-@njit(cache=True)
-def _dropped(i: int, s: Record, k: int, drops: np.ndarray, n_drops: np.ndarray) -> bool:
-    n = n_drops[i]
-    while s.drop_next < n and drops[i, s.drop_next, 1] <= k:
-        s.drop_next += 1
-    return s.drop_next < n and drops[i, s.drop_next, 0] <= k
-
-
-@njit(cache=True)
-def _lapsed(i: int, s: Record, k: int, lapses: np.ndarray, n_lapses: np.ndarray) -> bool:
-    n = n_lapses[i]
-    while s.lapse_next < n and lapses[i, s.lapse_next, 1] <= k:
-        s.lapse_next += 1
-    return s.lapse_next < n and lapses[i, s.lapse_next, 0] <= k
-
-
-@njit(cache=True)
-def _spurious(i: int, s: Record, t: float, spurious_s: np.ndarray,
-              n_spurious: np.ndarray) -> bool:
-    """Whether the next unmeant switch is due at ``t`` (one a tick, as the reference pops
-    them); it is then used up."""
-    j = s.spurious_next
-    if j < n_spurious[i] and t >= spurious_s[i, j]:
-        s.spurious_next = j + 1
-        return True
-    return False
+def _row(buffer: np.ndarray, kk: int) -> int:
+    """Row ``kk`` of a chunk's noise buffer, or its one row (a stream the trials lack)."""
+    return kk if buffer.shape[0] > 1 else 0
 
 
 @njit(cache=True)
@@ -114,8 +71,7 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
     (:class:`~phast.eval.batch.person.PersonArrays`), ``work`` the kernel's scratch space
     (:func:`work_space`)."""
     work = borrow(work)
-    sample = work[_SAMPLE:_NOISE]
-    noise = work[_NOISE:_ZERO_U]
+    sample = work[_SAMPLE:_ZERO_U]
     zero_u = work[_ZERO_U:_HU]
     hu = work[_HU:_FV]  # the controller's input (world frame)
     fv = work[_FV:]
@@ -156,15 +112,34 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
         n_ticks = sc.n_ticks
         end = k1 if k1 < n_ticks else n_ticks
         k = s.k
+        dr = drops[i]
+        nd = n_drops[i]
+        la = lapses[i]
+        nl = n_lapses[i]
+        sp = spurious_s[i]
+        n_sp = n_spurious[i]
+        mo, si, de, tr = motor[i], signal[i], decoder[i], tremor[i]
         while k < end:
             t = k * dt
-            _noise(i, k - k0, s, op, motor, signal, decoder, tremor, k, noise)
-            dropped = _dropped(i, s, k, drops, n_drops) if n_drops[i] > 0 else False
-            lapsed = _lapsed(i, s, k, lapses, n_lapses) if lapsing else False
-            spurious = _spurious(i, s, t, spurious_s, n_spurious)
+            kk = k - k0
+            noise = noise_tick(s, op, k, mo[_row(mo, kk)], si[_row(si, kk)], de[_row(de, kk)],
+                               tr[_row(tr, kk)])
+            dropped = False
+            if nd > 0:
+                s.drop_next = interval_cursor(dr, nd, s.drop_next, k)
+                dropped = s.drop_next < nd and dr[s.drop_next, 0] <= k
+            lapsed = False
+            if lapsing:
+                s.lapse_next = interval_cursor(la, nl, s.lapse_next, k)
+                lapsed = s.lapse_next < nl and la[s.lapse_next, 0] <= k
+            spurious = False
+            j = s.spurious_next
+            if j < n_sp and t >= sp[j]:
+                s.spurious_next = j + 1
+                spurious = True
             d_switch, fails = next_switch(s, op, sw_s, sw_fail)
-            operator_read(s, op, tp, ts, k, t, obs, sent, o, c, noise, dropped, lapsed,
-                          spurious, d_switch, fails, data, sample)
+            operator_read(s, op, tp, ts, k, t, pose_at(o[c]), obs, sent, noise, dropped,
+                          lapsed, spurious, d_switch, fails, data, sample)
             ok = input_update(s, sc, t, sample[0] != 0.0, int(sample[1]), sample, t)
             if ok:
                 hand_input(frame, o, c, s.u, s.u_dims, hu)
@@ -191,7 +166,7 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
                 s.reason = FAULT
                 s.done = 1
                 break
-            over = task_step(tp, ts, o, c, dt, data)
+            over = task_step(tp, ts, pose_at(o[c]), dt, data)
             phase_time[i, active + 1] += dt
             if active != s.prev_active:
                 if s.prev_active != -2:

@@ -34,7 +34,7 @@ from phast.kernels.mathlib import (
     rotated,
     unit_quat,
 )
-from phast.kernels.records import Record
+from phast.kernels.records import Pose7, Record
 
 TREE, MACHINE = 0, 1
 WORLD_FRAME, HAND_FRAME = 0, 1
@@ -45,7 +45,6 @@ DIRECT, PROJECT_TO_LINE, ROTATE_ABOUT = 0, 1, 2
 RAD_TO_DEG = 180.0 / math.pi
 _EPS = 1e-9
 
-Pose7 = tuple[float, float, float, float, float, float, float]
 
 
 # Columns of the program tables (see phast.eval.batch.program.ProgramArrays).

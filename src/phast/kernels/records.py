@@ -10,31 +10,36 @@ A batch of N trials is a handful of arrays with one row per trial:
     the simulated operator's delays, noise and input interface (one row per trial: virtual
     participants drawn from distributions get one each); what a participant draws per trial
     (switch durations, unmeant switches, lapses) is in
-    :class:`~phast.eval.batch.person.PersonArrays`.
+    :class:`~phast.eval.batch.engine.PersonArrays`.
 :data:`STATE`
     what changes while the trial runs: the arm, the input and safety stages, the
-    controller's state, the operator's intent, interface and noise filters, the loop's
-    metrics.
+    controller's state, the operator's (:data:`phast.arith.operator.OPERATOR_STATE`), the
+    loop's metrics.
 
-A task adds a record of its own constants and one of its state (its compiled form,
-:mod:`phast.kernels.task`). The world's objects are arrays indexed ``[trial, object]``
+A task adds a record of its own constants and one of its state (its ``PARAMS`` and
+``STATE``, :mod:`phast.arith.tasks`). The world's objects are arrays indexed ``[trial, object]``
 (poses ``(x, y, z, qw, qx, qy, qz)``, radii, keypoints in the body frame), so conditions and
 SCANs name objects by index. Units are SI (m, s, rad) unless a field's name says otherwise.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 from numba.extending import register_jitable
 
+from phast.arith.operator import OPERATOR as OPERATOR_RECORD
+from phast.arith.operator import OPERATOR_STATE
+from phast.arith.records import F8, I8, RecordType, field, merged
+
+Pose7 = tuple[float, float, float, float, float, float, float]
+"""A pose as seven numbers ``(x, y, z, qw, qx, qy, qz)``, as the kernels' tables hold it."""
+
 Record = Any
 """One row of a structured array of these dtypes, as the kernels see it (field access by
 attribute); typed loosely because numpy's stubs know no fields."""
-
-F8 = "f8"
-I8 = "i8"
 
 MAX_GOALS = 8
 """Candidate goals (cups) a shared-autonomy controller (``blend``, ``auto``) weighs at most."""
@@ -65,66 +70,40 @@ TRIAL = np.dtype([
     ("goal_boxes", I8, (MAX_GOALS,)), ("goal_n_boxes", I8, (MAX_GOALS,)),
 ], align=True)
 
-OPERATOR = np.dtype([
-    ("see", I8),  # observation delay, ticks
-    ("send", I8),  # uplink delay, ticks
-    ("every", I8),  # ticks between decisions
-    ("move_wait", I8),
-    ("loop_delay_s", F8),
-    # noise
-    ("motor", I8), ("motor_filtered", I8), ("motor_a", F8), ("motor_c", F8),
-    ("motor_scale", F8), ("motor_sigma", F8),
-    ("tremor", I8),
-    ("signal", I8), ("signal_noise", F8),
-    ("decoder", I8), ("decoder_phi", F8), ("decoder_drive", F8), ("decoder_sigma", F8),
-    ("decoding", I8), ("decoder_alpha", F8),
-    ("fatigue", F8),  # growth of the hand's and the decoder's noise, per s of trial time
-    ("dt", F8),  # the period the intended effort integrates over
-    # input interface: modal (a mode button), hand (rotation axes in the controlled
-    # object's frame), auto (the system switches the mode), six (simultaneous 6-D)
-    ("modal", I8), ("hand", I8), ("auto", I8), ("six", I8),
-    ("k_v", F8), ("k_w", F8), ("switch_time_s", F8), ("dominance", F8), ("min_demand", F8),
-    ("switch_draws", I8),  # switches with a drawn duration and failure (then switch_time_s)
-], align=True)
+OPERATOR = OPERATOR_RECORD.dtype
+"""The simulated operator's constants (:data:`phast.arith.operator.OPERATOR`)."""
 
-STATE = np.dtype([
-    ("k", I8),
-    ("done", I8),
-    ("reason", I8),
-    ("end_s", F8),
-    # kinematic arm
-    ("ee", F8, (7,)), ("target", F8, (7,)), ("previous", F8, (7,)),
-    ("velocity", F8, (3,)), ("omega", F8, (3,)),
-    # input stage
-    ("u", F8, (6,)), ("u_dims", I8), ("has_u", I8), ("t_u", F8), ("accepted", I8),
-    ("rejected", I8), ("stale_ticks", I8),
-    # safety stage
-    ("limited", I8), ("rejected_commands", I8),
-    # controller
-    ("current", I8), ("fired", I8),
-    # operator: intent (v, tilt, lean, toward) and move-and-wait
-    ("i_v", F8, (3,)), ("i_tilt", F8), ("i_lean", F8, (3,)), ("i_toward", F8, (3,)),
-    ("hold_until", F8), ("wait_until", F8),
-    # operator: interface and noise filters
-    ("mode", I8), ("next_mode", I8), ("switch_until", F8), ("mode_switches", I8),
-    ("switch_i", I8), ("switch_s", F8), ("spurious_switches", I8), ("auto_switches", I8),
-    ("tv", F8, (3,)), ("rw", F8, (3,)),  # a six-axis interface's translation and rotation
-    ("seen_mode", I8),  # the mode the decoder's low-pass ran in
-    ("lp", F8, (3,)), ("motor_z", F8, (3,)), ("decoder_z", F8, (3,)), ("drop_next", I8),
-    # operator: the participant's draws (cursors) and what it logs
-    ("spurious_next", I8), ("lapse_next", I8), ("intent_effort", F8),
-    # the loop's metrics
-    ("held", I8), ("path_m", F8), ("effort", F8), ("last_pos", F8, (3,)),
+LOOP = RecordType("Loop", [
+    field("k", I8), field("done", I8), field("reason", I8), field("end_s"),
+    # the kinematic arm
+    field("ee", F8, 7), field("target", F8, 7), field("previous", F8, 7),
+    field("velocity", F8, 3), field("omega", F8, 3),
+    # the input stage
+    field("u", F8, 6), field("u_dims", I8), field("has_u", I8),
+    field("t_u", default=-math.inf), field("accepted", I8), field("rejected", I8),
+    field("stale_ticks", I8),
+    # the safety stage
+    field("limited", I8), field("rejected_commands", I8),
+    # the controller: a machine's state and its transitions fired, the phase of the last tick
+    field("current", I8), field("fired", I8), field("prev_active", I8, default=-2),
+    field("phase_transitions", I8),
     # shared autonomy: the goal belief (logits, probabilities, the most likely goal, the
     # period its decay was computed for and the decay), auto's locked goal (-1 none) and the
     # input the controller hands its Direct SCAN
-    ("belief", F8, (MAX_GOALS,)), ("belief_p", F8, (MAX_GOALS,)), ("belief_best", I8),
-    ("belief_dt", F8), ("belief_decay", F8), ("locked_goal", I8), ("assist_u", F8, (6,)),
-    ("prev_active", I8), ("phase_transitions", I8),
-], align=True)
+    field("belief", F8, MAX_GOALS), field("belief_p", F8, MAX_GOALS), field("belief_best", I8),
+    field("belief_dt", default=-1.0), field("belief_decay", default=1.0),
+    field("locked_goal", I8, default=-1), field("assist_u", F8, 6),
+    # the loop's metrics
+    field("held", I8), field("path_m"), field("effort"), field("last_pos", F8, 3),
+])
+"""What changes in the loop itself while a trial runs (its tick, how it ended), its arm,
+stages and controller."""
 
-SAMPLE_FIELDS = 8
-"""A sample: present (0/1), dims (3 or 6), then 6 components."""
+STATE_TYPE = merged("LoopState", LOOP, OPERATOR_STATE)
+"""What changes while the trial runs: the loop's (:data:`LOOP`) and the simulated operator's
+(:data:`phast.arith.operator.OPERATOR_STATE`)."""
+STATE = STATE_TYPE.dtype
+
 
 # How a trial ended (``STATE.reason``).
 RUNNING, ENDED_BY_TASK, TICKS_USED_UP, FAULT = range(4)

@@ -8,9 +8,7 @@ import numpy as np
 from numba import njit
 
 from phast.arith.stages import bound_command, components_valid, radial_deadband, stale
-from phast.kernels.records import Record, pose_at
-
-Pose7 = tuple[float, float, float, float, float, float, float]
+from phast.kernels.records import Pose7, Record, pose_at
 
 
 @njit(cache=True)

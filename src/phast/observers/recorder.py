@@ -266,7 +266,7 @@ class Recorder(Observer):
             "phase": trial.policy.phase_names[active] if active >= 0 else None,
             "statuses": tick.statuses}, t_ns)
         if self._task_topic:
-            state = trial.task.state()
+            state = trial.task.channel_state()
             state["t"] = t
             out.log_json(self._task_topic, state, t_ns)
         self._log_frames(trial, t_ns)

@@ -240,7 +240,7 @@ def critical_tilt_deg(shape: BottleShape, volume_ml: float) -> float:
 
 
 @lru_cache(maxsize=16)
-def _onset_table(shape: BottleShape) -> tuple[float, ...]:
+def onset_table(shape: BottleShape) -> tuple[float, ...]:
     """Critical tilt (deg) on the volume grid, from the surface table (for fast look-ups)."""
     table = np.asarray(_surface_table(shape))  # tilt × volume
     tilts = np.linspace(0.0, 180.0, _N_TILT)
@@ -265,7 +265,7 @@ def _onset_table(shape: BottleShape) -> tuple[float, ...]:
 
 def pour_onset_deg(shape: BottleShape, volume_ml: float) -> float:
     """:func:`critical_tilt_deg` from a table: fast, within a few tenths of a degree."""
-    return onset_deg(_onset_table(shape), 0, volume_ml, shape.capacity_ml)
+    return onset_deg(onset_table(shape), 0, volume_ml, shape.capacity_ml)
 
 
 def outflow_m3_s(head: float, neck_radius_m: float, discharge_coefficient: float = 0.6,

@@ -104,10 +104,6 @@ class StoppableSource:
     def mode_switches(self) -> int:
         return self.inner.mode_switches
 
-    @mode_switches.setter
-    def mode_switches(self, value: int) -> None:
-        self.inner.mode_switches = value
-
     def stop(self) -> None:
         self.stopped = True
 

@@ -136,7 +136,7 @@ class FrameStream(Observer):
             "arm": self._arm() if self._arm is not None else None,
             "markers": markers,
             "sample": [_finite(float(v)) for v in trial.task.sample()],
-            "task": trial.task.state(),
+            "task": trial.task.channel_state(),
             "u": [_finite(float(v)) for v in trial.u],
             "ok": trial.ok,
         }, default=float))

@@ -8,15 +8,15 @@ pouring into the cup the operator means; :data:`TASKS` (:mod:`phast.tasks.regist
 them.
 """
 
-from phast.tasks.base import STILL, Intent, Metric, OperatorPlan, Series, Task, TaskError
+from phast.tasks.base import STILL, DataBank, Intent, Metric, Series, Task, TaskError
 from phast.tasks.registry import TASKS, task_class
 
 __all__ = [
     "STILL",
     "TASKS",
+    "DataBank",
     "Intent",
     "Metric",
-    "OperatorPlan",
     "Series",
     "Task",
     "TaskError",

@@ -3,34 +3,35 @@ operator wants (docs/design.md §7).
 
 A :class:`Task` subclass is made once per trial from the scene and the trial's world (after
 the robot has connected, :meth:`Task.start` is called once); the runtime loop then calls
-:meth:`Task.step` once per tick, after the robot moved, and knows nothing else of it. What the
-task owns — a liquid, a path's progress, an obstacle's clearance — advances there; ``step``
-returns ``True`` when the task is over (done or impossible). At the end the loop asks
-:meth:`Task.outcome` (success, and the reason in words) and :meth:`Task.metrics`.
+:meth:`Task.step` once per tick, after the robot moved, and knows nothing else of it. At the
+end the loop asks :meth:`Task.outcome` (success, and the reason in words) and
+:meth:`Task.metrics`.
 
-Around the loop the task answers for its objects:
+A task is **its records, its hooks and its metrics**:
 
-* declarations: ``METRICS`` (what it measures; which go into ``trials.csv``, where) and
-  ``SERIES`` (the per-tick values traces record, :meth:`Task.sample`), ``CHANNEL`` and
-  ``STATE_SCHEMA`` for recordings (:meth:`Task.state`);
-* the simulated operator (docs/design.md §8): :meth:`Task.perceive` is what a person sees of
-  the task now, :meth:`Task.operator_plan` what it wants — a policy turning what it saw into an
-  :class:`Intent`;
-* views: :meth:`Task.views` (figures, as data), :meth:`Task.markers` (spheres drawn into
-  rendered frames), :meth:`Task.moment` (a state worth a frame), :meth:`Task.describe` and
-  :meth:`Task.report_rows` (words for people), and over many trials :meth:`Task.aggregate`
-  (summary figures) and :meth:`Task.targets` (the study's targets).
+* records: its constants (:attr:`Task.params`, a record of its ``PARAMS`` type) and its state
+  (:attr:`Task.state`, of its ``STATE`` type), made by :meth:`Task.start`; its tables (a
+  liquid's surface, obstacles, paths) in a flat ``data`` array, placed by
+  :meth:`Task.place_tables`;
+* hooks: three functions over the records (:mod:`phast.arith.tasks`): the step, what an
+  operator perceives, what its plan decides; written once, called by the reference engine in
+  Python and compiled by the batch kernels (docs/design.md §17);
+* metrics: ``METRICS`` and ``SERIES``, read from the records.
 
-Nothing here is on the hot path but :meth:`Task.step`, which formats no strings and allocates
-nothing it does not keep.
+Everything else is for people: views (:meth:`Task.views`, figures as data), markers drawn into
+frames, moments worth a frame, descriptions and report rows, aggregates and targets over many
+trials. Nothing here is on the hot path but :meth:`Task.step`, which formats no strings and
+allocates nothing it does not keep.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Hashable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar, Literal, NamedTuple, Protocol
+from typing import Any, ClassVar, Literal, NamedTuple
 
+from phast.arith.records import RecordType
+from phast.arith.tasks import task_decide, task_perceive, task_step
 from phast.geometry import Vec3
 from phast.robots.base import Marker
 from phast.scene.model import Cylinder, Scene
@@ -43,30 +44,59 @@ class TaskError(ValueError):
 
 
 class Intent(NamedTuple):
-    """What a simulated operator wants the controlled object to do now (world frame, SI).
-
-    ``v`` is a linear velocity (m/s); ``tilt`` a rate at which to tip the object's top towards
-    ``toward`` (rad/s; the horizontal unit vector to the task's target); ``lean`` a small
-    correcting rotation (rad/s, a world-frame rotation vector).
-    """
+    """What a simulated operator wants the controlled object to do now (world frame, SI):
+    a linear velocity ``v`` (m/s), an angular velocity ``w`` (rad/s, a rotation vector) and
+    ``push``, the rotation as a 3-axis assisted interface expresses it (a push towards the
+    target tips towards it, docs/design.md §5). The fields of an operator record's
+    ``intent_v``, ``intent_w``, ``intent_push`` (:func:`phast.arith.tasks.intend`)."""
 
     v: Vec3
-    tilt: float
-    lean: Vec3
-    toward: Vec3
+    w: Vec3
+    push: Vec3
 
 
-STILL = Intent((0.0, 0.0, 0.0), 0.0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0))
+STILL = Intent((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 """No motion wanted."""
 
 
-class OperatorPlan(Protocol):
-    """A simulated operator's goal-seeking policy, in world terms (it never sees the tree)."""
+class DataBank:
+    """A flat table of numbers and the named tables in it, each once, found by its offset.
 
-    def decide(self, seen: Any, now_s: float) -> tuple[Intent, float]:
-        """The intent for what was ``seen`` (a :meth:`Task.perceive` value) at ``now_s``, and
-        how long (s) a move-and-wait operator would hold it."""
-        ...
+    The reference engine gives each task object one (:attr:`Task.data` is its values); the
+    batch engine one for a batch, shared by its trials.
+    """
+
+    def __init__(self) -> None:
+        self._offsets: dict[Hashable, int] = {}
+        self._parts: list[Sequence[float]] = []
+        self._size = 0
+
+    def offset(self, key: Hashable, make: Callable[[], Any]) -> int:
+        """The offset of table ``key`` (``make()`` builds it, numbers in a flat sequence or
+        an array, the first time)."""
+        if key not in self._offsets:
+            import numpy as np
+
+            part = np.ascontiguousarray(make(), dtype=float).ravel().tolist()
+            self._offsets[key] = self._size
+            self._parts.append(part)
+            self._size += len(part)
+        return self._offsets[key]
+
+    def values(self) -> list[float]:
+        """Every table, one after the other (what Python's arithmetic reads)."""
+        return [v for part in self._parts for v in part] or [0.0]
+
+    def array(self) -> Any:
+        """:meth:`values` as a numpy array (what the kernels read)."""
+        import numpy as np
+
+        return np.asarray(self.values(), dtype=float)
+
+
+TaskTable = tuple[str, Hashable, Callable[[], Any]]
+"""A task's table: the ``PARAMS`` field holding its offset, its key (equal keys: one table)
+and what builds it."""
 
 
 @dataclass(frozen=True)
@@ -105,9 +135,12 @@ class Series:
 class Task:
     """A task in one trial (see the module docstring for the lifecycle).
 
-    Subclasses implement :meth:`step`, :meth:`outcome`, :meth:`metrics`, :meth:`sample`,
-    :meth:`perceive` and :meth:`operator_plan`, and declare ``NAME``, ``TITLE``, ``METRICS``
-    and ``SERIES``; the rest is optional.
+    Subclasses declare ``NAME``, ``TITLE``, ``METRICS``, ``SERIES``, their record types
+    ``PARAMS`` and ``STATE`` (whose type names the hooks, :func:`~phast.arith.tasks.implement_hooks`),
+    ``OBS_FIELDS`` and ``PLAN_SETTINGS``; they fill the records in :meth:`start` and
+    :meth:`operator_plan`, and implement :meth:`outcome`, :meth:`metrics` and :meth:`sample`.
+    ``SEEDED_START``: whether :meth:`start` draws from the trial's seed (the batch engine
+    shares one task object among the trials of a scene otherwise).
     """
 
     NAME: ClassVar[str] = ""
@@ -116,21 +149,43 @@ class Task:
     SERIES: ClassVar[tuple[Series, ...]] = ()
     CHANNEL: ClassVar[str] = ""
     STATE_SCHEMA: ClassVar[dict[str, Any]] = {}
+    PARAMS: ClassVar[RecordType]
+    STATE: ClassVar[RecordType]
+    OBS_FIELDS: ClassVar[int] = 0
+    PLAN_SETTINGS: ClassVar[Mapping[str, float]] = {}
+    SEEDED_START: ClassVar[bool] = False
 
     def __init__(self, scene: Scene, world: World) -> None:
         self.scene = scene
         self.world = world
+        self.controlled = world.get(world.controlled)
+        self.params: Any = self.PARAMS.new()
+        self.state: Any = self.STATE.new()
+        self.data: list[float] = [0.0]
 
     # --- the trial ---------------------------------------------------------------------
     def start(self, seed: int = 0) -> None:
         """Called once the robot is connected, before the first tick. ``seed`` is the trial's:
         what a task draws per trial (the goal an operator means) it draws from it, so that
-        every controller meets the same draw."""
+        every controller meets the same draw. Subclasses fill the records and then call this
+        (it places the tables)."""
+        bank = DataBank()
+        for name, offset in self.place_tables(bank).items():
+            setattr(self.params, name, offset)
+        self.data = bank.values()
+
+    def tables(self) -> list[TaskTable]:
+        """The task's tables (:data:`TaskTable`)."""
+        return []
+
+    def place_tables(self, bank: DataBank) -> dict[str, int]:
+        """Put the task's tables into ``bank``; the ``PARAMS`` fields → their offsets."""
+        return {name: bank.offset(key, make) for name, key, make in self.tables()}
 
     def step(self, dt: float) -> bool:
         """Advance what the task owns by ``dt`` seconds (the robot has moved); ``True`` ends
-        the trial."""
-        raise NotImplementedError
+        the trial (the task's step hook)."""
+        return task_step(self.params, self.state, self.controlled.pose, dt, self.data)
 
     def outcome(self, time_s: float) -> tuple[bool, str]:
         """Success and the reason, for a trial that :meth:`step` ended at ``time_s``."""
@@ -144,18 +199,36 @@ class Task:
         """The values of ``SERIES`` now, in their declared order."""
         raise NotImplementedError
 
-    def state(self) -> dict[str, Any]:
+    def channel_state(self) -> dict[str, Any]:
         """What recordings write on ``CHANNEL`` each tick (plain data)."""
         return {}
 
     # --- the simulated operator --------------------------------------------------------
-    def perceive(self) -> Any:
-        """What an operator sees of the task now (kept and looked at later when it is late)."""
-        raise NotImplementedError
+    def operator_plan(self, settings: Mapping[str, float] | None = None) -> None:
+        """Set the operator's plan up for one participant: ``settings`` override
+        ``PLAN_SETTINGS`` (an unknown name is a :class:`TaskError`); the plan's constants
+        and state go into the records (:meth:`plan`)."""
+        extra = sorted(set(settings or {}) - set(self.PLAN_SETTINGS))
+        if extra:
+            raise TaskError(f"the {self.NAME} plan has no setting {', '.join(map(repr, extra))} "
+                            f"(settings: {', '.join(sorted(self.PLAN_SETTINGS))})")
+        self.plan(dict(self.PLAN_SETTINGS) | {k: float(v) for k, v in (settings or {}).items()})
 
-    def operator_plan(self, settings: Mapping[str, float] | None = None) -> OperatorPlan:
-        """What an operator wants; ``settings`` are the plan's parameters for one participant."""
-        raise NotImplementedError
+    def plan(self, settings: Mapping[str, float]) -> None:
+        """Write the plan of these (complete) settings into the records."""
+
+    def perceive(self) -> tuple[float, ...]:
+        """What an operator sees of the task now: a row of ``OBS_FIELDS`` numbers (the
+        perceive hook)."""
+        row = [[0.0] * self.OBS_FIELDS]
+        task_perceive(self.params, self.state, self.controlled.pose, row, 0)
+        return tuple(row[0])
+
+    def decide(self, seen: Sequence[float], now_s: float, operator: Any) -> float:
+        """The plan's decision on the observation ``seen`` at ``now_s``: the intent into the
+        operator record ``operator``; how long a move-and-wait operator holds it (s)."""
+        return task_decide(self.params, self.state, operator, [list(seen)], 0, now_s,
+                           self.data)
 
     # --- views -------------------------------------------------------------------------
     def markers(self) -> Sequence[Marker]:

@@ -14,9 +14,18 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
+from phast.arith.clearance import (
+    MAX_OBSTACLES,
+    TABLE_HIT,
+    WATCH,
+    WATCH_STATE,
+    lowest_above,
+    watch_step,
+)
 from phast.collision import ClearanceQuery
 from phast.geometry import Pose
 from phast.scene.model import Cylinder, Scene
+from phast.tasks.base import TaskError
 from phast.world import World, WorldObject
 
 TABLE = "table"
@@ -26,66 +35,99 @@ TABLE = "table"
 def lowest_z_m(pose: Pose, shape: Cylinder) -> float:
     """The height (m, world z) of the lowest point of ``shape`` at ``pose``: of the two end
     discs, the lower one's lowest rim point."""
-    _w, x, y, _z = pose.quat
-    az = 1.0 - 2.0 * (x * x + y * y)  # the body z axis's world z
-    side = math.sqrt(max(0.0, 1.0 - az * az)) * shape.radius_m
-    pz = pose.position[2]
-    return min(pz + shape.bottom_z_m * az, pz + shape.top_z_m * az) - side
+    return lowest_above(pose, shape.radius_m, shape.bottom_z_m, shape.top_z_m, 0.0)
 
 
 class ObstacleWatch:
-    """The smallest clearance so far to each obstacle, and the first one hit."""
+    """The smallest clearance so far to each obstacle, and the first one hit.
 
-    __slots__ = ("_cyl", "_obj", "_queries", "_top_z", "closest", "hit", "min_clearance_m",
-                 "names", "now_m")
+    It owns a :data:`~phast.arith.clearance.WATCH` record (the obstacles' pair models, each
+    obstacle placed where it stands) and a :data:`~phast.arith.clearance.WATCH_STATE`;
+    :meth:`step` is :func:`~phast.arith.clearance.watch_step`. An obstacle whose pose the
+    robot changes (an object tracked by a real robot's sensors) is placed anew before the
+    step. ``report_now``: measure every obstacle every tick, so that :attr:`now_m` is the
+    clearance now (else obstacles far out of reach are not asked).
+    """
+
+    __slots__ = ("_obj", "_obstacles", "_placed", "_queries", "names", "params", "state")
 
     def __init__(self, scene: Scene, world: World, skip: Iterable[str] = (),
-                 table: bool = False) -> None:
+                 table: bool = False, report_now: bool = False) -> None:
         skipped = set(skip)
         self._obj = world.get(world.controlled)
         shape = scene.object(world.controlled).shape if scene.has(world.controlled) else None
-        self._queries: list[tuple[WorldObject, ClearanceQuery]] = []
+        self._queries: list[ClearanceQuery] = []
+        self._obstacles: list[WorldObject] = []
         if shape is not None:
             for o in scene.obstacles():
                 if o.name in skipped or o.shape is None:
                     continue
-                self._queries.append((world.get(o.name), ClearanceQuery(shape, o.shape)))
-        self._cyl = shape if table and isinstance(shape, Cylinder) else None
-        self._top_z = scene.table.top_z_m
-        self.names = tuple(o.name for o, _ in self._queries) + ((TABLE,) if self._cyl else ())
-        self.min_clearance_m = math.inf
-        self.now_m = math.inf
-        self.closest = ""
-        self.hit = ""
+                self._queries.append(ClearanceQuery(shape, o.shape))
+                self._obstacles.append(world.get(o.name))
+        if len(self._queries) > MAX_OBSTACLES:
+            raise TaskError(f"a task measures the clearance to {MAX_OBSTACLES} obstacles at "
+                            f"most, the scene has {len(self._queries)}")
+        cyl = shape if table and isinstance(shape, Cylinder) else None
+        p = WATCH.new(n_obst=len(self._queries), report_now=int(report_now),
+                      table=int(cyl is not None), table_z=scene.table.top_z_m)
+        for j, query in enumerate(self._queries):
+            p.obst_addr[j] = list(query.addresses)
+            p.obst_bound[j] = query.bound_b
+            p.geom_off = query.offset_a
+            p.geom_bound = query.bound_a
+        if cyl is not None:
+            p.cyl_r = cyl.radius_m
+            p.cyl_bottom = cyl.bottom_z_m
+            p.cyl_top = cyl.top_z_m
+        self.params = p
+        self.state = WATCH_STATE.new()
+        self._placed: list[Pose | None] = [None] * len(self._queries)
+        self._place()
+        self.names = tuple(o.name for o in self._obstacles) + ((TABLE,) if cyl else ())
+
+    def _place(self) -> None:
+        for j, obstacle in enumerate(self._obstacles):
+            pose = obstacle.pose
+            if pose is not self._placed[j]:
+                self.params.obst_centre[j] = list(self._queries[j].place_b(pose))
+                self._placed[j] = pose
 
     def step(self) -> bool:
         """Measure now; ``True`` when the object touches or overlaps an obstacle."""
-        pose = self._obj.pose
-        now = math.inf
-        which = ""
-        for obstacle, query in self._queries:
-            c = query(pose, obstacle.pose)
-            if c < now:
-                now, which = c, obstacle.name
-        if self._cyl is not None:
-            c = lowest_z_m(pose, self._cyl) - self._top_z
-            if c < now:
-                now, which = c, TABLE
-        self.now_m = now
-        if now < self.min_clearance_m:
-            self.min_clearance_m = now
-            self.closest = which
-        if now < 0.0 and not self.hit:
-            self.hit = which
-        return now < 0.0
+        self._place()
+        return watch_step(self.params, self.state, self._obj.pose)
+
+    def _name(self, index: int) -> str:
+        if index < 0:
+            return ""
+        return TABLE if index == TABLE_HIT else self.names[index]
+
+    @property
+    def closest(self) -> str:
+        """The obstacle the object came closest to (``""``: none yet)."""
+        return self._name(int(self.state.closest))
+
+    @property
+    def hit(self) -> str:
+        """The first obstacle the object touched (``""``: none)."""
+        return self._name(int(self.state.hit))
+
+    @property
+    def now_m(self) -> float:
+        return float(self.state.now_m)
+
+    @property
+    def min_clearance_m(self) -> float:
+        return float(self.state.min_clearance_m)
 
     @property
     def collided(self) -> bool:
-        return bool(self.hit)
+        return self.state.hit >= 0
 
     def min_clearance(self) -> float | None:
         """The smallest clearance (m, rounded), ``None`` when there are no obstacles."""
-        return None if self.min_clearance_m == math.inf else round(self.min_clearance_m, 4)
+        m = self.min_clearance_m
+        return None if m == math.inf else round(m, 4)
 
 
 def collision_summary(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:

@@ -4,7 +4,7 @@ The scene is pouring's (a grasped bottle holding ``fill_ml``, ``target_ml``,
 ``max_spill_fraction``, the liquid's ``discharge_coefficient``) with two or three cups, the
 ``goals``: open cylinders on the table (one is allowed: a randomised scene may have a single
 cup). Each trial the operator means one of them: the scene's task setting ``meant_goal`` (an
-index into ``goals``) if it has one (randomised scenes, :mod:`phast.tasks.pour_scenes`), else
+index into ``goals``) if it has one (randomised scenes, :mod:`phast.tasks.pour.scenes`), else
 drawn from the trial's seed (:meth:`PourChoiceTask.start`), so that every controller meets the
 same goal in the same trial; the controller is not told.
 
@@ -25,14 +25,38 @@ import random
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from phast.arith import jitable
+from phast.arith.records import I8, field, merged
+from phast.arith.tasks import implement_hooks
 from phast.scene.model import Cylinder, Scene
 from phast.tasks.base import Metric, TaskError, pour_problems
 from phast.tasks.pour import PourTask, bottle_problems
+from phast.tasks.pour import plan as pour_plan
+from phast.tasks.pour.records import STATE as POUR_STATE
+from phast.tasks.pour.step import pour_step
 from phast.tasks.views import SummaryColumn, TaskViews
 from phast.world import World
 
 _GOAL_STREAM = 7
 """The random stream of the goal's draw (apart from the operator's noise streams)."""
+
+
+STATE = merged("PourChoiceState", [field("goal_index", I8)], POUR_STATE)
+"""Pouring's state (:data:`phast.tasks.pour.records.STATE`) with the index of the cup meant
+first: a type of its own, whose step is :func:`choice_step`."""
+
+
+@jitable
+def choice_step(tp: Any, ts: Any, pose: Any, dt: float, data: Any) -> bool:
+    """Pouring's step; over also when a cup not meant holds the target."""
+    over = pour_step(tp, ts, pose, dt, data)
+    for i in range(tp.n_others):
+        if ts.other_ml[i] >= tp.target_ml:
+            return True
+    return over
+
+
+implement_hooks(STATE, choice_step, pour_plan.pour_perceive, pour_plan.pour_decide)
 
 
 def draw_goal(seed: int, candidates: int) -> int:
@@ -56,6 +80,8 @@ class PourChoiceTask(PourTask):
         Metric("goal", "the cup meant", column=False),
     )
     CHANNEL = "/liquid"
+    STATE = STATE
+    SEEDED_START = True  # the cup meant is drawn from the seed
 
     def __init__(self, scene: Scene, world: World) -> None:
         self.goals = tuple(scene.goals)
@@ -97,13 +123,10 @@ class PourChoiceTask(PourTask):
         goal = self.goals[self.goal_index]
         self.aim(goal, [g for g in self.goals if g != goal])
         super().start(seed)
-
-    def step(self, dt: float) -> bool:
-        over = super().step(dt)
-        others = self.liquid.other_ml
-        return over or (bool(others) and max(others) >= self.target_ml)
+        self.state.goal_index = self.goal_index
 
     def outcome(self, time_s: float) -> tuple[bool, str]:
+        self._liquid()
         liquid = self.liquid
         if self.obstacles.collided:
             return False, f"the bottle hit the {self.obstacles.hit}"
@@ -120,7 +143,7 @@ class PourChoiceTask(PourTask):
                          "target reached after the time limit")
 
     def metrics(self) -> dict[str, Any]:
-        base = super().metrics()
+        base = super().metrics()  # (the liquid's records taken from the state)
         wrong = round(sum(self.liquid.other_ml), 3)
         got = max(self.liquid.other_ml, default=0.0)
         out: dict[str, Any] = {}

@@ -13,10 +13,12 @@ in the trial record.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from phast.baselines.blend import goal_candidates, obstacle_boxes
 from phast.eval.batch.program import Assist, Layout, Program
 from phast.kernels.records import MAX_GOALS, Record
-from phast.kernels.task import DataBank
+from phast.tasks.base import DataBank
 from phast.world import World, WorldObject
 
 
@@ -33,6 +35,10 @@ def assist_unsupported(program: Program, world: World) -> str | None:
         return (f"controller {program.name!r} weighs {n} candidate goals in this scene (the "
                 f"kernels weigh at most {MAX_GOALS})")
     return None
+
+
+def _table(boxes: tuple[tuple[float, ...], ...]) -> Callable[[], tuple[tuple[float, ...], ...]]:
+    return lambda: boxes
 
 
 def fill_assist(rec: Record, world: World, layout: Layout, program: Program,
@@ -53,7 +59,7 @@ def fill_assist(rec: Record, world: World, layout: Layout, program: Program,
         goal[k] = layout.index(c.name)
         boxes = tuple(obstacle_boxes(world, [c.name])) if assist.avoid else ()
         if boxes:
-            first[k] = bank.offset(("assist-boxes", boxes), lambda b=boxes: b)
+            first[k] = bank.offset(("assist-boxes", boxes), _table(boxes))
             count[k] = len(boxes)
     rec["assist"] = (*assist.constants, obj.height_m, obj.radius_m)
     rec["n_goals"] = len(cands)

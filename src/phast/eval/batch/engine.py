@@ -11,18 +11,18 @@ ran where and why.
 How a group of specs with the same controller runs:
 
 1. every trial gets its records — the trial's (:mod:`~phast.eval.batch.scenes`), the
-   operator's (:mod:`~phast.eval.batch.operators`) and its participant's draws
-   (:mod:`~phast.eval.batch.person`), the loop's state and the task's own, filled by the
-   task's compiled form from the reference task object of the trial
-   (:data:`~phast.tasks.registry.COMPILED_TASKS`) with the operator's plan settings (the
-   preset's, then the participant's perception errors, as ``SimulatedOperator.start`` hands
-   them to the plan) — and its world arrays;
+   operator's (:func:`~phast.inputs.operators.operator_constants`) and its participant's
+   draws (:mod:`~phast.inputs.person`), the loop's state and the task's own: the records of
+   the trial's task object, made as the reference engine makes it (``start``, then the
+   operator's plan settings — the preset's, then the participant's perception errors, as
+   ``SimulatedOperator.start`` hands them to the plan), its tables placed in the batch's data
+   array — and its world arrays;
 2. time advances in chunks of ``chunk_ticks``: the noise of the chunk is drawn for the
    trials still running (:class:`~phast.eval.batch.noise.TrialNoise`), then
    :func:`~phast.kernels.loop.run_chunk` steps them; finished trials drop out of the live
    list;
-3. the final states become rows (:mod:`~phast.eval.batch.rows`): the task object reports its
-   outcome and metrics from the end state.
+3. the final states become rows (:mod:`~phast.eval.batch.rows`): the task object, handed
+   its end state, reports its outcome and metrics as it always does.
 
 Memory is bounded by ``max_trials × chunk_ticks`` noise rows and the delay rings, whatever
 the trial length; larger groups run as several batches.
@@ -30,38 +30,31 @@ the trial length; larger groups run as several batches.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from phast.catalog import EntryUnavailable, UnknownName
+from phast.arith.operator import OPERATOR as OPERATOR_TYPE
+from phast.arith.operator import SAMPLE_FIELDS
 from phast.eval.batch.assist import assist_unsupported, fill_assist
-from phast.eval.batch.noise import TrialNoise
-from phast.eval.batch.operators import fill_operator, operator_switches
-from phast.eval.batch.person import TrialPerson, draw_trial_person, person_arrays, person_settings
+from phast.eval.batch.person import person_arrays
 from phast.eval.batch.program import BatchUnsupported, Layout, Program, compile_controller
 from phast.eval.batch.rows import batch_row, trial_result
 from phast.eval.batch.scenes import fill_objects, fill_trial, trial_ticks
 from phast.eval.trials import BATCH, REFERENCE, TrialSpec, run_spec
+from phast.inputs.interfaces import operator_switches
+from phast.inputs.noise import TrialNoise
+from phast.inputs.operators import operator_constants
+from phast.inputs.person import TrialPerson, draw_trial_person, person_settings
 from phast.inputs.presets import PRESETS, OperatorPreset
 from phast.kernels.loop import run_chunk, work_space
-from phast.kernels.records import (
-    ENDED_BY_TASK,
-    FAULT,
-    OPERATOR,
-    SAMPLE_FIELDS,
-    STATE,
-    TRIAL,
-    Record,
-)
-from phast.kernels.task import CompiledTask, DataBank
+from phast.kernels.records import ENDED_BY_TASK, FAULT, STATE_TYPE, TRIAL, Record
 from phast.runtime.trial import check_duration_s, check_rate_hz
 from phast.scene import Scene, load_scene
-from phast.tasks.base import Task, TaskError
-from phast.tasks.registry import COMPILED_TASKS, task_class
+from phast.tasks.base import DataBank, Task, TaskError
+from phast.tasks.registry import task_class
 
 DEFAULT_CHUNK_TICKS = 500
 """Ticks per chunk (5 s at 100 Hz): the noise buffers hold this many rows per trial."""
@@ -110,20 +103,16 @@ def _preset_of(spec: TrialSpec) -> OperatorPreset:
 class _Prepared:
     program: Program
     task: type[Task]
-    compiled: CompiledTask
     scenes: dict[int, str | None] = field(default_factory=dict, compare=False)
-    """Scene (by id) → why the task's compiled form cannot run in it, or ``None``."""
+    """Scene (by id) → why the trials cannot run in it on the kernels, or ``None``."""
 
 
-def _compiled_form(task: type[Task]) -> CompiledTask:
-    try:
-        form = COMPILED_TASKS.get(task.NAME)
-    except (UnknownName, EntryUnavailable):
-        raise BatchUnsupported(f"the task {task.NAME!r} has no compiled form") from None
-    if getattr(form, "TASK", None) is not task:
-        raise BatchUnsupported(f"the compiled form of {task.NAME!r} is not that of "
-                               f"{task.__name__}")
-    return form
+def _hooked(task: type[Task]) -> None:
+    """Raise :class:`BatchUnsupported` unless ``task``'s records name hooks (a task the
+    kernels can run: :func:`phast.arith.tasks.implement_hooks`)."""
+    if getattr(getattr(task, "STATE", None), "hooks", None) is None:
+        raise BatchUnsupported(f"the task {task.NAME!r} ({task.__name__}) has no records with "
+                               "hooks for the kernels")
 
 
 def _prepare(spec: TrialSpec, cache: dict[tuple[int, int, Layout], _Prepared]) -> _Prepared:
@@ -145,12 +134,11 @@ def _prepare(spec: TrialSpec, cache: dict[tuple[int, int, Layout], _Prepared]) -
     layout = Layout.of(world)
     key = (id(spec.policy), id(task), layout)
     if key not in cache:
-        cache[key] = _Prepared(compile_controller(spec.policy, layout), task,
-                               _compiled_form(task))
+        _hooked(task)
+        cache[key] = _Prepared(compile_controller(spec.policy, layout), task)
     prepared = cache[key]
     if id(scene) not in prepared.scenes:
-        prepared.scenes[id(scene)] = prepared.compiled.unsupported(task(scene, world)) \
-            or assist_unsupported(prepared.program, world)
+        prepared.scenes[id(scene)] = assist_unsupported(prepared.program, world)
     why = prepared.scenes[id(scene)]
     if why:
         raise BatchUnsupported(why)
@@ -228,16 +216,16 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
                chunk_ticks: int) -> list[dict[str, Any] | None]:
     """Run trials that share a controller and a task; ``None`` for a trial the kernels gave
     up on."""
-    program, compiled = prepared.program, prepared.compiled
+    program, task_type = prepared.program, prepared.task
     n = len(specs)
     layout = program.layout
     n_obj = len(layout.objects)
     bank = DataBank()
     trial = np.zeros(n, TRIAL)
-    oper = np.zeros(n, OPERATOR)
-    state = np.zeros(n, STATE)
-    task_params = np.zeros(n, compiled.PARAMS)
-    task_state = np.zeros(n, compiled.STATE)
+    oper = OPERATOR_TYPE.zeros(n)
+    state = STATE_TYPE.zeros(n)
+    task_params = task_type.PARAMS.zeros(n)
+    task_state = task_type.STATE.zeros(n)
     obj = np.zeros((n, n_obj, 7))
     radius = np.zeros((n, n_obj))
     keypoints = np.zeros((n, n_obj, max(1, layout.max_keypoints), 3))
@@ -253,7 +241,7 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
     by_scene: dict[tuple[int, float, float | None, int], Task] = {}
     operators: dict[tuple[int, float], int] = {}
     plans: dict[tuple[int, int, tuple[tuple[str, float], ...]], int] = {}
-    seeded = bool(getattr(compiled, "SEEDED_START", True))
+    seeded = task_type.SEEDED_START
     for i, spec in enumerate(specs):
         sc = _scene_of(spec)
         preset = _preset_of(spec)
@@ -271,7 +259,7 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
             keypoints[i] = keypoints[first]
         task_key = (*key, spec.seed if seeded else 0)
         if task_key not in by_scene:
-            task = prepared.task(sc, sc.build_world())
+            task = task_type(sc, sc.build_world())
             task.start(spec.seed)
             by_scene[task_key] = task
         task = by_scene[task_key]
@@ -280,15 +268,18 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
         plan_first = plans.setdefault((id(task), id(preset), settings), i)
         if plan_first == i:
             # as SimulatedOperator.start hands them to the task's plan
-            compiled.fill(task_params[i], task_state[i], task,
-                          dict(preset.plan) | dict(settings), bank)
+            task.operator_plan(dict(preset.plan) | dict(settings))
+            task_type.PARAMS.put(task.params, task_params[i])
+            task_type.STATE.put(task.state, task_state[i])
+            for name, offset in task.place_tables(bank).items():
+                task_params[i][name] = offset
         else:
             task_params[i] = task_params[plan_first]
             task_state[i] = task_state[plan_first]
         dt = float(trial[i]["dt"])
         op_first = operators.setdefault((id(preset), dt), i)
         if op_first == i:
-            fill_operator(oper[i], preset, interface, dt)
+            OPERATOR_TYPE.put(operator_constants(preset, interface, dt), oper[i])
         else:
             oper[i] = oper[op_first]
         start_state(state[i], trial[i], obj[i], program)
@@ -297,7 +288,7 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
                                         switches))
     person = person_arrays(people)
     data = bank.array()
-    obs_ring = np.zeros((n, int(oper["see"].max()) + 1, compiled.OBS_FIELDS))
+    obs_ring = np.zeros((n, int(oper["see"].max()) + 1, task_type.OBS_FIELDS))
     send_ring = np.zeros((n, int(oper["send"].max()) + 1, SAMPLE_FIELDS))
     k_buf = int(min(chunk_ticks, trial["n_ticks"].max()))
 
@@ -336,35 +327,28 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
             out.append(None)
             continue
         ended = int(s["reason"]) == ENDED_BY_TASK
-        outcome, metrics = compiled.result(tasks[i], task_params[i], task_state[i], ended,
-                                           float(s["end_s"]))
-        result = trial_result(spec, program, prepared.task, s, phase_time[i],
+        task = tasks[i]
+        task_type.STATE.take(task_state[i], task.state)
+        outcome = task.outcome(float(s["end_s"])) if ended else None
+        result = trial_result(spec, program, task_type, s, phase_time[i],
                               float(trial[i]["dt"]), bool(trial[i]["limit_is_duration"]),
-                              outcome, metrics)
+                              outcome, task.metrics())
         out.append(batch_row(spec, result))
     return out
 
 
 def start_state(s: Record, sc: Record, obj: np.ndarray, program: Program) -> None:
     """A trial's loop state at its start (what ``run_trial`` and the parts' ``connect`` /
-    ``reset`` / ``start`` set)."""
+    ``reset`` / ``start`` set; the records' own start values are the rest)."""
     s["ee"] = sc["ee_start"]
     s["target"] = sc["ee_start"]
     s["previous"] = sc["ee_start"]
-    s["t_u"] = -math.inf
     s["current"] = program.arrays.initial
-    s["i_toward"] = (1.0, 0.0, 0.0)
-    s["hold_until"] = -1.0
-    s["wait_until"] = -1.0
-    s["switch_until"] = -math.inf
     s["last_pos"] = obj[int(sc["controlled"]), :3]
     n = int(sc["n_goals"])
     if n:
         s["belief_p"][:n] = 1.0 / n
-    s["belief_dt"] = -1.0
-    s["belief_decay"] = 1.0
     s["locked_goal"] = 0 if n == 1 else -1
-    s["prev_active"] = -2
 
 
 def trial_ticks_of(spec: TrialSpec) -> int:

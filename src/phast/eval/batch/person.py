@@ -1,108 +1,16 @@
-"""What a virtual participant adds to a batch trial (:func:`phast.inputs.operators.draw_person`),
-in a form the kernels read with bounded memory.
-
-The reference draws, per trial and each from its own stream of the seed (11-15): the errors of
-the participant's perception (plan settings), the durations and failures of its mode switches,
-the times of unmeant switches and a mask of the ticks in an attention lapse. The batch engine
-draws the same streams in the same order, but only those the participant has (a built-in
-preset draws nothing), and keeps the lapses as tick intervals ``[a, b)`` (like the drop-outs,
-:mod:`phast.eval.batch.noise`) and the unmeant switches as a short array of times, each read
-by a cursor in the trial's state. :class:`PersonArrays` holds a batch's draws, one row per
-trial.
+"""What virtual participants add to a batch's trials (:mod:`phast.inputs.person`: each trial's
+draws, as the reference engine's operator draws them), one row per trial, as the kernels read
+them: :class:`PersonArrays`.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
-from phast.inputs.presets import OperatorPreset
-
-SWITCH_DRAWS = 256
-"""Mode switches with a drawn duration and failure per trial (``draw_person`` draws as many;
-later switches take the interface's fixed time and always take)."""
-
-
-def _gen(seed: int, stream: int) -> np.random.Generator:
-    return np.random.default_rng(np.random.SeedSequence([int(seed), stream]))
-
-
-def person_settings(preset: OperatorPreset, seed: int) -> tuple[tuple[str, float], ...]:
-    """The plan settings of a participant's perception errors in the trial of ``seed``
-    (``PersonDraw.settings``: the seen offset of the target in m, world frame, the relative
-    error of a judged fill, the error of a judged onset in deg); empty for a preset without
-    them."""
-    p = preset
-    settings: list[tuple[str, float]] = []
-    lat, depth = p.perception_sigma_m
-    if lat > 0.0 or depth > 0.0:
-        e = _gen(seed, 11).standard_normal(3)
-        settings += [("seen_offset_x_m", float(depth * e[0])),
-                     ("seen_offset_y_m", float(lat * e[1])),
-                     ("seen_offset_z_m", float(lat * e[2]))]
-    if p.fill_sigma > 0.0 or p.onset_sigma_deg > 0.0:
-        judge = _gen(seed, 12).standard_normal(2)
-        if p.fill_sigma > 0.0:
-            settings.append(("fill_error", float(p.fill_sigma * judge[0])))
-        if p.onset_sigma_deg > 0.0:
-            settings.append(("onset_error_deg", float(p.onset_sigma_deg * judge[1])))
-    return tuple(settings)
-
-
-@dataclass(frozen=True)
-class TrialPerson:
-    """One trial's draws: the switches' durations (s) and failures (``None``: the interface
-    switches no modes the operator's way), the unmeant switches' times (s) and the lapses'
-    tick intervals ``[a, b)``."""
-
-    switch_s: np.ndarray | None
-    switch_fail: np.ndarray | None
-    spurious_s: tuple[float, ...]
-    lapses: tuple[tuple[int, int], ...]
-
-
-def draw_trial_person(preset: OperatorPreset, seed: int, n: int, dt: float,
-                      switches: bool) -> TrialPerson:
-    """The draws of a trial of ``n`` ticks of period ``dt`` (``draw_person``'s streams 13-15);
-    the switches' only when ``switches`` (a modal interface whose switches are the
-    operator's)."""
-    p = preset
-    durations: np.ndarray | None = None
-    fails: np.ndarray | None = None
-    if switches:
-        median, sigma = p.switch_time_s
-        durations = np.full(SWITCH_DRAWS, median)
-        fails = np.zeros(SWITCH_DRAWS, dtype=np.bool_)
-        if sigma > 0.0 or p.wrong_mode_p > 0.0:
-            g = _gen(seed, 13)
-            if sigma > 0.0:
-                durations = median * np.exp(sigma * g.standard_normal(SWITCH_DRAWS))
-            if p.wrong_mode_p > 0.0:
-                fails = g.uniform(size=SWITCH_DRAWS) < p.wrong_mode_p
-    t_end = n * dt
-    spurious: list[float] = []
-    if p.spurious_switch_hz > 0.0:
-        g = _gen(seed, 14)
-        t = g.exponential(1.0 / p.spurious_switch_hz)
-        while t < t_end:
-            spurious.append(float(t))
-            t += g.exponential(1.0 / p.spurious_switch_hz)
-    lapses: list[tuple[int, int]] = []
-    if p.lapse_rate_hz > 0.0:
-        g = _gen(seed, 15)
-        t = g.exponential(1.0 / p.lapse_rate_hz)
-        while t < t_end:
-            length = p.lapse_s[0] * math.exp(p.lapse_s[1] * g.standard_normal())
-            a = int(t / dt)
-            b = min(n, int((t + length) / dt) + 1)
-            if b > a:
-                lapses.append((a, b))
-            t += length + g.exponential(1.0 / p.lapse_rate_hz)
-    return TrialPerson(durations, fails, tuple(spurious), tuple(lapses))
+from phast.inputs.person import SWITCH_DRAWS, TrialPerson
 
 
 class PersonArrays(NamedTuple):

@@ -209,7 +209,8 @@ class SimNode:
                 joints_pub.publish(JointStates(stamp, robot.joint_names,
                                                tuple(float(q) for q in robot.joint_positions())))
             if k % state_every == 0:
-                state_pub.publish(TaskState({"task": task.NAME, "time_s": round(k * dt, 6), **task.state()}))
+                state_pub.publish(TaskState({"task": task.NAME, "time_s": round(k * dt, 6),
+                                             **task.channel_state()}))
         else:
             reason = "duration over" if k >= n_ticks else "stopped"
         st = targets.stats()

@@ -1,6 +1,7 @@
-"""The kernels' clearances (:mod:`phast.kernels.clearance`, the pouring task's collision
-watch) against the reference's (:class:`phast.collision.ClearanceQuery`,
-:class:`phast.tasks.collisions.ObstacleWatch`): the same bits, tick by tick."""
+"""Clearances and the collision watch (phast.arith.clearance): MuJoCo's distance asked from
+Python (ctypes) and from the compiled kernels (a bound symbol) is the same bits, the bounding
+spheres of the skip rule hold their shapes, and the watch that skips far pairs reports what
+the watch that asks every pair every tick reports, compiled and in Python."""
 
 from __future__ import annotations
 
@@ -13,14 +14,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
 
-from phast.collision import ClearanceQuery
+import phast.kernels  # noqa: F401  (the arithmetic compiles)
+from phast.arith.clearance import WATCH, WATCH_STATE, pair_distance, place_geom, watch_step
+from phast.collision import ClearanceQuery, bounding_radius
 from phast.geometry import Pose, quat_from_axis_angle
-from phast.kernels.clearance import bounding_radius, pair_distance, place_geom, query_addresses
-from phast.kernels.task import DataBank
+from phast.kernels.records import pose_at
 from phast.scene import scene_from_dict
 from phast.shapes import Cuboid, Cylinder, Sphere
+from phast.tasks.collisions import ObstacleWatch
 from phast.tasks.pour import PourTask
-from phast.tasks.pour_compiled import PARAMS, POUR_COMPILED, STATE, watch_step
 
 _BASE = tomllib.loads(resources.files("phast.data").joinpath("default_scene.toml").read_text())
 _EXTRA = {
@@ -53,22 +55,22 @@ shapes = st.one_of(
 
 @njit(cache=False)
 def _distance(addr, pose, off):  # type: ignore[no-untyped-def]
-    pos = np.zeros(3)
-    mat = np.zeros(9)
-    place_geom(pose, off, pos, mat)
+    pos, mat = place_geom(pose_at(pose), off)
     return pair_distance(addr[0], addr[1], addr[2], addr[3], pos, mat)
 
 
 @settings(max_examples=80, deadline=None)
 @given(shapes, shapes, poses, poses)
-def test_a_pair_distance_is_the_querys(a, b, qa, qb):
+def test_a_pair_distance_is_the_querys_compiled_and_in_python(a, b, qa, qb):
     query = ClearanceQuery(a, b)
     pa, pb = _pose(*qa), _pose(*qb)
     want = query(pa, pb)
-    query._place(1, pb, query._ob)  # the second geom is placed once, as the task's fill does
-    addr = np.array(query_addresses(query), dtype=np.int64)
-    got = _distance(addr, np.array([*pa.position, *pa.quat]), query._oa)
+    query.place_b(pb)  # the second geom is placed once, as a watch does
+    addr = np.array(query.addresses, dtype=np.int64)
+    got = _distance(addr, np.array([*pa.position, *pa.quat]), query.offset_a)
     assert got == want
+    pos, mat = place_geom(pa, query.offset_a)
+    assert pair_distance(*query.addresses, pos, mat) == want
 
 
 @settings(max_examples=40, deadline=None)
@@ -85,43 +87,59 @@ def test_a_bounding_sphere_holds_the_shape(shape, q):
         far = centre + direction * (bounding_radius(shape) + 0.01)
         d = query(_pose(*q), Pose(tuple(far), (1.0, 0.0, 0.0, 0.0)))
         # The shape's centre is its geom's centre (a cylinder's is off the body origin).
-        pos = np.zeros(3)
-        mat = np.zeros(9)
-        place_geom(np.array([*_pose(*q).position, *_pose(*q).quat]), query._oa, pos, mat)
-        bound = float(np.linalg.norm(far - pos)) - bounding_radius(shape) - 1e-3
+        pos, _ = place_geom(_pose(*q), query.offset_a)
+        bound = float(np.linalg.norm(far - np.array(pos))) - bounding_radius(shape) - 1e-3
         assert d >= bound - 1e-9
 
 
 @njit(cache=False)
-def _watch(tp, ts, poses, out):  # type: ignore[no-untyped-def]
+def _watch(wp, ws, poses, out):  # type: ignore[no-untyped-def]
     for k in range(poses.shape[0]):
-        out[k, 0] = watch_step(tp[0], ts[0], poses, k)
-        out[k, 1] = ts[0].min_clearance_m
-        out[k, 2] = ts[0].closest
-        out[k, 3] = ts[0].hit
+        out[k, 0] = watch_step(wp[0], ws[0], pose_at(poses[k]))
+        out[k, 1] = ws[0].min_clearance_m
+        out[k, 2] = ws[0].closest
+        out[k, 3] = ws[0].hit
 
 
 @settings(max_examples=60, deadline=None)
 @given(st.sampled_from([(), ("box",), ("box", "ball", "jar")]),
        st.lists(poses, min_size=1, max_size=60))
-def test_the_watch_measures_like_the_tasks(extra, path):
+def test_the_watch_that_skips_far_pairs_reports_what_asking_every_pair_does(extra, path):
     scene = _scene(extra)
-    ours = PourTask(scene, scene.build_world())
-    ours.start()
-    ref = PourTask(scene, scene.build_world())
-    ref.start()
-    tp, ts = np.zeros(1, PARAMS), np.zeros(1, STATE)
-    POUR_COMPILED.fill(tp[0], ts[0], ours, {}, DataBank())
-    assert int(tp[0]["n_obst"]) == 1 + len(extra) and tp[0]["table"]
+    task = PourTask(scene, scene.build_world())
+    task.start()
+    watch = task.obstacles
+    assert watch.params.n_obst == 1 + len(extra) and watch.params.table
+    assert not watch.params.report_now
+    every = watch.params.copy()
+    every.report_now = 1
+    wp, ws = WATCH.zeros(1), WATCH_STATE.zeros(1)
+    WATCH.put(watch.params, wp[0])
+    WATCH_STATE.put(watch.state, ws[0])
     arr = np.array([(*_pose(*q).position, *_pose(*q).quat) for q in path])
     got = np.zeros((len(path), 4))
-    _watch(tp, ts, arr, got)
-    watch = ref.obstacles
-    bottle = ref.world.get("bottle")
-    names = watch.names
+    _watch(wp, ws, arr, got)
+    skip_s, every_s = watch.state.copy(), watch.state.copy()
     for k, q in enumerate(path):
-        bottle.pose = _pose(*q)
-        hit = watch.step()
-        assert (bool(got[k, 0]), got[k, 1]) == (hit, watch.min_clearance_m), k
-        assert (names[int(got[k, 2])] if got[k, 2] >= 0 else "") == watch.closest
-        assert (names[int(got[k, 3])] if got[k, 3] >= 0 else "") == watch.hit
+        pose = _pose(*q)
+        hit = watch_step(watch.params, skip_s, pose)
+        assert watch_step(every, every_s, pose) == hit
+        assert (skip_s.min_clearance_m, skip_s.closest, skip_s.hit) == \
+            (every_s.min_clearance_m, every_s.closest, every_s.hit), k
+        assert (bool(got[k, 0]), got[k, 1], got[k, 2], got[k, 3]) == \
+            (hit, skip_s.min_clearance_m, skip_s.closest, skip_s.hit), k
+
+
+def test_far_pairs_are_really_left_unasked():
+    scene = _scene(("box",))
+    world = scene.build_world()
+    skipping = ObstacleWatch(scene, world)  # no table: only the cup and the box are asked
+    every = ObstacleWatch(scene, world, report_now=True)
+    bottle = world.get("bottle")
+    for pose in (_pose(0.55, 0.05, 0.2, 0.0, 0.0), _pose(0.3, -0.4, 0.3, 0.0, 0.0)):
+        bottle.pose = pose
+        skipping.step()
+        every.step()
+    # far from both after being near the cup: the skipping watch asked neither pair
+    assert skipping.now_m == math.inf and 0.1 < every.now_m < math.inf
+    assert (skipping.min_clearance_m, skipping.closest) == (every.min_clearance_m, every.closest)

@@ -1,21 +1,20 @@
-"""A participant's draws as the batch engine keeps them (phast.eval.batch.person) are the
-reference's (:func:`phast.inputs.operators.draw_person`)."""
+"""A participant's draws (phast.inputs.person) against the distributions they are drawn from
+(an oracle drawing the whole trial at once), and as the batch engine keeps them
+(phast.eval.batch.person)."""
 
 from __future__ import annotations
 
 import dataclasses
+import math
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
 
-from phast.eval.batch.person import (
-    SWITCH_DRAWS,
-    draw_trial_person,
-    person_arrays,
-    person_settings,
-)
-from phast.inputs.operators import draw_person
+from phast.eval.batch.person import person_arrays
+from phast.inputs.noise import stream
 from phast.inputs.participants import draw_participant
+from phast.inputs.person import SWITCH_DRAWS, draw_trial_person, person_settings
 from phast.inputs.presets import PRESETS, OperatorPreset
 
 DT = 0.01
@@ -34,6 +33,52 @@ def presets() -> list[OperatorPreset]:
     return out
 
 
+@dataclass(frozen=True)
+class Drawn:
+    settings: tuple[tuple[str, float], ...]
+    switch_s: tuple[float, ...]
+    switch_fails: tuple[bool, ...]
+    spurious_s: tuple[float, ...]
+    lapsed: np.ndarray
+
+
+def draw_person(p: OperatorPreset, seed: int, n: int, dt: float) -> Drawn:
+    """The oracle: a trial's draws at once, each from its stream (11-15), a mask of lapses."""
+    settings: list[tuple[str, float]] = []
+    lat, depth = p.perception_sigma_m
+    if lat > 0.0 or depth > 0.0:
+        e = stream(seed, 11).standard_normal(3)
+        settings += [("seen_offset_x_m", float(depth * e[0])),
+                     ("seen_offset_y_m", float(lat * e[1])), ("seen_offset_z_m", float(lat * e[2]))]
+    judge = stream(seed, 12).standard_normal(2)
+    if p.fill_sigma > 0.0:
+        settings.append(("fill_error", float(p.fill_sigma * judge[0])))
+    if p.onset_sigma_deg > 0.0:
+        settings.append(("onset_error_deg", float(p.onset_sigma_deg * judge[1])))
+    median, sigma = p.switch_time_s
+    g = stream(seed, 13)
+    durations = median * np.exp(sigma * g.standard_normal(SWITCH_DRAWS)) if sigma > 0.0 \
+        else np.full(SWITCH_DRAWS, median)
+    fails = g.uniform(size=SWITCH_DRAWS) < p.wrong_mode_p
+    spurious: list[float] = []
+    if p.spurious_switch_hz > 0.0:
+        g = stream(seed, 14)
+        t = g.exponential(1.0 / p.spurious_switch_hz)
+        while t < n * dt:
+            spurious.append(float(t))
+            t += g.exponential(1.0 / p.spurious_switch_hz)
+    lapsed = np.zeros(n, dtype=bool)
+    if p.lapse_rate_hz > 0.0:
+        g = stream(seed, 15)
+        t = g.exponential(1.0 / p.lapse_rate_hz)
+        while t < n * dt:
+            length = p.lapse_s[0] * math.exp(p.lapse_s[1] * g.standard_normal())
+            lapsed[int(t / dt):min(n, int((t + length) / dt) + 1)] = True
+            t += length + g.exponential(1.0 / p.lapse_rate_hz)
+    return Drawn(tuple(settings), tuple(durations.tolist()), tuple(fails.tolist()),
+                 tuple(spurious), lapsed)
+
+
 def lapse_mask(lapses: tuple[tuple[int, int], ...], n: int) -> np.ndarray:
     mask = np.zeros(n, dtype=bool)
     for a, b in lapses:
@@ -43,7 +88,7 @@ def lapse_mask(lapses: tuple[tuple[int, int], ...], n: int) -> np.ndarray:
 
 @pytest.mark.parametrize("preset", presets(), ids=lambda p: p.name + p.description[-3:])
 @pytest.mark.parametrize(("seed", "n"), [(0, 6001), (987654, 1201), (5, 3)])
-def test_the_batch_draws_are_the_reference_draws(preset, seed, n):
+def test_the_draws_are_the_distributions_draws(preset, seed, n):
     ref = draw_person(preset, seed, n, DT)
     assert person_settings(preset, seed) == ref.settings
     got = draw_trial_person(preset, seed, n, DT, switches=True)

@@ -1,7 +1,9 @@
-"""The kernels' simulated operator (:func:`phast.kernels.operator.operator_read`) against the
-reference :class:`~phast.inputs.operators.SimulatedOperator`, tick for tick, bit for bit.
+"""The simulated operator's reading (:func:`phast.arith.operator.operator_read`) compiled, as
+the kernels run it, against the reference :class:`~phast.inputs.operators.SimulatedOperator`
+(the same function in Python, with its own cursors, chunks of noise and Python records), tick
+for tick, bit for bit.
 
-Both drive the same scripted plan (an intent per observed tick, so the observation delay and
+Both drive the same scripted task (an intent per observed tick, so the observation delay and
 the decision period show) while the controlled object turns under them (the hand-frame
 interfaces read its orientation), for the built-in presets and virtual participants drawn
 from the shipped distributions (and one with every participant effect exaggerated), through
@@ -20,94 +22,83 @@ from typing import Any
 
 import numpy as np
 import pytest
-from numba import njit, types
-from numba.extending import overload
+from numba import njit
 
+from phast.arith import jitable
+from phast.arith.operator import (
+    OPERATOR,
+    SAMPLE_FIELDS,
+    interval_cursor,
+    next_switch,
+    noise_tick,
+    operator_read,
+)
+from phast.arith.records import I8, RecordType, field
+from phast.arith.tasks import implement_hooks, intend
 from phast.baselines.direct import DirectController
 from phast.eval.batch.engine import start_state
-from phast.eval.batch.noise import TrialNoise
-from phast.eval.batch.operators import fill_operator, operator_switches
-from phast.eval.batch.person import draw_trial_person, person_arrays
+from phast.eval.batch.person import person_arrays
 from phast.eval.batch.program import Layout, compile_controller
 from phast.eval.batch.scenes import fill_objects, fill_trial
 from phast.geometry import Pose, quat_from_axis_angle, quat_mul
 from phast.inputs.base import TrialView
-from phast.inputs.interfaces import INTERFACES
-from phast.inputs.operators import SimulatedOperator
+from phast.inputs.interfaces import INTERFACES, operator_switches
+from phast.inputs.noise import TrialNoise
+from phast.inputs.operators import SimulatedOperator, operator_constants
 from phast.inputs.participants import draw_participant
+from phast.inputs.person import draw_trial_person
 from phast.inputs.presets import PRESETS, OperatorPreset
-from phast.kernels.loop import _dropped, _lapsed, _noise, _spurious
-from phast.kernels.operator import next_switch, operator_read
-from phast.kernels.records import OPERATOR, SAMPLE_FIELDS, STATE, TRIAL
-from phast.kernels.task import task_decide, task_perceive
+from phast.kernels.records import STATE_TYPE, TRIAL, pose_at
 from phast.scene import load_scene
-from phast.tasks.base import Intent
 
 SCENE = load_scene()
 DT = 0.01
 N_TICKS = 1500
-SCRIPT_FIELDS = 11
-"""A scripted intent: v (3), tilt, lean (3), toward (3), hold (s)."""
+SCRIPT_FIELDS = 10
+"""A scripted intent: v (3), w (3), push (3), hold (s)."""
 
 # The scripted task's records. Their field names carry a digest of this file, so that the
 # kernels compiled (and cached on disk) for them are compiled afresh when the hooks change.
 _TAG = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:12]
-SCRIPT_PARAMS = np.dtype([(f"script_params_{_TAG}", "i8")], align=True)
-SCRIPT_STATE = np.dtype([(f"script_seen_{_TAG}", "i8"), ("perceived", "i8")], align=True)
+SCRIPT_PARAMS = RecordType("ScriptParams", [field(f"script_params_{_TAG}", I8)])
+SCRIPT_STATE = RecordType("ScriptState", [field(f"script_seen_{_TAG}", I8),
+                                          field("perceived", I8)])
 
 
-def _script_state(ts: Any) -> bool:
-    return isinstance(ts, types.Record) and ts.dtype == SCRIPT_STATE
+@jitable
+def _step(tp: Any, ts: Any, pose: Any, dt: float, data: Any) -> bool:
+    return False
 
 
-@overload(task_perceive)
-def _perceive(tp, ts, obj, c, ring, r):  # type: ignore[no-untyped-def]
-    if not _script_state(ts):
-        return None
-
-    def perceive(tp, ts, obj, c, ring, r):  # type: ignore[no-untyped-def]
-        ring[r, 0] = ts.perceived  # what is seen: the tick it was seen at
-        ts.perceived += 1
-
-    return perceive
+@jitable
+def _perceive(tp: Any, ts: Any, pose: Any, ring: Any, r: int) -> None:
+    ring[r][0] = ts.perceived  # what is seen: the tick it was seen at
+    ts.perceived += 1
 
 
-@overload(task_decide)
-def _decide(tp, ts, s, ring, r, now, data):  # type: ignore[no-untyped-def]
-    if not _script_state(ts):
-        return None
+@jitable
+def _decide(tp: Any, ts: Any, s: Any, ring: Any, r: int, now: float, data: Any) -> float:
+    at = int(ring[r][0]) * SCRIPT_FIELDS
+    intend(s, data[at], data[at + 1], data[at + 2], data[at + 3], data[at + 4], data[at + 5],
+           data[at + 6], data[at + 7], data[at + 8])
+    return data[at + 9]
 
-    def decide(tp, ts, s, ring, r, now, data):  # type: ignore[no-untyped-def]
-        at = int(ring[r, 0]) * SCRIPT_FIELDS
-        for j in range(3):
-            s.i_v[j] = data[at + j]
-            s.i_lean[j] = data[at + 4 + j]
-            s.i_toward[j] = data[at + 7 + j]
-        s.i_tilt = data[at + 3]
-        return data[at + 10]
 
-    return decide
+implement_hooks(SCRIPT_STATE, _step, _perceive, _decide)
 
 
 class ScriptedTask:
-    """The reference side of the script: it perceives the tick it is looked at, and its plan
-    wants the script's intent for the tick it saw."""
+    """The reference side of the script: its records, the script as its data."""
+
+    OBS_FIELDS = 1
 
     def __init__(self, script: np.ndarray) -> None:
-        self.script = script
-        self.perceived = 0
+        self.params = SCRIPT_PARAMS.new()
+        self.state = SCRIPT_STATE.new()
+        self.data = script.ravel().tolist()
 
-    def perceive(self) -> int:
-        k = self.perceived
-        self.perceived += 1
-        return k
-
-    def operator_plan(self, settings: dict[str, float]) -> ScriptedTask:
-        return self
-
-    def decide(self, seen: int, now_s: float) -> tuple[Intent, float]:
-        r = [float(x) for x in self.script[seen]]
-        return Intent((r[0], r[1], r[2]), r[3], (r[4], r[5], r[6]), (r[7], r[8], r[9])), r[10]
+    def operator_plan(self, settings: dict[str, float]) -> None:
+        pass
 
 
 def script(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -124,8 +115,9 @@ def script(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
         if kind == 3:
             v, tilt, lean = v * 0.0, 0.0, lean * 0.0
         heading = rng.uniform(-math.pi, math.pi)
-        toward = (math.cos(heading), math.sin(heading), 0.0)
-        rows[k:k + length] = [*v, tilt, *lean, *toward, rng.uniform(0.0, 0.6)]
+        h = (math.cos(heading), math.sin(heading))
+        w = (-h[1] * tilt + lean[0], h[0] * tilt + lean[1], lean[2])
+        rows[k:k + length] = [*v, *w, tilt * h[0], tilt * h[1], 0.0, rng.uniform(0.0, 0.6)]
         k += length
     quats = np.zeros((n, 4))
     q = (1.0, 0.0, 0.0, 0.0)
@@ -144,19 +136,26 @@ def _run(state, oper, tp, ts, obs, send, quats, obj, c, motor, signal, decoder, 
          drops, n_drops, person, data, dt, out):
     s = state[0]
     op = oper[0]
-    noise = np.zeros(9)
     sample = np.zeros(SAMPLE_FIELDS)
+    nd = n_drops[0]
+    nl = person.n_lapses[0]
     for k in range(quats.shape[0]):
         for j in range(4):
             obj[c, 3 + j] = quats[k, j]
         t = k * dt
-        _noise(0, k, s, op, motor, signal, decoder, tremor, k, noise)
-        dropped = _dropped(0, s, k, drops, n_drops) if n_drops[0] > 0 else False
-        lapsed = _lapsed(0, s, k, person.lapses, person.n_lapses)
-        spurious = _spurious(0, s, t, person.spurious_s, person.n_spurious)
+        noise = noise_tick(s, op, k, motor[k], signal[k], decoder[k], tremor[k])
+        s.drop_next = interval_cursor(drops[0], nd, s.drop_next, k)
+        dropped = s.drop_next < nd and drops[0, s.drop_next, 0] <= k
+        s.lapse_next = interval_cursor(person.lapses[0], nl, s.lapse_next, k)
+        lapsed = s.lapse_next < nl and person.lapses[0, s.lapse_next, 0] <= k
+        spurious = False
+        j = s.spurious_next
+        if j < person.n_spurious[0] and t >= person.spurious_s[0, j]:
+            s.spurious_next = j + 1
+            spurious = True
         d_switch, fails = next_switch(s, op, person.switch_s[0], person.switch_fail[0])
-        operator_read(s, op, tp[0], ts[0], k, t, obs, send, obj, c, noise, dropped, lapsed,
-                      spurious, d_switch, fails, data, sample)
+        operator_read(s, op, tp[0], ts[0], k, t, pose_at(obj[c]), obs, send, noise, dropped,
+                      lapsed, spurious, d_switch, fails, data, sample)
         for j in range(SAMPLE_FIELDS):
             out[k, j] = sample[j]
         out[k, 8] = s.mode
@@ -177,19 +176,19 @@ def kernel_ticks(preset: OperatorPreset, interface: str, seed: int, rows: np.nda
     world = SCENE.build_world()
     layout = Layout.of(world)
     trial = np.zeros(1, TRIAL)
-    oper = np.zeros(1, OPERATOR)
-    state = np.zeros(1, STATE)
+    oper = OPERATOR.zeros(1)
+    state = STATE_TYPE.zeros(1)
     obj = np.zeros((len(layout.objects), 7))
     radius = np.zeros(len(layout.objects))
     kps = np.zeros((len(layout.objects), max(1, layout.max_keypoints), 3))
     fill_trial(trial[0], SCENE, world, layout, 1.0 / DT, None)
     fill_objects(obj, radius, kps, world, layout)
-    fill_operator(oper[0], preset, interface, DT)
+    OPERATOR.put(operator_constants(preset, interface, DT), oper[0])
     start_state(state[0], trial[0], obj, compile_controller(DirectController(), layout))
     n = len(quats)
     noise = TrialNoise(preset, seed, n + 1, DT)
-    bufs = [np.zeros((1, n, 3)) for _ in range(4)]
-    noise.fill(0, n, *(b[0] for b in bufs))
+    bufs = [np.zeros((n, 3)) for _ in range(4)]
+    noise.fill(0, n, *bufs)
     drops = np.zeros((1, max(1, len(noise.drops)), 2), dtype=np.int64)
     if noise.drops:
         drops[0, :len(noise.drops)] = noise.drops
@@ -199,7 +198,7 @@ def kernel_ticks(preset: OperatorPreset, interface: str, seed: int, rows: np.nda
     obs = np.zeros((int(oper[0]["see"]) + 1, 1))
     send = np.zeros((int(oper[0]["send"]) + 1, SAMPLE_FIELDS))
     out = np.zeros((n, 17))
-    _run(state, oper, np.zeros(1, SCRIPT_PARAMS), np.zeros(1, SCRIPT_STATE), obs, send, quats,
+    _run(state, oper, SCRIPT_PARAMS.zeros(1), SCRIPT_STATE.zeros(1), obs, send, quats,
          obj, layout.index(layout.controlled), *bufs, drops, n_drops, person,
          np.ascontiguousarray(rows.ravel()), DT, out)
     return out
@@ -219,10 +218,9 @@ def reference_ticks(preset: OperatorPreset, interface: str, seed: int, rows: np.
     for k in range(n):
         controlled.pose = Pose(controlled.pose.position, tuple(quats[k]))
         samples.append(op.read(k * DT))
-        device = op.interface
-        logged[k, 8:] = (device.mode, device.mode_switches, device.switch_s,
-                         getattr(device, "spurious_switches", 0),
-                         getattr(device, "auto_switches", 0), op.intent_effort, *op._lp)
+        s = op.state
+        logged[k, 8:] = (s.mode, s.mode_switches, s.switch_s, s.spurious_switches,
+                         s.auto_switches, s.intent_effort, *s.lp)
     return samples, logged
 
 

@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import math
 
+from phast.arith.operator import OPERATOR_STATE, interface_axes
 from phast.devices.virtual import VirtualGamepad
-from phast.inputs.interfaces import AssistedInterface
+from phast.inputs.operators import operator_constants
+from phast.inputs.presets import PRESETS
 from phast.runtime.observer import Observer, RunningTrial
 
 DEADZONE = 0.10
@@ -32,18 +34,18 @@ class StickScript(Observer):
     def __init__(self, pad: VirtualGamepad, *, press_stop_when_done: bool = False) -> None:
         self.pad = pad
         self.press_stop_when_done = press_stop_when_done
-        self.interface = AssistedInterface()
-        self.plan = None
+        self.interface = operator_constants(PRESETS.get("ideal"), "assisted", 0.01)
+        self.operator = OPERATOR_STATE.new()
         self.moves = 0
 
     def on_start(self, trial: RunningTrial) -> None:
-        self.plan = trial.task.operator_plan()
+        trial.task.operator_plan()
         self.on_tick(trial)
 
     def on_tick(self, trial: RunningTrial) -> None:
-        assert self.plan is not None
-        intent, _ = self.plan.decide(trial.task.perceive(), trial.t)
-        ux, uy, uz = self.interface.axes(intent, trial.t) or (0.0, 0.0, 0.0)
+        trial.task.decide(trial.task.perceive(), trial.t, self.operator)
+        _, ux, uy, uz = interface_axes(self.operator, self.interface, trial.t, False,
+                                       (1.0, 0.0, 0.0, 0.0), 0.0, False)
         n = math.hypot(ux, uy)
         k = raw_for(n) / n if n > 0.0 else 0.0
         pad = self.pad

@@ -144,10 +144,8 @@ def _run(state, oper, tp, ts, obs, send, quats, obj, c, motor, signal, decoder, 
             obj[c, 3 + j] = quats[k, j]
         t = k * dt
         noise = noise_tick(s, op, k, motor[k], signal[k], decoder[k], tremor[k])
-        s.drop_next = interval_cursor(drops[0], nd, s.drop_next, k)
-        dropped = s.drop_next < nd and drops[0, s.drop_next, 0] <= k
-        s.lapse_next = interval_cursor(person.lapses[0], nl, s.lapse_next, k)
-        lapsed = s.lapse_next < nl and person.lapses[0, s.lapse_next, 0] <= k
+        s.drop_next, dropped = interval_cursor(drops[0], nd, s.drop_next, k)
+        s.lapse_next, lapsed = interval_cursor(person.lapses[0], nl, s.lapse_next, k)
         spurious = False
         j = s.spurious_next
         if j < person.n_spurious[0] and t >= person.spurious_s[0, j]:

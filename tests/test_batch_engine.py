@@ -26,6 +26,7 @@ from phast.eval.sweep import resolve_baselines, resolve_operators, resolve_trees
 from phast.eval.trials import BATCH, REFERENCE
 from phast.inputs.participants import draw_participant, draw_participants, participant_name
 from phast.inputs.presets import PRESETS, OperatorPreset
+from phast.palette.base import Condition
 from phast.palette.conditions import Distance
 from phast.palette.scans import ProjectToLine
 from phast.scene import Scene, load_scene, scene_from_dict
@@ -397,23 +398,27 @@ def test_rows_come_back_in_spec_order():
         [s.key for s in specs]
 
 
-def test_the_other_activities_say_why_they_run_on_the_reference_engine():
-    specs = [s for s in _activities(1, 4) if s.operator == "ideal"]
-    why = {(s.controller, s.scene.task): r  # type: ignore[union-attr]
-           for s, r in zip(specs, support(specs), strict=True)}
-    assert "PathProgress" in (why[("serve", "serve")] or "")
-    assert "InferGoal" in (why[("pour_choice", "pour_choice")] or "")
-    # every task runs in the kernels: the baselines do, the trees whose nodes the kernels
-    # do not run yet say which node they need
-    assert why[("direct", "serve")] is None and why[("sct", "serve")] is None
-    assert "InferGoal" in (why[("pour_any", "pour_choice")] or "")
-    assert all(why[(name, "pour_choice")] is None
-               for name in ("direct", "direct6", "autoswitch", "blend", "auto"))
+def test_every_shipped_tree_and_baseline_runs_on_the_batch_engine():
+    specs = _activities(1, 4) + plan(_controllers(), ["ideal"], 1, 4)
+    assert {(s.controller, s.scene.task if s.scene else "pour") for s in specs} >= {  # type: ignore[union-attr]
+        ("serve", "serve"), ("pour_any", "pour_choice"), ("pour_choice", "pour_choice"),
+        ("direct", "serve"), ("sct", "serve"), ("pour", "pour"), ("pour_paper", "pour")}
+    assert support(specs) == [None] * len(specs)
 
 
-def test_a_blackboard_entry_is_not_compiled():
-    tree = PhastTree("Board", [Phase("go", [Distance("near", a="bottle", b="{goal}", op="le",
-                                                     value=0.5)],
-                                     [ProjectToLine("to_cup", object="bottle", target="cup")])])
-    spec = TrialSpec("board", "ideal", 0, 1, policy=TreeController(tree, name="board"))
-    assert "blackboard entry {goal}" in (unsupported_reason(spec) or "")
+class _Mine(Condition):
+    """A user's own condition (compiled in Python only)."""
+
+    ID = "Mine"
+
+    def compile(self, world, board=None):  # type: ignore[no-untyped-def]
+        return lambda: True
+
+
+def test_a_users_node_runs_on_the_reference_engine_and_says_why():
+    tree = PhastTree("Own", [Phase("go", [_Mine("mine")],
+                                   [ProjectToLine("to_cup", object="bottle", target="cup")])])
+    spec = TrialSpec("own", "ideal", 0, 1, duration_s=0.5, policy=TreeController(tree, name="own"))
+    assert "a user's node" in (unsupported_reason(spec) or "")
+    run = run_batch([spec])
+    assert run.engines == [REFERENCE] and "a user's node" in run.reasons[0]

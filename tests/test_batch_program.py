@@ -26,22 +26,40 @@ from phast.eval.batch.program import (
 )
 from phast.kernels.assist import AUTO, BLEND
 from phast.kernels.policy import (
+    B_CANDIDATES,
+    B_N,
+    B_OUTPUT,
+    C_A,
+    C_B,
+    C_KIND,
+    C_OP,
+    C_SLOT,
+    CLEARANCE,
+    CONFIDENCE,
     DIRECT,
     DISTANCE,
+    FOLLOW_PATH,
     GT,
+    HOLD_UPRIGHT,
+    KEEP_OUT,
     LE,
     MACHINE,
+    PROGRESS,
     PROJECT_TO_LINE,
     ROTATE_ABOUT,
+    S_HINT,
+    S_KIND,
+    S_SLOT,
+    S_TARGET,
     TILT,
     TREE,
 )
 from phast.kernels.records import MAX_GOALS
 from phast.palette.base import Condition
 from phast.palette.conditions import Distance, Tilt
+from phast.palette.goals import InferGoal
 from phast.palette.obstacles import KeepOut
 from phast.palette.scans import Direct, ProjectToLine, RotateAbout
-from phast.palette.upright import HoldUpright
 from phast.scene import load_scene, scene_from_dict
 from phast.tree import Phase, PhastTree
 
@@ -65,16 +83,16 @@ def test_pour_paper_tables():
     assert a.mode == TREE
     # phases own [conditions) and [SCANs) ranges, in file order
     assert a.groups[:, :4].tolist() == [[0, 2, 0, 1], [2, 4, 1, 2], [4, 5, 2, 3]]
-    # two features (distance bottle–cup, the bottle's tilt), each computed once per tick
-    assert a.feat_i.tolist() == [[DISTANCE, 1, 2], [TILT, 1, -1]]
-    assert a.cond_i[:, 0].tolist() == [0, 0, 1, 0, 1]
-    assert a.cond_i[0, 1] == LE and a.cond_v[0] == 0.5
-    assert a.cond_i[2, 1] == GT and a.cond_v[2] == 30.0
+    # conditions of the distance bottle–cup and of the bottle's tilt, evaluated as reached
+    assert a.cond_i[:, C_KIND].tolist() == [DISTANCE, DISTANCE, TILT, DISTANCE, TILT]
+    assert a.cond_i[0, C_A] == 1 and a.cond_i[0, C_B] == 2
+    assert a.cond_i[0, C_OP] == LE and a.cond_v[0] == 0.5
+    assert a.cond_i[2, C_OP] == GT and a.cond_v[2] == 30.0
     assert a.scan_i[:, 0].tolist() == [PROJECT_TO_LINE, ROTATE_ABOUT, ROTATE_ABOUT]
     assert a.scan_i[1, 3] == LAYOUT.keypoint("bottle", "base")
     assert a.scan_i[2, 3] == LAYOUT.keypoint("bottle", "neck")
-    assert a.scan_f[1, 1] == pytest.approx(math.radians(30.0))
-    assert a.scan_f[1, 2] == pytest.approx(math.radians(150.0))
+    assert a.scan_f[1, 0] == pytest.approx(math.radians(30.0))
+    assert a.scan_f[1, 1] == pytest.approx(math.radians(150.0))
 
 
 def test_direct_is_one_unconditional_phase():
@@ -176,12 +194,11 @@ def _tree(*phases: Phase) -> TreeController:
     (_tree(Phase("p", [], [RotateAbout("r", object="bottle", point="cap", target="cup")])),
      "keypoint 'cap'"),
     (_tree(Phase("p", [], [Direct("d", object="bottle"),
-                           KeepOut("k", object="bottle", obstacle="cup", margin=0.005)])),
-     r"\(KeepOut\) is not one of the nodes the kernels run"),
-    (_tree(Phase("p", [], [HoldUpright("h", object="bottle", max_tilt=5.0)])),
-     r"\(HoldUpright\) is not one of the nodes the kernels run"),
-    (_tree(Phase("p", [Distance("c", a="bottle", b="{goal}", op="lt", value=1)],
-                 [Direct("d", object="bottle")])), "blackboard entry {goal}"),
+                           KeepOut("k", object="bottle", obstacle="mug", margin=0.005)])),
+     "'mug'"),
+    (_tree(Phase("p", [InferGoal("g", object="bottle", candidates=",".join(f"c{k}" for k in range(9)),
+                                 output="{goal}")], [Direct("d", object="bottle")])),
+     "weighs 9 candidates"),
     (object(), "has no batch program"),
 ])
 def test_what_the_kernels_cannot_run_is_refused_with_the_reason(controller, message):
@@ -193,7 +210,39 @@ def test_empty_tables_have_the_kernels_shapes():
     prog = compile_tree(PhastTree("T", [Phase("p", [], [Direct("d", object="bottle")])]),
                         LAYOUT)
     a = prog.arrays
-    assert a.cond_i.shape == (0, 2) and a.cond_i.dtype == np.int64
-    assert a.feat_i.shape == (0, 3)
+    assert a.cond_i.shape == (0, 6) and a.cond_i.dtype == np.int64
+    assert a.beliefs_i.shape == (0, 2 + MAX_GOALS)
     assert a.trans.shape == (0, 3)
     assert a.scan_f.shape == (1, 3) and a.scan_f.flags.c_contiguous
+
+
+def test_every_node_of_the_shipped_trees_has_its_row():
+    """Goal inference writes an entry the other nodes read; clearances get a pair slot each;
+    paths a slot and a hint per node."""
+    scene = load_scene(ACTIVITIES / "pour_any.toml")
+    layout = Layout.of(scene.build_world())
+    prog = compile_controller(load_controller(ACTIVITIES / "pour_any.xml"), layout)
+    a = prog.arrays
+    assert prog.needs.keys == ("goal",)
+    goal = -1  # blackboard entry 0
+    kinds = a.cond_i[:, C_KIND].tolist()
+    assert kinds.count(CONFIDENCE) == 2 and kinds.count(CLEARANCE) == 1
+    assert a.beliefs_i.shape[0] == 2 and prog.needs.beliefs == 2
+    cups = [layout.index(c) for c in ("cup_a", "cup_b", "cup_c")]
+    assert a.beliefs_i[0, B_OUTPUT] == 0 and a.beliefs_i[0, B_N] == 3
+    assert a.beliefs_i[0, B_CANDIDATES:B_CANDIDATES + 3].tolist() == cups
+    assert goal in a.cond_i[:, C_B].tolist()  # Distance(bottle, {goal})
+    keep = a.scan_i[a.scan_i[:, S_KIND] == KEEP_OUT]
+    assert len(keep) == 20 and keep[:, S_SLOT].tolist() == list(range(1, 21))
+    assert len(prog.needs.pairs) == 21  # the Clearance's, then each KeepOut's
+    assert a.scan_i[a.scan_i[:, S_KIND] == PROJECT_TO_LINE][0, S_TARGET] == goal
+    serve_scene = load_scene(ACTIVITIES / "serve.toml")
+    serve = compile_controller(load_controller(ACTIVITIES / "serve.xml"),
+                               Layout.of(serve_scene.build_world()))
+    b = serve.arrays
+    assert b.cond_i[0, C_KIND] == PROGRESS
+    follow = b.scan_i[b.scan_i[:, S_KIND] == FOLLOW_PATH]
+    assert follow[:, S_HINT].tolist() == [1, 2] and serve.needs.hints == 3
+    assert serve.needs.paths == (serve_scene.paths[0].name,)
+    assert (b.scan_i[:, S_KIND] == HOLD_UPRIGHT).sum() == 2
+    assert b.cond_i[0, C_SLOT] == 0

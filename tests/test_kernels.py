@@ -15,6 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
 
+from phast.arith.assist import STANCE_MARGIN_M, STANCE_UP_M
 from phast.arith.operator import OPERATOR
 from phast.baselines import blend as reference_blend
 from phast.baselines.blend import AutoController, BlendController, cup_candidates
@@ -24,14 +25,14 @@ from phast.baselines.registry import load_controller
 from phast.baselines.sct import SCTController
 from phast.eval.batch.assist import fill_assist
 from phast.eval.batch.engine import start_state
+from phast.eval.batch.nodes import PairModels, fill_nodes, node_arrays
 from phast.eval.batch.program import Layout, compile_controller, compile_machine
 from phast.eval.batch.scenes import fill_objects, fill_trial
 from phast.geometry import Pose, quat_from_axis_angle, quat_mul, quat_normalize
 from phast.inputs.operators import operator_constants
 from phast.inputs.presets import PRESETS
-from phast.kernels import assist as kernel_assist
 from phast.kernels.policy import hand_input, policy_tick
-from phast.kernels.records import STATE_TYPE, TRIAL
+from phast.kernels.records import MAX_GOALS, STATE_TYPE, TRIAL
 from phast.kernels.robot import robot_step
 from phast.kernels.stages import input_update, safety_apply
 from phast.runtime.input_stage import InputStage
@@ -52,6 +53,7 @@ class Trial:
     def __init__(self, interface: str = "assisted", scene: Scene = SCENE_) -> None:
         world = scene.build_world()
         self.world = world
+        self.scene = scene
         self.layout = Layout.of(world)
         self.trial = np.zeros(1, TRIAL)
         self.oper = OPERATOR.zeros(1)
@@ -68,6 +70,10 @@ class Trial:
     def start(self, program) -> None:
         bank = DataBank()
         fill_assist(self.trial[0], self.world, self.layout, program, bank)
+        self.nodes = node_arrays(program, 1)
+        self.models = PairModels()
+        fill_nodes(self.nodes, 0, program, self.scene, bank, self.models,
+                   int(self.trial[0]["n_goals"]))
         self.data = bank.array()
         start_state(self.state[0], self.trial[0], self.obj[0], program)
 
@@ -204,12 +210,11 @@ def test_safety_stage_bounds_commands_like_the_reference(cmd, shift, q):
 # --- controllers ------------------------------------------------------------------------------
 
 @njit(cache=False)
-def _tick(prog, state, scene, obj, radius, kps, u, dims, out, dt, data):
+def _tick(prog, state, scene, obj, radius, kps, nodes, u, dims, out, dt, data):
     hu = np.zeros(6)
     hand_input(prog.frame, obj[0], scene[0].controlled, u, dims, hu)
-    active, cmd = policy_tick(prog.mode, prog.feat_i, prog.cond_i, prog.cond_v, prog.scan_i,
-                              prog.scan_f, prog.groups, prog.trans, state[0], scene[0], obj[0],
-                              radius[0], kps[0], hu, dims, dt, np.zeros(8), data)
+    active, cmd = policy_tick(prog, state[0], scene[0], obj[0], radius[0], kps[0], 0, nodes,
+                              hu, dims, dt, np.zeros((MAX_GOALS, 3)), data)
     for j in range(7):
         out[j] = cmd[j]
     return active
@@ -269,7 +274,7 @@ def test_controllers_tick_like_the_reference(name, states):
         tr.obj[0, 1] = (*bottle.pose.position, *bottle.pose.quat)
         uu = tuple(u[:dims])
         tick = policy.tick(uu, 0.01)
-        active = _tick(program.arrays, tr.state, tr.trial, tr.obj, tr.radius, tr.kps,
+        active = _tick(program.arrays, tr.state, tr.trial, tr.obj, tr.radius, tr.kps, tr.nodes,
                        np.array(u[:dims] + [0.0] * (6 - dims)), dims, out, 0.01, tr.data)
         assert active == tick.active
         assert tuple(out) == (*tick.command.position, *tick.command.quat)
@@ -366,9 +371,9 @@ def test_shared_autonomy_ticks_like_the_reference(name, scene_id, steps):
         elif place[0] == "stance" and cands:
             _, k, theta, off, tilt = place
             cup = cands[k % len(cands)].pose.position
-            back = 0.5 * bottle.height_m + reference_blend.STANCE_MARGIN_M
+            back = 0.5 * bottle.height_m + STANCE_MARGIN_M
             p = (cup[0] - back * math.cos(theta) + off[0], cup[1] - back * math.sin(theta) + off[1],
-                 cup[2] + reference_blend.STANCE_UP_M + off[2])
+                 cup[2] + STANCE_UP_M + off[2])
             bottle.pose = Pose(p, quat_from_axis_angle((-math.sin(theta), math.cos(theta), 0.0),
                                                        tilt))
         if aim >= 0 and cands:
@@ -382,15 +387,16 @@ def test_shared_autonomy_ticks_like_the_reference(name, scene_id, steps):
         for _ in range(repeats):
             tr.obj[0, c] = (*bottle.pose.position, *bottle.pose.quat)
             tick = policy.tick(uu, dt)
-            active = _tick(program.arrays, tr.state, tr.trial, tr.obj, tr.radius, tr.kps, padded,
-                           dims, out, dt, tr.data)
+            active = _tick(program.arrays, tr.state, tr.trial, tr.obj, tr.radius, tr.kps,
+                           tr.nodes, padded, dims, out, dt, tr.data)
             ticks += 1
             assert active == tick.active
             assert tuple(out) == (*tick.command.position, *tick.command.quat), ticks
             s = tr.state[0]
+            b = tr.nodes.beliefs[0, 0]
             n = len(belief.probs)
-            assert tuple(s["belief_p"][:n]) == tuple(belief.probs)
-            assert tuple(s["belief"][:n]) == tuple(belief.logits)
+            assert tuple(b["probs"][:n]) == tuple(belief.probs)
+            assert tuple(b["logits"][:n]) == tuple(belief.record.logits[:n])
             if isinstance(controller, AutoController):
                 goal = policy._goal
                 locked = int(s["locked_goal"])
@@ -398,13 +404,8 @@ def test_shared_autonomy_ticks_like_the_reference(name, scene_id, steps):
                 if goal is not None:
                     assert cands[locked] is goal
             elif n:
-                assert int(s["belief_best"]) == belief.best
+                assert int(b["best"]) == belief.best
             bottle.pose = tick.pose
-
-
-def test_the_kernels_constants_are_the_baselines():
-    for name in ("STANCE_UP_M", "STANCE_MARGIN_M", "SLOW_M", "LIFT_MARGIN_M"):
-        assert getattr(kernel_assist, name) == getattr(reference_blend, name), name
 
 
 def test_each_candidate_gets_its_own_obstacles_per_trial():

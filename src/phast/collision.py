@@ -29,13 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from phast.arith.clearance import (
-    MAX_DISTANCE_M,
-    outward,
-    pair_distance,
-    pair_distance_dir,
-    place_geom,
-)
+from phast.arith.clearance import MAX_DISTANCE_M, clearance, outward, place_geom
 from phast.geometry import Pose, Vec3
 from phast.shapes import Cuboid, Cylinder, Shape, Sphere
 
@@ -125,19 +119,19 @@ class ClearanceQuery:
 
     def __call__(self, pose_a: Pose, pose_b: Pose) -> float:
         """The signed distance (m) between ``a`` at ``pose_a`` and ``b`` at ``pose_b``."""
-        self.place_b(pose_b)
-        pos, mat = place_geom(pose_a, self.offset_a)
-        m, d, xpos, xmat = self.addresses
-        return pair_distance(m, d, xpos, xmat, pos, mat)
+        return clearance(self.addresses, self.offset_a, self.offset_b, pose_a, pose_b, 0)[0]
 
     def with_direction(self, pose_a: Pose, pose_b: Pose) -> tuple[float, Vec3]:
         """The signed distance and the outward unit direction ``n̂`` for ``a`` (see the module
         docstring); when the shapes just touch, the direction between their centres."""
-        pb = self.place_b(pose_b)
-        pa, mat = place_geom(pose_a, self.offset_a)
-        m, d_addr, xpos, xmat = self.addresses
-        d = pair_distance_dir(m, d_addr, xpos, xmat, pa, mat, int(self._fromto.ctypes.data))
+        d, pa, pb = clearance(self.addresses, self.offset_a, self.offset_b, pose_a, pose_b,
+                              self.fromto)
         return d, outward(d, self._fromto.tolist(), pa, pb)
+
+    @property
+    def fromto(self) -> int:
+        """The address of the 6 doubles the closest points go to."""
+        return int(self._fromto.ctypes.data)
 
 
 def bounding_radius(shape: Shape) -> float:

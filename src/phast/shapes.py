@@ -75,6 +75,19 @@ def shape_extent_m(shape: Shape) -> float:
     return math.hypot(shape.radius_m, far_z)
 
 
+def footprint(shape: Shape, position: Vec3) -> tuple[float, float, float, float]:
+    """What a person sees standing in the way of a shape at ``position`` (its body upright):
+    ``(x, y, horizontal radius, top z)``, m. A box's radius is half its footprint's
+    diagonal."""
+    if isinstance(shape, Cylinder):
+        return (position[0], position[1], shape.radius_m, position[2] + shape.top_z_m)
+    if isinstance(shape, Cuboid):
+        sx, sy, sz = shape.size_m
+        return (position[0], position[1], 0.5 * math.sqrt(sx * sx + sy * sy),
+                position[2] + 0.5 * sz)
+    return (position[0], position[1], shape.radius_m, position[2] + shape.radius_m)
+
+
 def shape_text(shape: Shape) -> str:
     """``cylinder r 0.04 m × h 0.10 m``: a shape in words."""
     if isinstance(shape, Sphere):

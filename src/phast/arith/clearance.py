@@ -6,7 +6,8 @@ GJK for the distance, EPA for the penetration depth) on a two-geom pair model
 placed by :func:`place_geom`; :func:`pair_distance` writes it into the pair's data and asks
 MuJoCo. Both engines call the same C function with the same numbers: plain Python through
 ``ctypes``, the compiled kernels through a symbol bound to it (:func:`_compiled`), each given
-the model's and the data's addresses.
+the model's and the data's addresses: :func:`write_geom` places a geom,
+:func:`geom_distance` asks.
 
 The **collision watch** (:data:`WATCH`, :data:`WATCH_STATE`, :func:`watch_step`) keeps, every
 tick, the smallest clearance between the controlled object's shape and every obstacle of the
@@ -99,38 +100,50 @@ def libmujoco() -> Any:
     return lib
 
 
-_DOUBLES: dict[tuple[int, int], Any] = {}
+@lru_cache(maxsize=4096)
+def doubles_at(address: int, n: int) -> Any:
+    """``n`` doubles at ``address`` as a ctypes array, indexed to Python floats (the last few
+    thousand kept: the same rows are written every tick)."""
+    return (ctypes.c_double * n).from_address(address)
 
 
-def _doubles(address: int, n: int) -> Any:
-    """``n`` doubles at ``address`` as a ctypes array (kept: the same rows are written every
-    tick)."""
-    key = (address, n)
-    arr = _DOUBLES.get(key)
-    if arr is None:
-        arr = _DOUBLES[key] = (ctypes.c_double * n).from_address(address)
-    return arr
+def write_geom(xpos: int, xmat: int, row: int, pos: Any, mat: Any) -> None:
+    """Write geom ``row``'s centre ``pos`` (3) and rotation ``mat`` (9) into a pair's data
+    (its ``geom_xpos`` at address ``xpos``, ``geom_xmat`` at ``xmat``)."""
+    p = doubles_at(xpos + 24 * row, 3)
+    p[0], p[1], p[2] = pos[0], pos[1], pos[2]
+    doubles_at(xmat + 72 * row, 9)[:] = mat
 
 
+def geom_distance(model: int, data: int, fromto: int) -> float:
+    """``mj_geomDistance`` of the pair model at address ``model`` with data ``data``
+    (geoms 0 and 1, up to :data:`MAX_DISTANCE_M`; the closest points into the 6 doubles at
+    ``fromto`` unless it is 0)."""
+    return float(libmujoco().mj_geomDistance(model, data, 0, 1, MAX_DISTANCE_M,
+                                             fromto or None))
+
+
+@jitable
 def pair_distance(model: int, data: int, xpos: int, xmat: int, pos: Any, mat: Any) -> float:
-    """The clearance (m) of the pair model at address ``model`` with data ``data`` when its
-    first geom is at ``pos`` (3) / ``mat`` (9): writes the first rows of the data's
-    ``geom_xpos`` (address ``xpos``) and ``geom_xmat`` (``xmat``) and asks MuJoCo (the second
-    geom stays where it was placed)."""
-    p = _doubles(xpos, 3)
-    p[0], p[1], p[2] = pos[0], pos[1], pos[2]
-    _doubles(xmat, 9)[:] = mat
-    return float(libmujoco().mj_geomDistance(model, data, 0, 1, MAX_DISTANCE_M, None))
+    """The clearance (m) of a pair with its first geom placed at ``pos`` / ``mat`` (the second
+    stays where it was placed)."""
+    write_geom(xpos, xmat, 0, pos, mat)
+    return geom_distance(model, data, 0)
 
 
-def pair_distance_dir(model: int, data: int, xpos: int, xmat: int, pos: Any, mat: Any,
-                      fromto: int) -> float:
-    """:func:`pair_distance`, also writing the closest points (``from`` on the first geom,
-    ``to`` on the second; 6 doubles) at address ``fromto``."""
-    p = _doubles(xpos, 3)
-    p[0], p[1], p[2] = pos[0], pos[1], pos[2]
-    _doubles(xmat, 9)[:] = mat
-    return float(libmujoco().mj_geomDistance(model, data, 0, 1, MAX_DISTANCE_M, fromto))
+@jitable
+def clearance(addr: Any, off_a: float, off_b: float, pose_a: Any, pose_b: Any,
+              fromto: int) -> tuple[float, tuple[float, float, float],
+                                    tuple[float, float, float]]:
+    """The clearance (m) of the pair at ``addr`` (model, data, geom_xpos, geom_xmat
+    addresses) with its shapes at ``pose_a`` and ``pose_b`` (their geom centres ``off_a``,
+    ``off_b`` up their body z axes), and the two geom centres; the closest points into
+    ``fromto`` unless it is 0."""
+    pa, ma = place_geom(pose_a, off_a)
+    pb, mb = place_geom(pose_b, off_b)
+    write_geom(addr[2], addr[3], 0, pa, ma)
+    write_geom(addr[2], addr[3], 1, pb, mb)
+    return geom_distance(addr[0], addr[1], fromto), pa, pb
 
 
 # --- the C call, compiled ------------------------------------------------------------------
@@ -139,9 +152,9 @@ _SYMBOL = "phast_mj_geomDistance"
 
 
 def _compiled() -> None:
-    """The compiled form of :func:`pair_distance` and :func:`pair_distance_dir`: the same C
-    function bound to a symbol of the compiled code (the kernels name the symbol, not an
-    address, so their disk cache stays valid from one process to the next)."""
+    """The compiled forms of :func:`write_geom` and :func:`geom_distance`: the same C function
+    bound to a symbol of the compiled code (the kernels name the symbol, not an address, so
+    their disk cache stays valid from one process to the next)."""
     import llvmlite.binding as llvm
     from llvmlite import ir
     from numba import carray, types
@@ -178,28 +191,21 @@ def _compiled() -> None:
 
         return sig, codegen
 
-    def write(xpos, xmat, pos, mat):  # type: ignore[no-untyped-def]
-        p = carray(_doubles_at(xpos), (3,))
-        m = carray(_doubles_at(xmat), (9,))
-        for j in range(3):
-            p[j] = pos[j]
-        for j in range(9):
-            m[j] = mat[j]
-
-    write_c = jitable(write)
-
-    @overload(pair_distance)
-    def _pair(model, data, xpos, xmat, pos, mat):  # type: ignore[no-untyped-def]
-        def impl(model, data, xpos, xmat, pos, mat):  # type: ignore[no-untyped-def]
-            write_c(xpos, xmat, pos, mat)
-            return _distance(model, data, MAX_DISTANCE_M, 0)
+    @overload(write_geom)
+    def _write(xpos, xmat, row, pos, mat):  # type: ignore[no-untyped-def]
+        def impl(xpos, xmat, row, pos, mat):  # type: ignore[no-untyped-def]
+            p = carray(_doubles_at(xpos + 24 * row), (3,))
+            m = carray(_doubles_at(xmat + 72 * row), (9,))
+            for j in range(3):
+                p[j] = pos[j]
+            for j in range(9):
+                m[j] = mat[j]
 
         return impl
 
-    @overload(pair_distance_dir)
-    def _pair_dir(model, data, xpos, xmat, pos, mat, fromto):  # type: ignore[no-untyped-def]
-        def impl(model, data, xpos, xmat, pos, mat, fromto):  # type: ignore[no-untyped-def]
-            write_c(xpos, xmat, pos, mat)
+    @overload(geom_distance)
+    def _geom_distance(model, data, fromto):  # type: ignore[no-untyped-def]
+        def impl(model, data, fromto):  # type: ignore[no-untyped-def]
             return _distance(model, data, MAX_DISTANCE_M, fromto)
 
         return impl

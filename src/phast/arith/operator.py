@@ -140,13 +140,13 @@ def noise_tick(s: Any, op: Any, k: int, motor: Any, signal: Any, decoder: Any,
 
 
 @jitable
-def interval_cursor(intervals: Any, n: int, cursor: int, k: int) -> int:
+def interval_cursor(intervals: Any, n: int, cursor: int, k: int) -> tuple[int, bool]:
     """The first of the ``n`` tick intervals ``[a, b)`` (rows of ``intervals``, in order)
-    from ``cursor`` on that has not ended at tick ``k``; tick ``k`` is inside one when the
-    result is below ``n`` and that interval has begun."""
+    from ``cursor`` on that has not ended at tick ``k`` (the next call's cursor), and whether
+    tick ``k`` is inside it."""
     while cursor < n and intervals[cursor][1] <= k:
         cursor += 1
-    return cursor
+    return cursor, cursor < n and intervals[cursor][0] <= k
 
 
 @jitable

@@ -132,8 +132,8 @@ class RecordType:
             setattr(rec, key, _copy(value))
         return rec
 
-    def zeros(self, n: int) -> np.ndarray:
-        """``n`` rows, every field at its start value."""
+    def zeros(self, n: int | tuple[int, ...]) -> np.ndarray:
+        """``n`` rows (or an array of that shape), every field at its start value."""
         rows = np.zeros(n, self.dtype)
         for f in self.fields:
             if f.default:

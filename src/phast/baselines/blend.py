@@ -32,20 +32,17 @@ know what the user means beyond what the input shows.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from phast.arith.assist import blend_share, stance_command, tip_gate
+from phast.arith.belief import BELIEF, belief_start, belief_update
 from phast.controller import Interface, Policy
 from phast.geometry import Vec3
 from phast.palette.scans import NOMINAL_RATE_DEG_S, NOMINAL_SPEED_M_S, Direct
-from phast.shapes import Cuboid, Cylinder, Sphere
+from phast.shapes import Cylinder, footprint
 from phast.tree import NodeInfo, Phase, PhastTree, Tick
 from phast.world import World, WorldObject
-
-STANCE_UP_M = 0.05
-STANCE_MARGIN_M = 0.01
-SLOW_M = 0.05
 
 
 def cup_candidates(world: World) -> list[WorldObject]:
@@ -67,131 +64,58 @@ def goal_candidates(world: World, names: Sequence[str] = ()) -> list[WorldObject
 
 
 class GoalBelief:
-    """The predictor of ``InferGoal`` over ``candidates`` (see the module docstring)."""
+    """The predictor of ``InferGoal`` over ``candidates`` (:mod:`phast.arith.belief`: it owns a
+    :data:`~phast.arith.belief.BELIEF` record)."""
 
-    __slots__ = ("_decay", "_dt", "best", "beta", "cands", "logits", "obj", "probs", "tau")
+    __slots__ = ("beta", "cands", "obj", "record", "tau")
 
     def __init__(self, obj: WorldObject, candidates: Sequence[WorldObject],
                  rationality: float = 6.0, memory_s: float = 6.0) -> None:
         self.obj = obj
         self.cands = list(candidates)
-        n = len(self.cands)
-        self.logits = [0.0] * n
-        self.probs = [1.0 / n] * n if n else []
-        self.best = 0
         self.beta = rationality
         self.tau = memory_s
-        self._dt = -1.0
-        self._decay = 1.0
+        self.record = BELIEF.new()
+        belief_start(self.record, max(1, len(self.cands)))
 
     def update(self, u: Sequence[float], dt: float) -> None:
-        if dt != self._dt:
-            self._dt = dt
-            self._decay = math.exp(-dt / self.tau)
-        x = self.obj.pose.position
-        k = self.beta * dt
-        top = -math.inf
-        logits = self.logits
-        for i, c in enumerate(self.cands):
-            g = c.pose.position
-            gx, gy, gz = g[0] - x[0], g[1] - x[1], g[2] - x[2]
-            d = math.sqrt(gx * gx + gy * gy + gz * gz)
-            toward = (u[0] * gx + u[1] * gy + u[2] * gz) / d if d > 1e-9 else 0.0
-            logits[i] = self._decay * logits[i] + k * toward
-            top = max(top, logits[i])
-        total = 0.0
-        for i, v in enumerate(logits):
-            self.probs[i] = math.exp(v - top)
-            total += self.probs[i]
-        best, pb = 0, -1.0
-        for i in range(len(logits)):
-            p = self.probs[i] / total
-            self.probs[i] = p
-            if p > pb:
-                best, pb = i, p
-        self.best = best
+        belief_update(self.record, self.obj.pose.position, [c.pose.position for c in self.cands],
+                      len(self.cands), u, dt, self.beta, self.tau)
+
+    @property
+    def best(self) -> int:
+        return int(self.record.best)
+
+    @property
+    def probs(self) -> list[float]:
+        return list(self.record.probs[:len(self.cands)])
 
     @property
     def confidence(self) -> float:
-        return self.probs[self.best] if self.probs else 0.0
+        return float(self.record.probs[self.record.best]) if self.cands else 0.0
 
 
 ObstacleBox = tuple[float, float, float, float]
 """What stands in the way: (x, y, horizontal radius, top z), metres."""
-LIFT_MARGIN_M = 0.04
 
 
 def obstacle_boxes(world: World, skip: Sequence[str] = ()) -> list[ObstacleBox]:
-    """Every object of the world with a shape but the controlled one and ``skip``."""
-    out: list[ObstacleBox] = []
-    for name in world.names():
-        obj = world.get(name)
-        if name == world.controlled or name in skip or obj.shape is None:
-            continue
-        shape = obj.shape
-        z = obj.pose.position[2]
-        if isinstance(shape, Cylinder):
-            radius, top = shape.radius_m, z + shape.top_z_m
-        elif isinstance(shape, Cuboid):
-            radius, top = 0.5 * math.hypot(shape.size_m[0], shape.size_m[1]), \
-                z + 0.5 * shape.size_m[2]
-        elif isinstance(shape, Sphere):
-            radius, top = shape.radius_m, z + shape.radius_m
-        else:
-            continue
-        out.append((obj.pose.position[0], obj.pose.position[1], radius, top))
-    return out
-
-
-def _lift(obj: WorldObject, p: Vec3, g: Vec3, boxes: Sequence[ObstacleBox]) -> Vec3 | None:
-    """The displacement to aim for instead of ``g − p`` while something ahead is too high to
-    pass (the operator's rule, ``PouringPlan._lift``)."""
-    dx, dy = g[0] - p[0], g[1] - p[1]
-    length = math.hypot(dx, dy)
-    if length < 1e-6:
-        return None
-    half = 0.5 * obj.height_m
-    reach = obj.radius_m + 0.03
-    for ox, oy, radius, top in boxes:
-        s = ((ox - p[0]) * dx + (oy - p[1]) * dy) / length
-        if s < -radius - reach or s > length + radius:
-            continue
-        px, py = p[0] + s * dx / length, p[1] + s * dy / length
-        if math.hypot(ox - px, oy - py) > radius + reach:
-            continue
-        need = top + half + LIFT_MARGIN_M
-        if p[2] < need - 0.005 and s - radius - reach < 0.05:
-            return (0.0, 0.0, need - p[2] + 0.01)
-        return (dx, dy, max(need - p[2], g[2] - p[2]))
-    return None
+    """Every object of the world with a shape but the controlled one and ``skip``
+    (:func:`~phast.shapes.footprint`)."""
+    return [footprint(obj.shape, obj.pose.position) for name in world.names()
+            if name != world.controlled and name not in skip
+            and (obj := world.get(name)).shape is not None]
 
 
 def stance_velocity(obj: WorldObject, cup: WorldObject,
                     boxes: Sequence[ObstacleBox] = ()) -> tuple[Vec3, float]:
     """The robot's linear command (normalised: full deflection = nominal speed) towards the
     pouring stance beside ``cup``, lifting over ``boxes`` in the way, and the distance (m)
-    still to go to the stance."""
-    p = obj.pose.position
-    c = cup.pose.position
-    hx, hy = c[0] - p[0], c[1] - p[1]
-    n = math.hypot(hx, hy)
-    hx, hy = (hx / n, hy / n) if n > 1e-6 else (1.0, 0.0)
-    back = 0.5 * obj.height_m + STANCE_MARGIN_M
-    g = (c[0] - back * hx, c[1] - back * hy, c[2] + STANCE_UP_M)
-    e = (g[0] - p[0], g[1] - p[1], g[2] - p[2])
-    err = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
-    lift = _lift(obj, p, g, boxes) if boxes else None
-    if lift is not None:
-        e = lift
-        d = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
-        if d < 1e-9:
-            return (0.0, 0.0, 0.0), err
-        s = min(1.0, d / SLOW_M) / d
-        return (e[0] * s, e[1] * s, e[2] * s), err
-    if err < 1e-9:
-        return (0.0, 0.0, 0.0), 0.0
-    s = min(1.0, err / SLOW_M) / err
-    return (e[0] * s, e[1] * s, e[2] * s), err
+    still to go to the stance (:func:`phast.arith.assist.stance_command`)."""
+    flat = [v for b in boxes for v in b]
+    x, y, z, err = stance_command(obj.pose.position, cup.pose.position, obj.height_m,
+                                  obj.radius_m, flat, 0, len(boxes))
+    return (x, y, z), err
 
 
 def _direct_tree(controlled: str) -> PhastTree:
@@ -223,8 +147,7 @@ class BlendPolicy:
         belief = self._belief
         belief.update(u, dt)
         if belief.cands:
-            p = belief.confidence
-            alpha = self.alpha_max * min(1.0, max(0.0, (p - self.p0) / (1.0 - self.p0)))
+            alpha = blend_share(belief.confidence, self.alpha_max, self.p0)
             if alpha > 0.0:
                 r, _ = stance_velocity(self._obj, belief.cands[belief.best],
                                        self._boxes[belief.best])
@@ -290,15 +213,9 @@ class AutoPolicy:
         r, err = stance_velocity(self._obj, goal, self._boxes)
         w = (0.0, 0.0, 0.0)
         if len(u) == 6 and err < 0.02:
-            p = self._obj.pose.position
-            c = goal.pose.position
-            hx, hy = c[0] - p[0], c[1] - p[1]
-            n = math.hypot(hx, hy) or 1.0
-            ax, ay = -hy / n, hx / n  # ẑ × toward: tipping the top towards the cup
-            ask = u[3] * ax + u[4] * ay
-            k = self.tilt_rate if ask > self.gate else (-self.tilt_rate if ask < -self.gate
-                                                         else 0.0)
-            w = (k * ax, k * ay, 0.0)
+            w0, w1 = tip_gate(self._obj.pose.position, goal.pose.position, u[3], u[4],
+                              self.gate, self.tilt_rate)
+            w = (w0, w1, 0.0)
         return self._direct.tick((*r, *w), dt)
 
 

@@ -169,14 +169,12 @@ class SimulatedOperator:
         drops = z.drops
         dropped = False
         if drops:
-            s.drop_next = interval_cursor(drops, len(drops), s.drop_next, k)
-            dropped = s.drop_next < len(drops) and drops[s.drop_next][0] <= k
+            s.drop_next, dropped = interval_cursor(drops, len(drops), s.drop_next, k)
         person = self.person
         lapsed = False
         if person.lapses:
-            lapses = person.lapses
-            s.lapse_next = interval_cursor(lapses, len(lapses), s.lapse_next, k)
-            lapsed = s.lapse_next < len(lapses) and lapses[s.lapse_next][0] <= k
+            s.lapse_next, lapsed = interval_cursor(person.lapses, len(person.lapses),
+                                                   s.lapse_next, k)
         spurious = False
         j = s.spurious_next
         if j < len(person.spurious_s) and t >= person.spurious_s[j]:

@@ -9,7 +9,7 @@ another inside the chunk (each trial's state stays in the cache); a trial that e
 marked ``done`` and skipped from then on. The chunk's noise arrays hold ticks
 ``k0 .. k1 - 1``, so memory does not grow with the trial length.
 
-The arrays a chunk is given are *borrowed* (:func:`~phast.kernels.mathlib.borrow`): the
+The arrays a chunk is given are *borrowed* (:func:`~phast.kernels.borrow.borrow`): the
 caller holds them for the call, and the kernel's views and calls then count no references.
 """
 
@@ -28,27 +28,34 @@ from phast.arith.operator import (
     operator_read,
 )
 from phast.arith.tasks import task_step
-from phast.kernels.mathlib import borrow
-from phast.kernels.policy import hand_input, policy_tick
-from phast.kernels.records import ENDED_BY_TASK, FAULT, TICKS_USED_UP, pose_at
+from phast.kernels.borrow import borrow
+from phast.kernels.policy import NodeArrays, hand_input, policy_tick
+from phast.kernels.records import (
+    ENDED_BY_TASK,
+    FAULT,
+    MAX_GOALS,
+    TICKS_USED_UP,
+    ProgramArrays,
+    pose_at,
+)
 from phast.kernels.robot import robot_step
 from phast.kernels.stages import input_update, safety_apply
 
 _SAMPLE = 0
 _ZERO_U = _SAMPLE + SAMPLE_FIELDS
 _HU = _ZERO_U + 6
-_FV = _HU + 6
+_GOALS = _HU + 6
 
 
-def work_space(n_features: int) -> np.ndarray:
-    """The scratch space of :func:`run_chunk` for a controller of ``n_features`` features: a
-    sample, a zero input, the controller's input and the feature values.
+def work_space() -> np.ndarray:
+    """The scratch space of :func:`run_chunk`: a sample, a zero input, the controller's input
+    and the positions of a belief's candidates.
 
     The caller allocates it and holds it for the call: an array allocated inside the kernel
     and borrowed would be freed after its last use as an array of its own, and the next
     allocation could take its memory.
     """
-    return np.zeros(_FV + max(1, n_features))
+    return np.zeros(_GOALS + 3 * MAX_GOALS)
 
 
 @njit(cache=True)
@@ -64,22 +71,26 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
               keypoints: np.ndarray, phase_time: np.ndarray, obs_ring: np.ndarray,
               send_ring: np.ndarray, motor: np.ndarray, signal: np.ndarray,
               decoder: np.ndarray, tremor: np.ndarray, drops: np.ndarray,
-              n_drops: np.ndarray, person, work: np.ndarray) -> int:
+              n_drops: np.ndarray, person, nodes, work: np.ndarray) -> int:
     """Advance the trials ``live`` (indices) from tick ``k0`` to at most ``k1``; returns how
     many of them are still running. ``prog`` is the controller's
-    :class:`~phast.eval.batch.program.ProgramArrays`, ``person`` the participants' draws
-    (:class:`~phast.eval.batch.person.PersonArrays`), ``work`` the kernel's scratch space
+    :class:`~phast.kernels.records.ProgramArrays`, ``person`` the participants' draws
+    (:class:`~phast.eval.batch.person.PersonArrays`), ``nodes`` the trials' node arrays
+    (:class:`~phast.kernels.policy.NodeArrays`), ``work`` the kernel's scratch space
     (:func:`work_space`)."""
     work = borrow(work)
     sample = work[_SAMPLE:_ZERO_U]
     zero_u = work[_ZERO_U:_HU]
-    hu = work[_HU:_FV]  # the controller's input (world frame)
-    fv = work[_FV:]
-    mode = prog.mode
+    hu = work[_HU:_GOALS]  # the controller's input (world frame)
+    goals = work[_GOALS:].reshape((MAX_GOALS, 3))
     frame = prog.frame
-    feat_i, cond_i, cond_v = borrow(prog.feat_i), borrow(prog.cond_i), borrow(prog.cond_v)
-    scan_i, scan_f = borrow(prog.scan_i), borrow(prog.scan_f)
-    groups, trans = borrow(prog.groups), borrow(prog.trans)
+    prog = ProgramArrays(prog.mode, prog.initial, frame, borrow(prog.cond_i),
+                         borrow(prog.cond_v), borrow(prog.scan_i), borrow(prog.scan_f),
+                         borrow(prog.groups), borrow(prog.trans), borrow(prog.beliefs_i),
+                         borrow(prog.beliefs_f))
+    nodes = NodeArrays(borrow(nodes.pairs), borrow(nodes.pair_off), borrow(nodes.fromto),
+                       borrow(nodes.paths), borrow(nodes.hints), borrow(nodes.beliefs),
+                       borrow(nodes.board))
     live, state, trial, oper = borrow(live), borrow(state), borrow(trial), borrow(oper)
     task_params, task_state, data = borrow(task_params), borrow(task_state), borrow(data)
     obj, radius, keypoints = borrow(obj), borrow(radius), borrow(keypoints)
@@ -126,12 +137,10 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
                                tr[_row(tr, kk)])
             dropped = False
             if nd > 0:
-                s.drop_next = interval_cursor(dr, nd, s.drop_next, k)
-                dropped = s.drop_next < nd and dr[s.drop_next, 0] <= k
+                s.drop_next, dropped = interval_cursor(dr, nd, s.drop_next, k)
             lapsed = False
             if lapsing:
-                s.lapse_next = interval_cursor(la, nl, s.lapse_next, k)
-                lapsed = s.lapse_next < nl and la[s.lapse_next, 0] <= k
+                s.lapse_next, lapsed = interval_cursor(la, nl, s.lapse_next, k)
             spurious = False
             j = s.spurious_next
             if j < n_sp and t >= sp[j]:
@@ -143,13 +152,12 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
             ok = input_update(s, sc, t, sample[0] != 0.0, int(sample[1]), sample, t)
             if ok:
                 hand_input(frame, o, c, s.u, s.u_dims, hu)
-                active, cmd = policy_tick(mode, feat_i, cond_i, cond_v, scan_i, scan_f, groups,
-                                          trans, s, sc, o, rad, kps, hu, s.u_dims, dt, fv,
-                                          data)
+                active, cmd = policy_tick(prog, s, sc, o, rad, kps, i, nodes, hu, s.u_dims, dt,
+                                          goals, data)
                 command = safety_apply(s, sc, cmd)
             else:
-                active, cmd = policy_tick(mode, feat_i, cond_i, cond_v, scan_i, scan_f, groups,
-                                          trans, s, sc, o, rad, kps, zero_u, 3, dt, fv, data)
+                active, cmd = policy_tick(prog, s, sc, o, rad, kps, i, nodes, zero_u, 3, dt,
+                                          goals, data)
                 s.held += 1
                 ee = s.ee
                 command = (ee[0], ee[1], ee[2], ee[3], ee[4], ee[5], ee[6])

@@ -25,11 +25,12 @@ SCANs name objects by index. Units are SI (m, s, rad) unless a field's name says
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba.extending import register_jitable
 
+from phast.arith.belief import MAX_GOALS as BELIEF_MAX_GOALS
 from phast.arith.operator import OPERATOR as OPERATOR_RECORD
 from phast.arith.operator import OPERATOR_STATE
 from phast.arith.records import F8, I8, RecordType, field, merged
@@ -41,7 +42,7 @@ Record = Any
 """One row of a structured array of these dtypes, as the kernels see it (field access by
 attribute); typed loosely because numpy's stubs know no fields."""
 
-MAX_GOALS = 8
+MAX_GOALS = BELIEF_MAX_GOALS
 """Candidate goals (cups) a shared-autonomy controller (``blend``, ``auto``) weighs at most."""
 ASSIST_FIELDS = 9
 """Constants of a shared-autonomy controller (:mod:`phast.kernels.assist`, ``A_*``)."""
@@ -87,11 +88,8 @@ LOOP = RecordType("Loop", [
     # the controller: a machine's state and its transitions fired, the phase of the last tick
     field("current", I8), field("fired", I8), field("prev_active", I8, default=-2),
     field("phase_transitions", I8),
-    # shared autonomy: the goal belief (logits, probabilities, the most likely goal, the
-    # period its decay was computed for and the decay), auto's locked goal (-1 none) and the
-    # input the controller hands its Direct SCAN
-    field("belief", F8, MAX_GOALS), field("belief_p", F8, MAX_GOALS), field("belief_best", I8),
-    field("belief_dt", default=-1.0), field("belief_decay", default=1.0),
+    # shared autonomy: auto's locked goal (-1 none) and the input the controller hands its
+    # Direct SCAN (the belief is the trial's first, phast.kernels.policy.NodeArrays)
     field("locked_goal", I8, default=-1), field("assist_u", F8, 6),
     # the loop's metrics
     field("held", I8), field("path_m"), field("effort"), field("last_pos", F8, 3),
@@ -103,6 +101,36 @@ STATE_TYPE = merged("LoopState", LOOP, OPERATOR_STATE)
 """What changes while the trial runs: the loop's (:data:`LOOP`) and the simulated operator's
 (:data:`phast.arith.operator.OPERATOR_STATE`)."""
 STATE = STATE_TYPE.dtype
+
+
+class ProgramArrays(NamedTuple):
+    """The tables the kernel reads (:mod:`phast.eval.batch.program` makes them; column names in
+    :mod:`phast.kernels.policy`).
+
+    ``cond_i`` ``[c] = (kind, object a, object b, op, slot, hint)``, ``cond_v`` ``[c]`` the
+    threshold (m, deg, fraction); ``scan_i`` ``[s] = (kind, object, target, keypoint, slot,
+    hint)``, ``scan_f`` ``[s]`` its numbers (speed m/s, rates rad/s, tilts rad, margins m,
+    tolerances m, a cosine); ``groups`` ``[g] = (first condition, end, first SCAN, end,
+    active phase, first transition, end)``; ``trans`` ``[t] = (target group, first guard,
+    end)``; ``beliefs_i`` ``[b] = (output entry, candidates, candidate objects…)`` and
+    ``beliefs_f`` ``[b] = (rationality 1/s, memory s)`` for each goal inference. ``mode`` is
+    a tree or a machine (or a shared-autonomy baseline's), ``initial`` a machine's first
+    state, ``frame`` the frame of the angular input (world, or the controlled object's: the
+    hand-frame direct baselines). A ``slot`` indexes the trial's clearance pairs, paths or
+    beliefs (:class:`~phast.kernels.policy.NodeArrays`), a ``hint`` its path search hints.
+    """
+
+    mode: int
+    initial: int
+    frame: int
+    cond_i: np.ndarray
+    cond_v: np.ndarray
+    scan_i: np.ndarray
+    scan_f: np.ndarray
+    groups: np.ndarray
+    trans: np.ndarray
+    beliefs_i: np.ndarray
+    beliefs_f: np.ndarray
 
 
 # How a trial ended (``STATE.reason``).

@@ -50,7 +50,8 @@ class Blackboard:
         self._entries: dict[str, Entry] = {}
         self.watchers: list[InputWatcher] = []
         self.beliefs: dict[str, tuple[tuple[str, ...], list[float]]] = {}
-        """Key → (candidate names, their probabilities, updated in place each tick)."""
+        """Key → (candidate names, their probabilities — the first as many as there are
+        names — updated in place each tick)."""
 
     def entry(self, key: str) -> Entry:
         """The entry ``key`` (made empty on first use)."""
@@ -78,7 +79,7 @@ class Blackboard:
     def belief(self, key: str) -> dict[str, float]:
         """What the goal inference writing ``key`` believes now: candidate → probability."""
         names, probs = self.beliefs[key]
-        return dict(zip(names, probs, strict=True))
+        return dict(zip(names, probs[:len(names)], strict=True))
 
 
 def object_entry(world: World, board: Blackboard, value: str) -> Entry:

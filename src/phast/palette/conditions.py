@@ -1,4 +1,5 @@
-"""Built-in Conditions: ``Distance`` and ``Tilt`` (docs/design.md §5).
+"""Built-in Conditions: ``Distance`` and ``Tilt`` (docs/design.md §5); their features are
+:mod:`phast.arith.nodes`'.
 
 Object ports may name a blackboard entry (``b="{goal}"``); an entry not yet written measures
 as NaN, and every comparison with NaN fails: the Condition fails until the entry is written.
@@ -9,6 +10,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+from phast.arith.nodes import tilt_deg
+from phast.geometry import distance
 from phast.palette.base import OP_PORT, ThresholdCondition
 from phast.palette.blackboard import Blackboard, object_entry
 from phast.palette.ports import Port, blackboard_key
@@ -38,7 +41,6 @@ class Distance(ThresholdCondition):
 
     def measure(self, world: World, board: Blackboard | None = None) -> Callable[[], float]:
         a, b = str(self.params["a"]), str(self.params["b"])
-        sqrt = math.sqrt
         if blackboard_key(a) is not None or blackboard_key(b) is not None:
             board = board if board is not None else Blackboard()
             ea = object_entry(world, board, a)
@@ -49,26 +51,16 @@ class Distance(ThresholdCondition):
                 rb = eb.value
                 if ra is None or rb is None:
                     return _NAN
-                p = ra.pose.position
-                q = rb.pose.position
-                dx = p[0] - q[0]
-                dy = p[1] - q[1]
-                dz = p[2] - q[2]
-                return sqrt(dx * dx + dy * dy + dz * dz)
+                return distance(ra.pose.position, rb.pose.position)
 
             return distance_to_entry_m
         oa = world.get(a)
         ob = world.get(b)
 
-        def distance_m() -> float:
-            p = oa.pose.position
-            q = ob.pose.position
-            dx = p[0] - q[0]
-            dy = p[1] - q[1]
-            dz = p[2] - q[2]
-            return sqrt(dx * dx + dy * dy + dz * dz)
+        def distance_between_m() -> float:
+            return distance(oa.pose.position, ob.pose.position)
 
-        return distance_m
+        return distance_between_m
 
 
 @register
@@ -98,18 +90,12 @@ class Tilt(ThresholdCondition):
                 o = entry.value
                 if o is None:
                     return _NAN
-                _, x, y, _ = o.pose.quat
-                c = 1.0 - 2.0 * (x * x + y * y)
-                return math.acos(1.0 if c > 1.0 else (-1.0 if c < -1.0 else c)) * (180 / math.pi)
+                return tilt_deg(o.pose.quat)
 
             return tilt_of_entry_deg
         obj = world.get(self.params["object"])
-        acos = math.acos
-        deg = 180.0 / math.pi
 
-        def tilt_deg() -> float:
-            _, x, y, _ = obj.pose.quat
-            c = 1.0 - 2.0 * (x * x + y * y)
-            return acos(1.0 if c > 1.0 else (-1.0 if c < -1.0 else c)) * deg
+        def tilt_now_deg() -> float:
+            return tilt_deg(obj.pose.quat)
 
-        return tilt_deg
+        return tilt_now_deg

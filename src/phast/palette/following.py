@@ -3,14 +3,15 @@
 
 Both read a path the scene names (:class:`~phast.paths.PathCurve`: the curve through its
 waypoints, parametrised by arc length ``σ ∈ [0, L]``). Each keeps the segment it found last
-tick as a hint, so that finding the closest point costs a few segments per tick.
+tick as a hint, so that finding the closest point costs a few segments per tick. Their
+arithmetic is :mod:`phast.arith.nodes`' (the batch kernels' too).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 
+from phast.arith.nodes import follow_path_step, path_progress
 from phast.geometry import Pose
 from phast.palette.base import OP_PORT, Scan, ScanFn, ThresholdCondition
 from phast.palette.blackboard import Blackboard
@@ -19,6 +20,7 @@ from phast.palette.registry import register
 from phast.palette.scans import NOMINAL_SPEED_M_S
 from phast.world import World
 
+_new = tuple.__new__
 _PATH = Port("path", "path", "a path named in the scene (waypoints in m)")
 
 
@@ -59,38 +61,13 @@ class FollowPath(Scan):
         path = world.path(str(self.params["path"]))
         speed = float(self.params["speed"])
         tol = float(self.params["tolerance"])
-        closest = path.closest
-        at = path.at
+        table = path.table
+        n = len(path.points)
         hint = [-1]
-        sqrt = math.sqrt
 
         def follow_path(pose: Pose, u: Sequence[float], dt: float) -> Pose:
-            q = pose.position
-            cp = closest(q, hint[0])
-            hint[0] = cp.segment
-            ux, uy, uz = u[0], u[1], u[2]
-            if ux == 0.0 and uy == 0.0 and uz == 0.0 and cp.distance_m <= tol:
-                return pose
-            k = speed * dt
-            dx, dy, dz = k * ux, k * uy, k * uz
-            t0 = cp.tangent
-            along = dx * t0[0] + dy * t0[1] + dz * t0[2]
-            p0 = cp.point
-            ex = q[0] - p0[0] + dx - along * t0[0]
-            ey = q[1] - p0[1] + dy - along * t0[1]
-            ez = q[2] - p0[2] + dz - along * t0[2]
-            p1, t1 = at(cp.s_m + along)
-            d = ex * t1[0] + ey * t1[1] + ez * t1[2]
-            ex -= d * t1[0]
-            ey -= d * t1[1]
-            ez -= d * t1[2]
-            n = sqrt(ex * ex + ey * ey + ez * ez)
-            if n > tol:
-                f = tol / n
-                ex *= f
-                ey *= f
-                ez *= f
-            return Pose((p1[0] + ex, p1[1] + ey, p1[2] + ez), pose.quat)
+            moved, hint[0] = follow_path_step(pose, u, dt, table, 0, n, hint[0], speed, tol)
+            return moved if moved is pose else _new(Pose, moved)
 
         return follow_path
 
@@ -121,13 +98,12 @@ class PathProgress(ThresholdCondition):
     def measure(self, world: World, board: Blackboard | None = None) -> Callable[[], float]:
         obj = world.get(str(self.params["object"]))
         path = world.path(str(self.params["path"]))
-        closest = path.closest
-        inv_length = 1.0 / path.length_m
+        table = path.table
+        n = len(path.points)
         hint = [-1]
 
         def progress() -> float:
-            cp = closest(obj.pose.position, hint[0])
-            hint[0] = cp.segment
-            return cp.s_m * inv_length
+            value, hint[0] = path_progress(table, 0, n, obj.pose.position, hint[0])
+            return value
 
         return progress

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 
+from phast.arith.belief import BELIEF, MAX_GOALS, belief_start, belief_update
 from phast.palette.base import NodeError, ThresholdCondition
 from phast.palette.blackboard import Blackboard
 from phast.palette.ports import Port, blackboard_key
@@ -52,6 +53,9 @@ class InferGoal(ThresholdCondition):
     (:func:`time_to_confidence_s`) — with the defaults (``β = 6``/s, ``τ = 6`` s,
     ``c = 0.8``) and three candidates 30° apart, 3.4 s; 45° apart, 1.3 s. A candidate
     closer to the line than ``L ≤ βτ(1 − cos θ)`` allows is never told apart from it.
+
+    The belief's arithmetic is :mod:`phast.arith.belief` (the batch kernels' and the
+    shared-autonomy baselines' too).
     """
 
     ID = "InferGoal"
@@ -115,54 +119,24 @@ class InferGoal(ThresholdCondition):
         key = self.key
         entry = board.entry(key)
         n = len(cands)
+        if n > MAX_GOALS:
+            raise NodeError(f"{self.ID} {self.name!r} weighs {n} candidates (at most {MAX_GOALS})")
         beta = float(self.params["rationality"])
         tau = float(self.params["memory"])
-        probs = [1.0 / n] * n
-        board.beliefs.setdefault(key, (names, probs))
-        logits = [0.0] * n
-        best = [0]
-        last_dt = [-1.0, 1.0]  # dt, e^(-dt/τ)
-        exp = math.exp
-        sqrt = math.sqrt
+        belief = BELIEF.new()
+        belief_start(belief, n)
+        board.beliefs.setdefault(key, (names, belief.probs))
 
         def update(u: Sequence[float], dt: float) -> None:
-            if dt != last_dt[0]:
-                last_dt[0] = dt
-                last_dt[1] = exp(-dt / tau)
-            decay = last_dt[1]
-            x = obj.pose.position
-            ux, uy, uz = u[0], u[1], u[2]
-            k = beta * dt
-            top = -math.inf
-            for i in range(n):
-                g = cands[i].pose.position
-                gx, gy, gz = g[0] - x[0], g[1] - x[1], g[2] - x[2]
-                d = sqrt(gx * gx + gy * gy + gz * gz)
-                toward = (ux * gx + uy * gy + uz * gz) / d if d > 1e-9 else 0.0
-                v = decay * logits[i] + k * toward
-                logits[i] = v
-                if v > top:
-                    top = v
-            total = 0.0
-            for i in range(n):
-                e = exp(logits[i] - top)
-                probs[i] = e
-                total += e
-            j = 0
-            pj = -1.0
-            for i in range(n):
-                p = probs[i] / total
-                probs[i] = p
-                if p > pj:
-                    j, pj = i, p
-            best[0] = j
+            belief_update(belief, obj.pose.position, [c.pose.position for c in cands], n, u, dt,
+                          beta, tau)
 
         board.watch(update)
 
         def confidence() -> float:
-            j = best[0]
+            j = belief.best
             entry.value = cands[j]
-            return probs[j]
+            return belief.probs[j]
 
         return confidence
 

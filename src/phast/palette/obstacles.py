@@ -2,7 +2,8 @@
 
 Both measure the **clearance** ``c(s)`` between the controlled object's collision shape at a
 pose ``s`` and an obstacle's shape: their signed distance (:mod:`phast.collision`; negative
-when the shapes overlap).
+when the shapes overlap). Their arithmetic is :mod:`phast.arith.nodes`' (the batch kernels'
+too).
 """
 
 from __future__ import annotations
@@ -10,6 +11,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 
+from phast.arith.clearance import doubles_at
+from phast.arith.nodes import keep_out_step
 from phast.collision import ClearanceQuery
 from phast.geometry import Pose
 from phast.palette.base import OP_PORT, NodeError, Scan, ScanFn, ThresholdCondition
@@ -18,11 +21,7 @@ from phast.palette.ports import Port
 from phast.palette.registry import register
 from phast.world import World
 
-_SLIDES = 3
-"""Steps along the outward direction before :class:`KeepOut` falls back to shortening."""
-_BISECTIONS = 12
-_PUSH_M = 1e-6
-"""How far past the boundary a slide aims, so that the result is clear of it."""
+_new = tuple.__new__
 
 
 def _shapes(node: Scan | ThresholdCondition, world: World, obj: str) -> ClearanceQuery:
@@ -76,43 +75,17 @@ class KeepOut(Scan):
         obj = world.get(name)
         obstacle = world.get(str(self.params["obstacle"]))
         margin = float(self.params["margin"])
-        clearance = query.__call__
-        direction = query.with_direction
+        addr = query.addresses
+        off_a, off_b = query.offset_a, query.offset_b
+        fromto_at = query.fromto
+        fromto = doubles_at(fromto_at, 6)
 
         def keep_out(pose: Pose, u: Sequence[float], dt: float) -> Pose:
-            o = obstacle.pose
-            c = clearance(pose, o)
-            if c >= margin:
-                return pose
-            now = obj.pose
-            c0 = clearance(now, o)
-            need = margin if c0 >= margin else c0
-            if c >= need:
-                return pose
-            p = pose
-            for _ in range(_SLIDES):
-                c, n = direction(p, o)
-                if c >= need:
-                    return p
-                k = need - c + _PUSH_M
-                q = p.position
-                p = Pose((q[0] + k * n[0], q[1] + k * n[1], q[2] + k * n[2]), p.quat)
-            if clearance(p, o) >= need:
-                return p
-            a = now.position
-            b = pose.position
-            best = now
-            lo, hi = 0.0, 1.0
-            for _ in range(_BISECTIONS):
-                f = 0.5 * (lo + hi)
-                cand = Pose((a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]),
-                             a[2] + f * (b[2] - a[2])), now.quat)
-                if clearance(cand, o) >= need:
-                    lo, best = f, cand
-                else:
-                    hi = f
-            return best
+            moved = keep_out_step(pose, obj.pose, obstacle.pose, margin, addr, off_a, off_b,
+                                  fromto, fromto_at)
+            return moved if moved is pose else _new(Pose, moved)
 
+        keep_out.query = query  # type: ignore[attr-defined]  # its pair model's memory, alive
         return keep_out
 
 

@@ -1,5 +1,8 @@
 """Built-in SCANs: ``Direct``, ``ProjectToLine`` and ``RotateAbout`` (docs/design.md §5, paper §4).
 
+Each states its maths; the arithmetic is :mod:`phast.arith.nodes` (the batch kernels'
+too): a compiled node reads the world and calls it.
+
 All three turn the normalized input ``u`` (components in [-1, 1], world frame) into motion
 with their ``speed`` (m/s at full input) or ``rate`` (deg/s at full input) times ``dt``. The
 defaults, :data:`NOMINAL_SPEED_M_S` and :data:`NOMINAL_RATE_DEG_S`, are what an operator
@@ -12,13 +15,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from phast.geometry import (
-    Pose,
-    quat_from_rotvec,
-    quat_mul,
-    quat_normalize,
-    rotate_pose_about,
-)
+from phast.arith.nodes import direct_step, project_step, rotate_step
+from phast.geometry import Pose
 from phast.palette.base import Scan, ScanFn
 from phast.palette.blackboard import Blackboard, object_entry
 from phast.palette.ports import Port
@@ -39,7 +37,7 @@ _RATE = Port(
     "rate", "float", "angular rate at full input", unit="deg/s", default=NOMINAL_RATE_DEG_S,
     low=0.0, high=360.0, low_open=True,
 )
-_EPS = 1e-9
+_new = tuple.__new__
 
 
 @register
@@ -59,14 +57,8 @@ class Direct(Scan):
         rate = math.radians(float(self.params["rate"]))
 
         def direct(pose: Pose, u: Sequence[float], dt: float) -> Pose:
-            k = speed * dt
-            p = pose.position
-            pos = (p[0] + k * u[0], p[1] + k * u[1], p[2] + k * u[2])
-            if len(u) < 6 or (u[3] == 0.0 and u[4] == 0.0 and u[5] == 0.0):
-                return Pose(pos, pose.quat)
-            a = rate * dt
-            dq = quat_from_rotvec((a * u[3], a * u[4], a * u[5]))
-            return Pose(pos, quat_normalize(quat_mul(dq, pose.quat)))
+            moved = direct_step(pose, u, len(u), dt, speed, rate)
+            return moved if moved is pose else _new(Pose, moved)
 
         return direct
 
@@ -92,27 +84,13 @@ class ProjectToLine(Scan):
         target = object_entry(world, board if board is not None else Blackboard(),
                               str(self.params["target"]))
         speed = float(self.params["speed"])
-        sqrt = math.sqrt
 
         def project_to_line(pose: Pose, u: Sequence[float], dt: float) -> Pose:
             goal = target.value
             if goal is None:
                 return pose
-            p = pose.position
-            t = goal.pose.position
-            lx = t[0] - p[0]
-            ly = t[1] - p[1]
-            lz = t[2] - p[2]
-            n = sqrt(lx * lx + ly * ly + lz * lz)
-            if n < _EPS:
-                return pose
-            lx /= n
-            ly /= n
-            lz /= n
-            s = speed * dt * (u[0] * lx + u[1] * ly + u[2] * lz)
-            if s > n:
-                s = n
-            return Pose((p[0] + s * lx, p[1] + s * ly, p[2] + s * lz), pose.quat)
+            moved = project_step(pose, u, dt, goal.pose.position, speed)
+            return moved if moved is pose else _new(Pose, moved)
 
         return project_to_line
 
@@ -150,74 +128,13 @@ class RotateAbout(Scan):
                               str(self.params["target"]))
         rate = math.radians(float(self.params["rate"]))
         max_tilt = math.radians(float(self.params["max_tilt"]))
-        sqrt = math.sqrt
-        atan2 = math.atan2
-        px, py, pz = point_local
 
         def rotate_about(pose: Pose, u: Sequence[float], dt: float) -> Pose:
             goal = target.value
             if goal is None:
                 return pose
-            lo = pose.position
-            lt = goal.pose.position
-            rim_radius = goal.radius_m
-            hx = lt[0] - lo[0]
-            hy = lt[1] - lo[1]
-            hn = sqrt(hx * hx + hy * hy)
-            if hn < _EPS:
-                return pose
-            hx /= hn
-            hy /= hn
-            push = u[0] * hx + u[1] * hy
-            if push == 0.0:
-                return pose
-            # Pouring point: the rim point facing the object.
-            pcx = lt[0] - rim_radius * hx
-            pcy = lt[1] - rim_radius * hy
-            pcz = lt[2]
-            l1x, l1y, l1z = lt[0] - pcx, lt[1] - pcy, lt[2] - pcz
-            l2x, l2y, l2z = lo[0] - pcx, lo[1] - pcy, lo[2] - pcz
-            rx = l1y * l2z - l1z * l2y
-            ry = l1z * l2x - l1x * l2z
-            rz = l1x * l2y - l1y * l2x
-            # Reference axis ẑ × ĥ = (−h_y, h_x, 0).
-            fx, fy = -hy, hx
-            rn = sqrt(rx * rx + ry * ry + rz * rz)
-            if rn < 1e-6:
-                rx, ry, rz = fx, fy, 0.0
-            else:
-                rx /= rn
-                ry /= rn
-                rz /= rn
-                if rx * fx + ry * fy < 0.0:
-                    rx, ry, rz = -rx, -ry, -rz
-            # Signed tilt of the up axis about r (positive = top towards the target).
-            w, x, y, z = pose.quat
-            ux = 2.0 * (x * z + w * y)
-            uy = 2.0 * (y * z - w * x)
-            uz = 1.0 - 2.0 * (x * x + y * y)
-            # (ẑ × up) · r = (−uy, ux, 0) · r
-            signed = atan2(-uy * rx + ux * ry, uz)
-            angle = rate * dt * push
-            if angle < 0.0:
-                lowest = -signed if signed > 0.0 else 0.0  # back to upright, no further
-                if angle < lowest:
-                    angle = lowest
-            else:
-                room = max_tilt - signed
-                if angle > room:
-                    angle = room if room > 0.0 else 0.0
-            if angle == 0.0:
-                return pose
-            # Pivot: the keypoint in the world, for the composed pose.
-            tx = 2.0 * (y * pz - z * py)
-            ty = 2.0 * (z * px - x * pz)
-            tz = 2.0 * (x * py - y * px)
-            pivot = (
-                lo[0] + px + w * tx + (y * tz - z * ty),
-                lo[1] + py + w * ty + (z * tx - x * tz),
-                lo[2] + pz + w * tz + (x * ty - y * tx),
-            )
-            return rotate_pose_about(pose, pivot, (rx, ry, rz), angle)
+            moved = rotate_step(pose, u, dt, goal.pose.position, goal.radius_m, point_local,
+                                rate, max_tilt)
+            return moved if moved is pose else _new(Pose, moved)
 
         return rotate_about

@@ -5,12 +5,15 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from phast.geometry import Pose, quat_from_axis_angle, quat_mul, quat_normalize
+from phast.arith.nodes import hold_upright_step
+from phast.geometry import Pose
 from phast.palette.base import Scan, ScanFn
 from phast.palette.blackboard import Blackboard
 from phast.palette.ports import Port
 from phast.palette.registry import register
 from phast.world import World
+
+_new = tuple.__new__
 
 
 @register
@@ -39,29 +42,9 @@ class HoldUpright(Scan):
         name = self._object(world)
         obj = world.get(name)
         max_cos = math.cos(math.radians(float(self.params["max_tilt"])))
-        acos = math.acos
-        sqrt = math.sqrt
 
         def hold_upright(pose: Pose, u: Sequence[float], dt: float) -> Pose:
-            _, x, y, _ = pose.quat
-            c = 1.0 - 2.0 * (x * x + y * y)
-            if c >= max_cos:
-                return pose
-            _, x0, y0, _ = obj.pose.quat
-            c0 = 1.0 - 2.0 * (x0 * x0 + y0 * y0)
-            limit = max_cos if c0 >= max_cos else c0
-            if c >= limit:
-                return pose
-            w, x, y, z = pose.quat
-            ax = 2.0 * (x * z + w * y)
-            ay = 2.0 * (y * z - w * x)
-            # â × ẑ = (a_y, −a_x, 0) turns â towards ẑ.
-            n = sqrt(ax * ax + ay * ay)
-            axis = (1.0, 0.0, 0.0) if n < 1e-12 else (ay / n, -ax / n, 0.0)
-            c = 1.0 if c > 1.0 else (-1.0 if c < -1.0 else c)
-            limit = 1.0 if limit > 1.0 else (-1.0 if limit < -1.0 else limit)
-            turn = acos(c) - acos(limit)
-            q = quat_normalize(quat_mul(quat_from_axis_angle(axis, turn), pose.quat))
-            return Pose(pose.position, q)
+            moved = hold_upright_step(pose, obj.pose, max_cos)
+            return moved if moved is pose else _new(Pose, moved)
 
         return hold_upright

@@ -39,6 +39,7 @@ import numpy as np
 from phast.arith.operator import OPERATOR as OPERATOR_TYPE
 from phast.arith.operator import SAMPLE_FIELDS
 from phast.eval.batch.assist import assist_unsupported, fill_assist
+from phast.eval.batch.nodes import PairModels, fill_nodes, needs_unsupported, node_arrays
 from phast.eval.batch.person import person_arrays
 from phast.eval.batch.program import BatchUnsupported, Layout, Program, compile_controller
 from phast.eval.batch.rows import batch_row, trial_result
@@ -138,7 +139,8 @@ def _prepare(spec: TrialSpec, cache: dict[tuple[int, int, Layout], _Prepared]) -
         cache[key] = _Prepared(compile_controller(spec.policy, layout), task)
     prepared = cache[key]
     if id(scene) not in prepared.scenes:
-        prepared.scenes[id(scene)] = assist_unsupported(prepared.program, world)
+        prepared.scenes[id(scene)] = assist_unsupported(prepared.program, world) \
+            or needs_unsupported(prepared.program, scene)
     why = prepared.scenes[id(scene)]
     if why:
         raise BatchUnsupported(why)
@@ -229,6 +231,8 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
     obj = np.zeros((n, n_obj, 7))
     radius = np.zeros((n, n_obj))
     keypoints = np.zeros((n, n_obj, max(1, layout.max_keypoints), 3))
+    nodes = node_arrays(program, n)
+    models = PairModels()
     noises: list[TrialNoise] = []
     people: list[TrialPerson] = []
     tasks: list[Task] = []
@@ -283,6 +287,7 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
         else:
             oper[i] = oper[op_first]
         start_state(state[i], trial[i], obj[i], program)
+        fill_nodes(nodes, i, program, sc, bank, models, int(trial[i]["n_goals"]))
         noises.append(TrialNoise(preset, spec.seed, int(trial[i]["n_ticks"]) + 1, dt))
         people.append(draw_trial_person(preset, spec.seed, int(trial[i]["n_ticks"]) + 1, dt,
                                         switches))
@@ -306,7 +311,7 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
     live = np.arange(n, dtype=np.int64)
     k0 = 0
     arrays = program.arrays
-    work = work_space(arrays.feat_i.shape[0])
+    work = work_space()
     while live.size:
         count = k_buf
         for i in live.tolist():
@@ -317,7 +322,7 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
                    decoder[i], tremor[i])
         run_chunk(arrays, live, k0, k0 + count, state, trial, oper, task_params, task_state,
                   data, obj, radius, keypoints, phase_time, obs_ring, send_ring, motor, signal,
-                  decoder, tremor, drops, n_drops, person, work)
+                  decoder, tremor, drops, n_drops, person, nodes, work)
         live = live[state["done"][live] == 0]
         k0 += count
     out: list[dict[str, Any] | None] = []
@@ -345,10 +350,7 @@ def start_state(s: Record, sc: Record, obj: np.ndarray, program: Program) -> Non
     s["previous"] = sc["ee_start"]
     s["current"] = program.arrays.initial
     s["last_pos"] = obj[int(sc["controlled"]), :3]
-    n = int(sc["n_goals"])
-    if n:
-        s["belief_p"][:n] = 1.0 / n
-    s["locked_goal"] = 0 if n == 1 else -1
+    s["locked_goal"] = 0 if int(sc["n_goals"]) == 1 else -1
 
 
 def trial_ticks_of(spec: TrialSpec) -> int:

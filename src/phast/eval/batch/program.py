@@ -2,12 +2,15 @@
 
 :func:`compile_controller` turns a controller into a :class:`Program` for a world
 :class:`Layout` (object and keypoint names → indices). Nodes become rows of tables —
-features ``(kind, objects)`` (each distinct one once), conditions ``(feature, op, value)``,
-SCANs ``(kind, objects, keypoint, speed, rate, max tilt)`` — and the structure becomes
-*groups* owning ranges of those rows: a PHAST tree's phases (conditions, then SCANs), or a
-state machine's states (SCANs, and the transitions leaving it with their guards). The kernel
-(:mod:`phast.kernels.policy`) interprets the tables, so any tree or machine made
-of the built-in palette nodes runs without compiling new code.
+conditions ``(kind, objects, op, value)``, SCANs ``(kind, objects, keypoint, numbers)``,
+goal inferences ``(output entry, candidates)`` — and the structure becomes *groups* owning
+ranges of those rows: a PHAST tree's phases (conditions, then SCANs), or a state machine's
+states (SCANs, and the transitions leaving it with their guards). Object ports that name a
+blackboard entry (``{goal}``) become entries of the trial's blackboard. What a node needs of
+each trial's world (the pair models of its clearances, its paths) is the program's
+:class:`Needs`, filled in per trial (:mod:`phast.eval.batch.nodes`). The kernel
+(:mod:`phast.kernels.policy`) interprets the tables, so any tree or machine made of the
+built-in palette nodes runs without compiling new code.
 
 The shared-autonomy baselines ``blend`` and ``auto`` (:mod:`phast.baselines.blend`) become
 their Direct tree with the mode :data:`~phast.kernels.assist.BLEND` or
@@ -16,9 +19,7 @@ their Direct tree with the mode :data:`~phast.kernels.assist.BLEND` or
 (:mod:`phast.eval.batch.assist`).
 
 What the kernels cannot run raises :class:`BatchUnsupported` with the reason: a node type
-that is not one of the built-in ones (a user-registered node, a subclass, or one of the
-nodes of paths, obstacles and goals: ``FollowPath``, ``KeepOut``, ``HoldUpright``,
-``PathProgress``, ``InferGoal``), a port that reads a blackboard entry, a node that names
+that is not one of the built-in ones (a user-registered node, a subclass), a node that names
 what the world does not have, a controller that is neither a PHAST tree, the direct
 baseline, a state machine of built-in nodes nor ``blend`` or ``auto`` (with at most
 :data:`~phast.kernels.records.MAX_GOALS` candidate goals, names the scene has).
@@ -29,7 +30,7 @@ from __future__ import annotations
 import inspect
 import math
 from dataclasses import dataclass, replace
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
@@ -40,31 +41,41 @@ from phast.baselines.sct import SCTController
 from phast.controller import TreeController
 from phast.kernels.assist import AUTO, BLEND
 from phast.kernels.policy import (
+    CLEARANCE,
+    CONFIDENCE,
     DIRECT,
     DISTANCE,
+    FOLLOW_PATH,
     GE,
     GT,
     HAND_FRAME,
+    HOLD_UPRIGHT,
+    KEEP_OUT,
     LE,
     LT,
     MACHINE,
+    PROGRESS,
     PROJECT_TO_LINE,
     ROTATE_ABOUT,
     TILT,
     TREE,
     WORLD_FRAME,
 )
-from phast.kernels.records import MAX_GOALS
-from phast.palette.base import Condition, Scan
+from phast.kernels.records import MAX_GOALS, ProgramArrays
+from phast.palette.base import Condition, Scan, ThresholdCondition
 from phast.palette.conditions import Distance, Tilt
+from phast.palette.following import FollowPath, PathProgress
+from phast.palette.goals import InferGoal
+from phast.palette.obstacles import Clearance, KeepOut
 from phast.palette.ports import blackboard_key
 from phast.palette.scans import Direct, ProjectToLine, RotateAbout
+from phast.palette.upright import HoldUpright
 from phast.tree import PhastTree
 from phast.world import World
 
 _OPS = {"lt": LT, "le": LE, "gt": GT, "ge": GE}
-_CONDITIONS: tuple[type, ...] = (Distance, Tilt)
-_SCANS: tuple[type, ...] = (Direct, ProjectToLine, RotateAbout)
+_CONDITIONS: tuple[type, ...] = (Distance, Tilt, PathProgress, Clearance, InferGoal)
+_SCANS: tuple[type, ...] = (Direct, ProjectToLine, RotateAbout, FollowPath, KeepOut, HoldUpright)
 """The node types the kernels run (exactly these types: a subclass may tick differently)."""
 
 
@@ -109,31 +120,6 @@ class Layout:
         return max((len(k) for k in self.keypoints), default=0)
 
 
-class ProgramArrays(NamedTuple):
-    """The tables the kernel reads (see the module docstring; column names in
-    :mod:`phast.kernels.policy`).
-
-    ``feat_i`` ``[f] = (kind, object a, object b)`` (each feature once); ``cond_i`` ``[c] =
-    (feature, op)``, ``cond_v`` ``[c]`` the threshold (m or deg); ``scan_i`` ``[s] = (kind,
-    object, target, keypoint)``, ``scan_f`` ``[s] = (speed m/s, rate rad/s, max tilt rad)``;
-    ``groups`` ``[g] = (first condition, end, first SCAN, end, active phase, first transition,
-    end)``; ``trans`` ``[t] = (target group, first guard, end)``. ``mode`` is a tree or a
-    machine, ``initial`` a machine's first state, ``frame`` the frame of the angular input
-    (world, or the controlled object's: the hand-frame direct baselines).
-    """
-
-    mode: int
-    initial: int
-    frame: int
-    feat_i: np.ndarray
-    cond_i: np.ndarray
-    cond_v: np.ndarray
-    scan_i: np.ndarray
-    scan_f: np.ndarray
-    groups: np.ndarray
-    trans: np.ndarray
-
-
 @dataclass(frozen=True)
 class Assist:
     """What a shared-autonomy baseline takes from each trial's world: the candidate goals it
@@ -149,82 +135,167 @@ class Assist:
 
 
 @dataclass(frozen=True)
+class Needs:
+    """What a program's nodes need of each trial's world: the clearance pairs (the shapes of
+    two objects), the paths (by name), the number of path search hints, beliefs and
+    blackboard entries."""
+
+    pairs: tuple[tuple[str, str], ...] = ()
+    paths: tuple[str, ...] = ()
+    hints: int = 0
+    beliefs: int = 0
+    keys: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
 class Program:
-    """A compiled controller: the kernel's tables and the names results are reported by
-    (``assist`` for a shared-autonomy baseline)."""
+    """A compiled controller: the kernel's tables, the names results are reported by,
+    what its nodes need of each trial (``assist`` for a shared-autonomy baseline)."""
 
     name: str
     arrays: ProgramArrays
     phase_names: tuple[str, ...]
     layout: Layout
+    needs: Needs = Needs()
     assist: Assist | None = None
 
 
 class _Tables:
     def __init__(self, layout: Layout) -> None:
         self.layout = layout
-        self.features: dict[tuple[int, int, int], int] = {}
-        self.conds: list[tuple[int, int, float]] = []
-        self.scans: list[tuple[int, int, int, int, float, float, float]] = []
+        self.conds: list[tuple[tuple[int, ...], float]] = []
+        self.scans: list[tuple[tuple[int, ...], tuple[float, ...]]] = []
+        self.pairs: list[tuple[str, str]] = []
+        self.paths: list[str] = []
+        self.hints = 0
+        self.beliefs: list[tuple[list[int], tuple[float, float]]] = []
+        self.keys: list[str] = []
+
+    def _key(self, name: str) -> int:
+        if name not in self.keys:
+            self.keys.append(name)
+        return self.keys.index(name)
 
     def _object(self, node: Condition | Scan, port: str) -> int:
+        """The table's reference of the object a port names: its index, or ``-(k + 1)`` for
+        blackboard entry ``k``."""
         name = str(node.params[port])
-        if blackboard_key(name) is not None:
-            raise BatchUnsupported(f"{node.ID} {node.name!r} reads the blackboard entry {name} "
-                                   "(the kernels have no blackboard)")
+        key = blackboard_key(name)
+        if key is not None:
+            return -(self._key(key) + 1)
         if name not in self.layout.objects:
             raise BatchUnsupported(f"{node.ID} {node.name!r} names object {name!r}, which the "
                                    "scene does not have")
         return self.layout.index(name)
 
+    def _pair(self, node: Condition | Scan) -> int:
+        pair = (str(node.params["object"]), str(node.params["obstacle"]))
+        for name in pair:
+            if name not in self.layout.objects:
+                raise BatchUnsupported(f"{node.ID} {node.name!r} names object {name!r}, which "
+                                       "the scene does not have")
+        self.pairs.append(pair)
+        return len(self.pairs) - 1
+
+    def _path(self, node: Condition | Scan) -> tuple[int, int]:
+        name = str(node.params["path"])
+        if name not in self.paths:
+            self.paths.append(name)
+        self.hints += 1
+        return self.paths.index(name), self.hints - 1
+
     def condition(self, c: Condition) -> None:
         kind = type(c)
+        if not isinstance(c, ThresholdCondition):
+            raise BatchUnsupported(_not_compiled("condition", c, _CONDITIONS))
+        op = _OPS[str(c.op)]
         if kind is Distance:
-            row = (DISTANCE, self._object(c, "a"), self._object(c, "b"))
+            row = (DISTANCE, self._object(c, "a"), self._object(c, "b"), op, 0, 0)
         elif kind is Tilt:
-            row = (TILT, self._object(c, "object"), -1)
+            row = (TILT, self._object(c, "object"), 0, op, 0, 0)
+        elif kind is PathProgress:
+            slot, hint = self._path(c)
+            row = (PROGRESS, self._object(c, "object"), 0, op, slot, hint)
+        elif kind is Clearance:
+            row = (CLEARANCE, self._object(c, "object"), self._object(c, "obstacle"), op,
+                   self._pair(c), 0)
+        elif isinstance(c, InferGoal) and kind is InferGoal:
+            names = c.candidates()
+            if len(names) > MAX_GOALS:
+                raise BatchUnsupported(f"InferGoal {c.name!r} weighs {len(names)} candidates "
+                                       f"(the kernels weigh at most {MAX_GOALS})")
+            self._object(c, "object")
+            cands = [self._candidate(c, n) for n in names]
+            self.beliefs.append(([self._key(c.key), len(cands), *cands],
+                                 (float(c.params["rationality"]), float(c.params["memory"]))))
+            row = (CONFIDENCE, 0, 0, op, len(self.beliefs) - 1, 0)
         else:
             raise BatchUnsupported(_not_compiled("condition", c, _CONDITIONS))
-        feature = self.features.setdefault(row, len(self.features))
-        self.conds.append((feature, _OPS[str(c.params["op"])], float(c.params["value"])))
+        self.conds.append((row, float(c.value)))
+
+    def _candidate(self, node: Condition, name: str) -> int:
+        if name not in self.layout.objects:
+            raise BatchUnsupported(f"{node.ID} {node.name!r} names candidate {name!r}, which "
+                                   "the scene does not have")
+        return self.layout.index(name)
 
     def scan(self, s: Scan) -> None:
         kind = type(s)
         if kind not in _SCANS:
             raise BatchUnsupported(_not_compiled("SCAN", s, _SCANS))
         obj = self._object(s, "object")
-        if self.layout.objects[obj] != self.layout.controlled:
-            raise BatchUnsupported(f"SCAN {s.name!r} acts on {self.layout.objects[obj]!r}, "
-                                   "not on the controlled object")
+        if obj < 0 or self.layout.objects[obj] != self.layout.controlled:
+            raise BatchUnsupported(f"SCAN {s.name!r} acts on {s.params['object']!r}, not on "
+                                   "the controlled object")
         p = s.params
         if kind is Direct:
-            self.scans.append((DIRECT, obj, -1, -1, float(p["speed"]),
-                               math.radians(float(p["rate"])), 0.0))
+            self.scans.append(((DIRECT, obj, 0, 0, 0, 0),
+                               (float(p["speed"]), math.radians(float(p["rate"])), 0.0)))
         elif kind is ProjectToLine:
-            self.scans.append((PROJECT_TO_LINE, obj, self._object(s, "target"), -1,
-                               float(p["speed"]), 0.0, 0.0))
-        else:
+            self.scans.append(((PROJECT_TO_LINE, obj, self._object(s, "target"), 0, 0, 0),
+                               (float(p["speed"]), 0.0, 0.0)))
+        elif kind is RotateAbout:
             point = str(p["point"])
             names = self.layout.keypoints[obj]
             if point not in names:
                 raise BatchUnsupported(f"SCAN {s.name!r} names keypoint {point!r}, which "
                                        f"{self.layout.objects[obj]!r} does not have")
-            self.scans.append((ROTATE_ABOUT, obj, self._object(s, "target"),
-                               names.index(point), 0.0, math.radians(float(p["rate"])),
-                               math.radians(float(p["max_tilt"]))))
+            self.scans.append(((ROTATE_ABOUT, obj, self._object(s, "target"),
+                                names.index(point), 0, 0),
+                               (math.radians(float(p["rate"])),
+                                math.radians(float(p["max_tilt"])), 0.0)))
+        elif kind is FollowPath:
+            slot, hint = self._path(s)
+            self.scans.append(((FOLLOW_PATH, obj, 0, 0, slot, hint),
+                               (float(p["speed"]), float(p["tolerance"]), 0.0)))
+        elif kind is KeepOut:
+            self.scans.append(((KEEP_OUT, obj, self._object(s, "obstacle"), 0, self._pair(s),
+                                0), (float(p["margin"]), 0.0, 0.0)))
+        else:
+            self.scans.append(((HOLD_UPRIGHT, obj, 0, 0, 0, 0),
+                               (math.cos(math.radians(float(p["max_tilt"]))), 0.0, 0.0)))
 
     def arrays(self, mode: int, initial: int, groups: list[tuple[int, ...]],
                trans: list[tuple[int, int, int]], frame: int = WORLD_FRAME) -> ProgramArrays:
-        c = np.array(self.conds, dtype=float).reshape(-1, 3)
-        s = np.array(self.scans, dtype=float).reshape(-1, 7)
+        beliefs_i = np.full((len(self.beliefs), 2 + MAX_GOALS), 0, dtype=np.int64)
+        beliefs_f = np.zeros((len(self.beliefs), 2))
+        for k, (ints, floats) in enumerate(self.beliefs):
+            beliefs_i[k, :len(ints)] = ints
+            beliefs_f[k] = floats
         return ProgramArrays(
             mode, initial, frame,
-            np.array(list(self.features), dtype=np.int64).reshape(-1, 3),
-            np.ascontiguousarray(c[:, :2], dtype=np.int64), np.ascontiguousarray(c[:, 2]),
-            np.ascontiguousarray(s[:, :4], dtype=np.int64), np.ascontiguousarray(s[:, 4:]),
+            np.array([r for r, _ in self.conds], dtype=np.int64).reshape(-1, 6),
+            np.array([v for _, v in self.conds], dtype=float),
+            np.array([r for r, _ in self.scans], dtype=np.int64).reshape(-1, 6),
+            np.array([f for _, f in self.scans], dtype=float).reshape(-1, 3),
             np.array(groups, dtype=np.int64).reshape(-1, 7),
             np.array(trans, dtype=np.int64).reshape(-1, 3),
+            beliefs_i, beliefs_f,
         )
+
+    def needs(self) -> Needs:
+        return Needs(tuple(self.pairs), tuple(self.paths), self.hints, len(self.beliefs),
+                     tuple(self.keys))
 
 
 def compile_tree(tree: PhastTree, layout: Layout, name: str = "",
@@ -241,7 +312,8 @@ def compile_tree(tree: PhastTree, layout: Layout, name: str = "",
             t.scan(s)
         groups.append((c0, len(t.conds), s0, len(t.scans), k, 0, 0))
     arrays = t.arrays(TREE, 0, groups, [], frame)
-    return Program(name or tree.name, arrays, tuple(p.name for p in tree.phases), layout)
+    return Program(name or tree.name, arrays, tuple(p.name for p in tree.phases), layout,
+                   t.needs())
 
 
 def compile_machine(machine: StateMachine, layout: Layout, name: str = "") -> Program:
@@ -266,7 +338,7 @@ def compile_machine(machine: StateMachine, layout: Layout, name: str = "") -> Pr
         active = moving.index(state.name) if state.name in moving else -1
         groups.append((0, 0, s0, s1, active, t0, len(trans)))
     arrays = t.arrays(MACHINE, index[machine.initial], groups, trans)
-    return Program(name or machine.name, arrays, tuple(moving), layout)
+    return Program(name or machine.name, arrays, tuple(moving), layout, t.needs())
 
 
 _BELIEF = inspect.signature(GoalBelief).parameters
@@ -295,6 +367,7 @@ def compile_assist(controller: BlendController | AutoController, layout: Layout)
                      float(controller.tilt_rate), *belief)
     program = compile_tree(_direct_tree(layout.controlled), layout, name)
     return replace(program, arrays=program.arrays._replace(mode=mode),
+                   needs=replace(program.needs, beliefs=1),
                    assist=Assist(tuple(controller.candidates), bool(controller.avoid), constants))
 
 

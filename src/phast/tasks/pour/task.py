@@ -34,6 +34,7 @@ from phast.geometry import Pose
 from phast.palette.scans import NOMINAL_RATE_DEG_S, NOMINAL_SPEED_M_S
 from phast.robots.base import Marker
 from phast.scene.model import Cylinder, Scene
+from phast.shapes import footprint
 from phast.sim.liquid import (
     BottleShape,
     CupOpening,
@@ -73,20 +74,6 @@ def bottle_problems(scene: Scene) -> list[str]:
     if not (isinstance(b, Cylinder) and 0.0 < b.opening_radius_m < b.radius_m):
         return [f"the grasped object {scene.grasped!r} is not a bottle (a cylinder with a neck)"]
     return []
-
-
-def obstacle_box(shape: Any, position: Sequence[float]) -> tuple[float, float, float, float]:
-    """What a person sees of an obstacle of ``shape`` standing at ``position``: (x, y,
-    horizontal radius, top z), m."""
-    if isinstance(shape, Cylinder):
-        radius, top = shape.radius_m, position[2] + shape.top_z_m
-    elif hasattr(shape, "size_m"):
-        sx, sy, sz = shape.size_m
-        radius, top = 0.5 * math.sqrt(sx * sx + sy * sy), position[2] + 0.5 * sz
-    else:
-        r = float(getattr(shape, "radius_m", 0.0))
-        radius, top = r, position[2] + r
-    return (position[0], position[1], radius, top)
 
 
 class PourTask(PourViews, Task):
@@ -259,7 +246,7 @@ class PourTask(PourViews, Task):
     def _obstacle_boxes(self) -> list[tuple[float, float, float, float]]:
         """What the operator sees of what stands in the way: every obstacle but the cup it
         pours into, as (x, y, horizontal radius, top z) (m)."""
-        return [obstacle_box(o.shape, self.world.get(o.name).pose.position)
+        return [footprint(o.shape, self.world.get(o.name).pose.position)
                 for o in self.scene.obstacles() if o.name != self.target and o.shape is not None]
 
     # --- the outcome -------------------------------------------------------------------

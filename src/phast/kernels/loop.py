@@ -29,11 +29,10 @@ from phast.arith.operator import (
 )
 from phast.arith.tasks import task_step
 from phast.kernels.borrow import borrow
-from phast.kernels.policy import NodeArrays, hand_input, policy_tick
+from phast.kernels.policy import SCRATCH, NodeArrays, hand_input, policy_tick
 from phast.kernels.records import (
     ENDED_BY_TASK,
     FAULT,
-    MAX_GOALS,
     TICKS_USED_UP,
     ProgramArrays,
     pose_at,
@@ -49,13 +48,13 @@ _GOALS = _HU + 6
 
 def work_space() -> np.ndarray:
     """The scratch space of :func:`run_chunk`: a sample, a zero input, the controller's input
-    and the positions of a belief's candidates.
+    and the controller's own (:data:`~phast.kernels.policy.SCRATCH`).
 
     The caller allocates it and holds it for the call: an array allocated inside the kernel
     and borrowed would be freed after its last use as an array of its own, and the next
     allocation could take its memory.
     """
-    return np.zeros(_GOALS + 3 * MAX_GOALS)
+    return np.zeros(_GOALS + SCRATCH)
 
 
 @njit(cache=True)
@@ -82,12 +81,12 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
     sample = work[_SAMPLE:_ZERO_U]
     zero_u = work[_ZERO_U:_HU]
     hu = work[_HU:_GOALS]  # the controller's input (world frame)
-    goals = work[_GOALS:].reshape((MAX_GOALS, 3))
+    scratch = work[_GOALS:]
     frame = prog.frame
     prog = ProgramArrays(prog.mode, prog.initial, frame, borrow(prog.cond_i),
                          borrow(prog.cond_v), borrow(prog.scan_i), borrow(prog.scan_f),
                          borrow(prog.groups), borrow(prog.trans), borrow(prog.beliefs_i),
-                         borrow(prog.beliefs_f))
+                         borrow(prog.beliefs_f), borrow(prog.user_i), borrow(prog.user_f))
     nodes = NodeArrays(borrow(nodes.pairs), borrow(nodes.pair_off), borrow(nodes.fromto),
                        borrow(nodes.paths), borrow(nodes.hints), borrow(nodes.beliefs),
                        borrow(nodes.board))
@@ -153,11 +152,11 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
             if ok:
                 hand_input(frame, o, c, s.u, s.u_dims, hu)
                 active, cmd = policy_tick(prog, s, sc, o, rad, kps, i, nodes, hu, s.u_dims, dt,
-                                          goals, data)
+                                          scratch, data)
                 command = safety_apply(s, sc, cmd)
             else:
                 active, cmd = policy_tick(prog, s, sc, o, rad, kps, i, nodes, zero_u, 3, dt,
-                                          goals, data)
+                                          scratch, data)
                 s.held += 1
                 ee = s.ee
                 command = (ee[0], ee[1], ee[2], ee[3], ee[4], ee[5], ee[6])

@@ -49,16 +49,22 @@ from phast.arith.nodes import (
 )
 from phast.geometry import distance, pose_compose, quat_rotate
 from phast.kernels.assist import AUTO, BLEND, assist_input
-from phast.kernels.records import Record, pose_at, vec_at
+from phast.kernels.records import MAX_GOALS, Record, pose_at, vec_at
+from phast.kernels.user import call_measure, call_step
 
 TREE, MACHINE = 0, 1
 WORLD_FRAME, HAND_FRAME = 0, 1
 """The frame of a controller's angular input (``DirectController.frame``)."""
-DISTANCE, DISTANCE_XY, TILT, PROGRESS, CLEARANCE, CONFIDENCE = range(6)
-"""Condition kinds."""
+DISTANCE, DISTANCE_XY, TILT, PROGRESS, CLEARANCE, CONFIDENCE, USER = range(7)
+"""Condition kinds (``USER``: a user's ``MEASURE``)."""
 LT, LE, GT, GE = 0, 1, 2, 3
-DIRECT, PROJECT_TO_LINE, ROTATE_ABOUT, FOLLOW_PATH, KEEP_OUT, HOLD_UPRIGHT = range(6)
-"""SCAN kinds."""
+DIRECT, PROJECT_TO_LINE, ROTATE_ABOUT, FOLLOW_PATH, KEEP_OUT, HOLD_UPRIGHT, USER_STEP = range(7)
+"""SCAN kinds (``USER_STEP``: a user's ``STEP``)."""
+MAX_USER_OBJECTS = 8
+"""Objects a node of a user's own may read, at most."""
+SCRATCH = 7 + 7 * MAX_USER_OBJECTS
+"""Doubles of the controller's scratch space: a belief's candidates' positions, or a user's
+node's pose and objects."""
 
 # Columns of the program tables (see phast.kernels.records.ProgramArrays).
 C_KIND, C_A, C_B, C_OP, C_SLOT, C_HINT = range(6)
@@ -68,6 +74,7 @@ G_COND, G_COND_END, G_SCAN, G_SCAN_END, G_ACTIVE, G_TRANS, G_TRANS_END = range(7
 T_TARGET, T_GUARD, T_GUARD_END = 0, 1, 2
 B_OUTPUT, B_N, B_CANDIDATES = 0, 1, 2
 B_RATIONALITY, B_MEMORY = 0, 1
+U_ADDRESS, U_ARGS, U_OBJECTS, U_REFS = 0, 1, 2, 3
 P_MODEL, P_DATA, P_XPOS, P_XMAT, P_FROMTO = range(5)
 
 
@@ -99,6 +106,19 @@ def _object(ref: int, board: np.ndarray) -> int:
 
 
 @njit(cache=True)
+def _gather(ui: np.ndarray, obj: np.ndarray, board: np.ndarray, out: np.ndarray) -> bool:
+    """The poses of a user's node's objects into ``out`` (rows of 7); ``False`` when one
+    names an empty entry."""
+    for k in range(ui[U_OBJECTS]):
+        o = _object(ui[U_REFS + k], board)
+        if o < 0:
+            return False
+        for j in range(7):
+            out[7 * k + j] = obj[o, j]
+    return True
+
+
+@njit(cache=True)
 def _holds(x: float, op: int, v: float) -> bool:
     if op == LT:
         return x < v
@@ -110,12 +130,19 @@ def _holds(x: float, op: int, v: float) -> bool:
 
 
 @njit(cache=True)
-def _feature(ci: np.ndarray, obj: np.ndarray, i: int, nodes: NodeArrays,
-             beliefs_i: np.ndarray, data: np.ndarray) -> float:
+def _feature(ci: np.ndarray, obj: np.ndarray, i: int, nodes: NodeArrays, prog,  # type: ignore[no-untyped-def]
+             scratch: np.ndarray, data: np.ndarray) -> float:
     """The value of condition ``ci``'s feature now (NaN when it names an empty entry); a
     path search moves its hint, a goal inference writes its entry."""
     kind = ci[C_KIND]
     board = nodes.board[i]
+    if kind == USER:
+        ui = prog.user_i[ci[C_SLOT]]
+        if not _gather(ui, obj, board, scratch):
+            return math.nan
+        return call_measure(ui[U_ADDRESS], prog.user_f[ci[C_SLOT]].ctypes.data, ui[U_ARGS],
+                            scratch.ctypes.data, ui[U_OBJECTS])
+    beliefs_i = prog.beliefs_i
     if kind == CONFIDENCE:
         b = nodes.beliefs[i, ci[C_SLOT]]
         bi = beliefs_i[ci[C_SLOT]]
@@ -148,13 +175,14 @@ def _feature(ci: np.ndarray, obj: np.ndarray, i: int, nodes: NodeArrays,
 
 
 @njit(cache=True)
-def _all_hold(cond_i: np.ndarray, cond_v: np.ndarray, first: int, end: int, obj: np.ndarray,
-              i: int, nodes: NodeArrays, beliefs_i: np.ndarray, data: np.ndarray) -> bool:
+def _all_hold(prog, first: int, end: int, obj: np.ndarray, i: int, nodes: NodeArrays,  # type: ignore[no-untyped-def]
+              scratch: np.ndarray, data: np.ndarray) -> bool:
     """Whether conditions ``first .. end - 1`` all hold (evaluated in order, the first that
     fails ends it)."""
+    cond_i, cond_v = prog.cond_i, prog.cond_v
     for c in range(first, end):
         ci = cond_i[c]
-        if not _holds(_feature(ci, obj, i, nodes, beliefs_i, data), ci[C_OP], cond_v[c]):
+        if not _holds(_feature(ci, obj, i, nodes, prog, scratch, data), ci[C_OP], cond_v[c]):
             return False
     return True
 
@@ -162,10 +190,22 @@ def _all_hold(cond_i: np.ndarray, cond_v: np.ndarray, first: int, end: int, obj:
 @njit(cache=True)
 def _scan(si: np.ndarray, sf: np.ndarray, pose, now, u: np.ndarray, dims: int,  # type: ignore[no-untyped-def]
           dt: float, obj: np.ndarray, radius: np.ndarray, keypoints: np.ndarray, i: int,
-          nodes: NodeArrays, data: np.ndarray):
+          nodes: NodeArrays, prog, scratch: np.ndarray, data: np.ndarray):
     """SCAN ``si`` (numbers ``sf``) on the composed ``pose``; ``now`` the controlled object's
     pose at the start of the tick."""
     kind = si[S_KIND]
+    if kind == USER_STEP:
+        ui = prog.user_i[si[S_SLOT]]
+        objects = scratch[7:]
+        if not _gather(ui, obj, nodes.board[i], objects):
+            return pose
+        (scratch[0], scratch[1], scratch[2]), (scratch[3], scratch[4], scratch[5],
+                                               scratch[6]) = pose
+        call_step(ui[U_ADDRESS], scratch.ctypes.data, u.ctypes.data, dims, dt,
+                  prog.user_f[si[S_SLOT]].ctypes.data, ui[U_ARGS], objects.ctypes.data,
+                  ui[U_OBJECTS])
+        return ((scratch[0], scratch[1], scratch[2]),
+                (scratch[3], scratch[4], scratch[5], scratch[6]))
     if kind == DIRECT:
         return direct_step(pose, u, dims, dt, sf[S_F0], sf[S_F1])
     if kind == HOLD_UPRIGHT:
@@ -209,9 +249,10 @@ def hand_input(frame: int, obj: np.ndarray, c: int, u: np.ndarray, dims: int,
 
 @njit(cache=True)
 def _watch(beliefs_i: np.ndarray, beliefs_f: np.ndarray, obj: np.ndarray, c: int, i: int,
-           nodes: NodeArrays, u: np.ndarray, dt: float, goals: np.ndarray) -> None:
-    """Every goal inference's belief takes the tick's input (``goals`` scratch space for the
-    candidates' positions)."""
+           nodes: NodeArrays, u: np.ndarray, dt: float, scratch: np.ndarray) -> None:
+    """Every goal inference's belief takes the tick's input (``scratch`` for the candidates'
+    positions)."""
+    goals = scratch[:3 * MAX_GOALS].reshape((MAX_GOALS, 3))
     for k in range(beliefs_i.shape[0]):
         bi = beliefs_i[k]
         n = bi[B_N]
@@ -227,19 +268,18 @@ def _watch(beliefs_i: np.ndarray, beliefs_f: np.ndarray, obj: np.ndarray, c: int
 @njit(cache=True)
 def _tables_tick(prog, s: Record, sc: Record, obj: np.ndarray, radius: np.ndarray,  # type: ignore[no-untyped-def]
                  keypoints: np.ndarray, i: int, nodes: NodeArrays, u: np.ndarray, dims: int,
-                 dt: float, goals: np.ndarray, data: np.ndarray):
+                 dt: float, scratch: np.ndarray, data: np.ndarray):
     """A tree's (``prog.mode`` not :data:`MACHINE`) or a machine's tick on the input ``u``."""
-    cond_i, cond_v = prog.cond_i, prog.cond_v
     groups = prog.groups
     c = sc.controlled
     if prog.beliefs_i.shape[0] > 0:
-        _watch(prog.beliefs_i, prog.beliefs_f, obj, c, i, nodes, u, dt, goals)
+        _watch(prog.beliefs_i, prog.beliefs_f, obj, c, i, nodes, u, dt, scratch)
     now = pose_at(obj[c])
     group = -1
     if prog.mode != MACHINE:
         for g in range(groups.shape[0]):
-            if _all_hold(cond_i, cond_v, groups[g, G_COND], groups[g, G_COND_END], obj, i,
-                         nodes, prog.beliefs_i, data):
+            if _all_hold(prog, groups[g, G_COND], groups[g, G_COND_END], obj, i, nodes,
+                         scratch, data):
                 group = g
                 break
         active = group
@@ -247,8 +287,8 @@ def _tables_tick(prog, s: Record, sc: Record, obj: np.ndarray, radius: np.ndarra
         trans = prog.trans
         cur = s.current
         for tr in range(groups[cur, G_TRANS], groups[cur, G_TRANS_END]):
-            if _all_hold(cond_i, cond_v, trans[tr, T_GUARD], trans[tr, T_GUARD_END], obj, i,
-                         nodes, prog.beliefs_i, data):
+            if _all_hold(prog, trans[tr, T_GUARD], trans[tr, T_GUARD_END], obj, i, nodes,
+                         scratch, data):
                 cur = trans[tr, T_TARGET]
                 s.current = cur
                 s.fired += 1
@@ -260,7 +300,7 @@ def _tables_tick(prog, s: Record, sc: Record, obj: np.ndarray, radius: np.ndarra
         scan_i, scan_f = prog.scan_i, prog.scan_f
         for j in range(groups[group, G_SCAN], groups[group, G_SCAN_END]):
             pose = _scan(scan_i[j], scan_f[j], pose, now, u, dims, dt, obj, radius, keypoints,
-                         i, nodes, data)
+                         i, nodes, prog, scratch, data)
     if sc.command_composed:
         (px, py, pz), (qw, qx, qy, qz) = pose_compose(pose, pose_at(sc.grasp_inv))
     else:
@@ -271,13 +311,14 @@ def _tables_tick(prog, s: Record, sc: Record, obj: np.ndarray, radius: np.ndarra
 @njit(cache=True)
 def policy_tick(prog, s: Record, sc: Record, obj: np.ndarray, radius: np.ndarray,  # type: ignore[no-untyped-def]
                 keypoints: np.ndarray, i: int, nodes: NodeArrays, u: np.ndarray, dims: int,
-                dt: float, goals: np.ndarray, data: np.ndarray):
+                dt: float, scratch: np.ndarray, data: np.ndarray):
     """One controller tick of trial ``i``: the active phase (``-1`` none) and the
-    end-effector command (``goals`` scratch space for a belief's candidates; ``data`` the
-    batch's tables)."""
+    end-effector command (``scratch`` :data:`SCRATCH` doubles; ``data`` the batch's
+    tables)."""
     if prog.mode == BLEND or prog.mode == AUTO:
+        goals = scratch[:3 * MAX_GOALS].reshape((MAX_GOALS, 3))
         n = assist_input(prog.mode, s, sc, obj, nodes.beliefs[i, 0], data, u, dims, dt, goals)
         return _tables_tick(prog, s, sc, obj, radius, keypoints, i, nodes, s.assist_u, n, dt,
-                            goals, data)
-    return _tables_tick(prog, s, sc, obj, radius, keypoints, i, nodes, u, dims, dt, goals,
+                            scratch, data)
+    return _tables_tick(prog, s, sc, obj, radius, keypoints, i, nodes, u, dims, dt, scratch,
                         data)

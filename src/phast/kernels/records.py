@@ -113,7 +113,9 @@ class ProgramArrays(NamedTuple):
     tolerances m, a cosine); ``groups`` ``[g] = (first condition, end, first SCAN, end,
     active phase, first transition, end)``; ``trans`` ``[t] = (target group, first guard,
     end)``; ``beliefs_i`` ``[b] = (output entry, candidates, candidate objects…)`` and
-    ``beliefs_f`` ``[b] = (rationality 1/s, memory s)`` for each goal inference. ``mode`` is
+    ``beliefs_f`` ``[b] = (rationality 1/s, memory s)`` for each goal inference; ``user_i``
+    ``[k] = (address, numbers, objects, object…)`` and ``user_f`` ``[k]`` the numbers of each
+    node of a user's own (:mod:`phast.kernels.user`). ``mode`` is
     a tree or a machine (or a shared-autonomy baseline's), ``initial`` a machine's first
     state, ``frame`` the frame of the angular input (world, or the controlled object's: the
     hand-frame direct baselines). A ``slot`` indexes the trial's clearance pairs, paths or
@@ -131,6 +133,8 @@ class ProgramArrays(NamedTuple):
     trans: np.ndarray
     beliefs_i: np.ndarray
     beliefs_f: np.ndarray
+    user_i: np.ndarray
+    user_f: np.ndarray
 
 
 # How a trial ended (``STATE.reason``).

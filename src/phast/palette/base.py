@@ -17,6 +17,21 @@ SCANs (paper Eq. 1, ``s_{t+1} = f(u, s_t)``)
     composed so far this tick (the current pose for the first SCAN of a phase), ``u`` the user
     input (3 or 6 components in [-1, 1], world frame: linear then angular), ``dt`` the tick
     period in seconds. A SCAN always returns SUCCESS; its step is proportional to ``dt``.
+
+A node whose arithmetic is a function marked :func:`phast.arith.jitable` runs on the batch
+engine too (docs/design.md §17): a SCAN declares ``STEP``, a threshold Condition ``MEASURE``,
+and both say which numbers of their ports the function takes (:meth:`Node.arith_args`); they
+need no ``compile`` of their own. The functions:
+
+``STEP(pose, u, dims, dt, args, objects) -> pose``
+    ``pose`` ``((x, y, z), (w, x, y, z))``, ``u`` the input's ``dims`` components, ``args``
+    the numbers, ``objects[k]`` the pose ``(x, y, z, w, x, y, z)`` of the ``k``-th object its
+    ports name besides ``object`` (in port order; a blackboard entry read at tick time —
+    while one is empty the pose stays as it is);
+``MEASURE(args, objects) -> float``
+    ``objects[k]`` the ``k``-th object its ports name (every object port, in order); the
+    value is compared with ``op`` and ``value`` (NaN while an entry is empty: the condition
+    fails).
 """
 
 from __future__ import annotations
@@ -46,6 +61,8 @@ class Node:
     ID: ClassVar[str] = ""
     KIND: ClassVar[str] = ""
     PORTS: ClassVar[tuple[Port, ...]] = ()
+    MAX_ARGS: ClassVar[int] = 16
+    """Numbers a node of your own may hand its arithmetic at most (:meth:`arith_args`)."""
 
     __slots__ = ("line", "name", "params")
 
@@ -109,6 +126,17 @@ class Node:
         """The blackboard keys this node writes (its output ports)."""
         keys = (blackboard_key(self.params[p.name]) for p in self.PORTS if p.output)
         return [k for k in keys if k is not None]
+
+    def arith_args(self) -> tuple[float, ...]:
+        """The numbers of a node of your own's arithmetic (``STEP``, ``MEASURE``): by default
+        its float and int ports, in port order."""
+        return tuple(float(self.params[p.name]) for p in self.PORTS
+                     if p.kind in ("float", "int") and not p.output)
+
+    def arith_objects(self) -> list[str]:
+        """The objects (names or ``{key}``) whose poses its arithmetic is given."""
+        return [str(self.params[p.name]) for p in self.PORTS if p.kind == "object"
+                and not (self.KIND == "Action" and p.name == "object")]
 
     def check_world(self, world: World) -> list[str]:
         """Problems compiling this node against ``world`` would hit (empty when fine)."""
@@ -234,9 +262,24 @@ class ThresholdCondition(Condition):
     for features of the tree's own state (goal inference's confidence), which the analysis
     samples over their whole domain."""
 
+    MEASURE: ClassVar[Callable[..., float] | None] = None
+    """A node of your own's arithmetic (see the module docstring); ``None`` for nodes that
+    implement :meth:`measure`."""
+
     def measure(self, world: World, board: Blackboard | None = None) -> Callable[[], float]:
-        """A closure returning the feature's current value, in ``UNIT``."""
-        raise NotImplementedError
+        """A closure returning the feature's current value, in ``UNIT`` (by default, for a
+        node with ``MEASURE``: that function on the node's numbers and objects)."""
+        fn = type(self).MEASURE
+        if fn is None:
+            raise NotImplementedError
+        args = self.arith_args()
+        entries = _entries(self, world, board)
+
+        def measured() -> float:
+            objects = _poses(entries)
+            return _NAN if objects is None else fn(args, objects)
+
+        return measured
 
     def measure_with(self, world: World, board: Blackboard | None) -> Callable[[], float]:
         """:meth:`measure` with the board when it takes one (a user's may not)."""
@@ -246,6 +289,11 @@ class ThresholdCondition(Condition):
             raise NodeError(f"{self.ID} {self.name!r} reads a blackboard entry, but its "
                             "measure(world) takes no blackboard")
         return self.measure(world)
+
+    def arith_args(self) -> tuple[float, ...]:
+        """The numbers of its ports but the threshold ``value``, in port order."""
+        return tuple(float(self.params[p.name]) for p in self.PORTS
+                     if p.kind in ("float", "int") and not p.output and p.name != "value")
 
     @property
     def op(self) -> str:
@@ -293,8 +341,28 @@ class Scan(Node):
             raise NodeError(f"{self.ID}: port 'object' is the controlled object and cannot be a "
                             "blackboard entry (only targets and other objects can)")
 
+    STEP: ClassVar[Callable[..., Any] | None] = None
+    """A node of your own's arithmetic (see the module docstring); ``None`` for nodes that
+    implement :meth:`compile`."""
+
     def compile(self, world: World, board: Blackboard | None = None) -> ScanFn:
-        raise NotImplementedError
+        """The step (by default, for a node with ``STEP``: that function on the node's
+        numbers and objects)."""
+        fn = type(self).STEP
+        if fn is None:
+            raise NotImplementedError
+        self._object(world)
+        args = self.arith_args()
+        entries = _entries(self, world, board)
+
+        def step(pose: Pose, u: Sequence[float], dt: float) -> Pose:
+            objects = _poses(entries)
+            if objects is None:
+                return pose
+            moved = fn(pose, u, len(u), dt, args, objects)
+            return moved if moved is pose else _NEW(Pose, moved)
+
+        return step
 
     def _object(self, world: World) -> str:
         obj = str(self.params["object"])
@@ -308,6 +376,30 @@ class Scan(Node):
                 f"{world.controlled!r} (the grasped object, else 'ee')"
             )
         return obj
+
+
+_NEW = tuple.__new__
+_NAN = math.nan
+
+
+def _entries(node: Node, world: World, board: Blackboard | None) -> list[Any]:
+    from phast.palette.blackboard import object_entry
+
+    node._require_world(world)
+    board = board if board is not None else Blackboard()
+    return [object_entry(world, board, name) for name in node.arith_objects()]
+
+
+def _poses(entries: Sequence[Any]) -> list[list[float]] | None:
+    """The entries' objects' poses as 7 numbers each, ``None`` when one is empty."""
+    out = []
+    for e in entries:
+        o = e.value
+        if o is None:
+            return None
+        (x, y, z), (w, qx, qy, qz) = o.pose
+        out.append([x, y, z, w, qx, qy, qz])
+    return out
 
 
 def world_object_or_error(world: World, name: str) -> Any:

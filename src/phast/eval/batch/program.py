@@ -54,15 +54,19 @@ from phast.kernels.policy import (
     LE,
     LT,
     MACHINE,
+    MAX_USER_OBJECTS,
     PROGRESS,
     PROJECT_TO_LINE,
     ROTATE_ABOUT,
     TILT,
     TREE,
+    USER,
+    USER_STEP,
     WORLD_FRAME,
 )
 from phast.kernels.records import MAX_GOALS, ProgramArrays
-from phast.palette.base import Condition, Scan, ThresholdCondition
+from phast.kernels.user import measure_address, step_address
+from phast.palette.base import Condition, Node, Scan, ThresholdCondition
 from phast.palette.conditions import Distance, Tilt
 from phast.palette.following import FollowPath, PathProgress
 from phast.palette.goals import InferGoal
@@ -170,6 +174,7 @@ class _Tables:
         self.hints = 0
         self.beliefs: list[tuple[list[int], tuple[float, float]]] = []
         self.keys: list[str] = []
+        self.users: list[tuple[list[int], tuple[float, ...]]] = []
 
     def _key(self, name: str) -> int:
         if name not in self.keys:
@@ -204,11 +209,28 @@ class _Tables:
         self.hints += 1
         return self.paths.index(name), self.hints - 1
 
+    def _user(self, node: Condition | Scan, address: int) -> int:
+        """A row of the user tables for a node of a user's own: its arithmetic's address, its
+        numbers and its objects."""
+        args = node.arith_args()
+        refs = [self._object(node, p.name) for p in node.PORTS if p.kind == "object"
+                and not (isinstance(node, Scan) and p.name == "object")]
+        if len(args) > node.MAX_ARGS or len(refs) > MAX_USER_OBJECTS:
+            raise BatchUnsupported(f"{node.ID} {node.name!r} hands its arithmetic more than "
+                                   f"{node.MAX_ARGS} numbers or {MAX_USER_OBJECTS} objects")
+        self.users.append(([address, len(args), len(refs), *refs], args))
+        return len(self.users) - 1
+
     def condition(self, c: Condition) -> None:
-        kind = type(c)
         if not isinstance(c, ThresholdCondition):
             raise BatchUnsupported(_not_compiled("condition", c, _CONDITIONS))
+        kind = type(c)
         op = _OPS[str(c.op)]
+        measure = kind.MEASURE
+        if kind not in _CONDITIONS and measure is not None:
+            row = (USER, 0, 0, op, self._user(c, measure_address(measure)), 0)
+            self.conds.append((row, float(c.value)))
+            return
         if kind is Distance:
             row = (DISTANCE, self._object(c, "a"), self._object(c, "b"), op, 0, 0)
         elif kind is Tilt:
@@ -241,12 +263,16 @@ class _Tables:
 
     def scan(self, s: Scan) -> None:
         kind = type(s)
-        if kind not in _SCANS:
+        if kind not in _SCANS and kind.STEP is None:
             raise BatchUnsupported(_not_compiled("SCAN", s, _SCANS))
         obj = self._object(s, "object")
         if obj < 0 or self.layout.objects[obj] != self.layout.controlled:
             raise BatchUnsupported(f"SCAN {s.name!r} acts on {s.params['object']!r}, not on "
                                    "the controlled object")
+        if kind not in _SCANS and kind.STEP is not None:
+            self.scans.append(((USER_STEP, obj, 0, 0, self._user(s, step_address(kind.STEP)),
+                                0), (0.0, 0.0, 0.0)))
+            return
         p = s.params
         if kind is Direct:
             self.scans.append(((DIRECT, obj, 0, 0, 0, 0),
@@ -282,6 +308,11 @@ class _Tables:
         for k, (ints, floats) in enumerate(self.beliefs):
             beliefs_i[k, :len(ints)] = ints
             beliefs_f[k] = floats
+        user_i = np.zeros((len(self.users), 3 + MAX_USER_OBJECTS), dtype=np.int64)
+        user_f = np.zeros((len(self.users), Node.MAX_ARGS))
+        for k, (ints, args) in enumerate(self.users):
+            user_i[k, :len(ints)] = ints
+            user_f[k, :len(args)] = args
         return ProgramArrays(
             mode, initial, frame,
             np.array([r for r, _ in self.conds], dtype=np.int64).reshape(-1, 6),
@@ -290,7 +321,7 @@ class _Tables:
             np.array([f for _, f in self.scans], dtype=float).reshape(-1, 3),
             np.array(groups, dtype=np.int64).reshape(-1, 7),
             np.array(trans, dtype=np.int64).reshape(-1, 3),
-            beliefs_i, beliefs_f,
+            beliefs_i, beliefs_f, user_i, user_f,
         )
 
     def needs(self) -> Needs:

@@ -253,7 +253,7 @@ def test_a_session_is_watched_in_groot2_and_foxglove_and_recorded_once(tmp_path)
 
 
 def test_a_taken_monitor_port_is_a_usage_error_before_the_device_opens():
-    from phast.interop.attach import live_observers
+    from phast.observers.attach import live_observers
 
     [taken] = live_observers(groot=0)
     try:

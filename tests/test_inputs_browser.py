@@ -9,10 +9,11 @@ from pathlib import Path
 import pytest
 
 from phast.baselines.registry import load_controller
-from phast.inputs import SourceError, make_source
+from phast.inputs import SourceError
 from phast.inputs.browser import LINKS, BrowserInput, BrowserLink, close_link, open_link
 from phast.runtime import TrialConfig, run_trial
 from phast.runtime.observer import Observer, RunningTrial
+from phast.runtime.sources import make_source
 
 POUR = Path(__file__).resolve().parents[1] / "activities" / "pour.xml"
 

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import pytest
 
-from phast.inputs import PRESETS, SOURCES, SimulatedOperator, SourceError, make_source
+from phast.inputs import PRESETS, SOURCES, SimulatedOperator, SourceError
 from phast.inputs.presets import OperatorPreset
 from phast.inputs.replay import ReplaySource
+from phast.runtime.sources import make_source
 
 
 def test_a_preset_name_or_a_preset_makes_a_simulated_operator():

@@ -9,10 +9,10 @@ import pytest
 
 from phast.baselines.registry import load_controller
 from phast.inputs.base import HOLD
-from phast.inputs.registry import make_source
 from phast.inputs.replay import ReplayError, ReplaySource
 from phast.observers.recorder import Recorder
 from phast.runtime.observer import Observer
+from phast.runtime.sources import make_source
 from phast.runtime.trial import TrialConfig, run_trial
 
 POUR = "activities/pour.xml"

@@ -14,10 +14,11 @@ from pathlib import Path
 import pytest
 
 from phast.inputs.base import InputError, SourceError, TrialView
-from phast.inputs.registry import SOURCES, make_source
+from phast.inputs.registry import SOURCES
 from phast.interop.ros2 import INVALID_VALUE, JOY, JoyInput, Ros2Node, ZenohRouter, free_loopback_endpoint
 from phast.interop.ros2.attachment import encode_attachment
 from phast.interop.ros2.joy import JoySource
+from phast.runtime.sources import make_source
 from phast.scene import load_scene
 from phast.tasks.registry import task_class
 

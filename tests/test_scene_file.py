@@ -33,7 +33,7 @@ BASE = {
 def test_objects_stand_on_the_table_with_their_shapes_and_keypoints():
     scene = scene_from_dict(BASE, "s.toml")
     cup = scene.object("cup")
-    assert cup.shape == Cylinder(0.04, 0.1, -0.1, 0.04) and cup.fill_ml == 400.0
+    assert cup.shape == Cylinder(0.04, 0.1, -0.1, 0.04) and cup.contents_ml == 400.0
     assert cup.keypoints["bottom"] == (0.0, 0.0, -0.1)
     vase = scene.object("vase")
     assert vase.pose.position == (0.5, 0.0, 0.125) and vase.obstacle

@@ -22,7 +22,7 @@ def test_default_scene_is_a_pouring_task():
     bottle, cup = scene.object("bottle"), scene.object("cup")
     assert scene.task == "pour" and scene.grasped == "bottle"
     assert 0.6 <= math.dist(bottle.pose.position, cup.pose.position) <= 0.8
-    assert bottle.fill_ml > scene.task_settings["target_ml"]
+    assert bottle.contents_ml > scene.task_settings["target_ml"]
     assert scene.task_settings["max_spill_fraction"] == 0.05
     assert scene.robot.max_speed_m_s >= scene.safety.max_speed_m_s > 0.1  # above SCAN speed
     lo, hi = scene.safety.workspace_min_m, scene.safety.workspace_max_m

@@ -7,6 +7,11 @@ nothing heavy and ``--help`` can list every name; the module is imported the fir
 entry is used. Users add their own with :meth:`Catalog.add` — an object, or a lazy
 ``"module:attr"`` reference of their own.
 
+A package above the registry's layer registers its things as **entry points** of the
+catalog's group (``[project.entry-points."phast.robots"]`` in its ``pyproject.toml``,
+:mod:`importlib.metadata`): the registry names no module above it, and the entry is resolved
+lazily like a built-in one. PHAST's own ROS 2 bridge and simulations are registered so.
+
 Looking up an unknown name raises :class:`UnknownName`, whose message lists the names there
 are (and the closest one, if a name is close).
 """
@@ -43,19 +48,35 @@ class Catalog(Generic[T]):
     ``kind`` names what the catalog holds, for messages (``"baseline"``, ``"robot"``).
     """
 
-    def __init__(self, kind: str, builtins: Mapping[str, T | str] | None = None) -> None:
+    def __init__(self, kind: str, builtins: Mapping[str, T | str] | None = None, *,
+                 entry_points: str | None = None) -> None:
         self.kind = kind
+        self.group = entry_points
+        """The entry-point group whose entries join the built-in ones (``None``: none)."""
         self._entries: dict[str, T | str] = {}
         self._resolved: dict[str, T] = {}
+        self._loaded = True  # the built-ins first, then the group's entry points
         for name, entry in (builtins or {}).items():
             self.add(name, entry)
+        self._loaded = entry_points is None
+
+    @property
+    def _all(self) -> dict[str, T | str]:
+        """The entries, with the group's entry points once they are looked up."""
+        if not self._loaded:
+            self._loaded = True
+            from importlib.metadata import entry_points
+
+            for ep in entry_points(group=self.group or ""):
+                self._entries.setdefault(ep.name, ep.value)
+        return self._entries
 
     def add(self, name: str, entry: T | str, *, replace: bool = False) -> None:
         """Register ``entry`` under ``name`` (a ``"module:attr"`` string is resolved on use)."""
         if not name or any(c.isspace() for c in name) or ":" in name:
             raise ValueError(f"a {self.kind} name must be non-empty, without spaces or ':', "
                              f"got {name!r}")
-        if name in self._entries and not replace:
+        if name in self._all and not replace:
             raise ValueError(f"a {self.kind} named {name!r} is already registered")
         if isinstance(entry, str) and entry.count(":") != 1:
             raise ValueError(f"a lazy {self.kind} entry is 'module:attr', got {entry!r}")
@@ -73,7 +94,7 @@ class Catalog(Generic[T]):
         except KeyError:
             pass
         try:
-            entry = self._entries[name]
+            entry = self._all[name]
         except KeyError:
             raise UnknownName(self.kind, name, self.names(), self.suggest(name)) from None
         value = cast(T, _resolve(entry, self.kind, name)) if isinstance(entry, str) else entry
@@ -81,25 +102,25 @@ class Catalog(Generic[T]):
         return value
 
     def names(self) -> list[str]:
-        return list(self._entries)
+        return list(self._all)
 
     def listing(self) -> str:
         """The names as a comma-separated list, for help texts and messages."""
-        return ", ".join(self._entries)
+        return ", ".join(self._all)
 
     def suggest(self, name: str) -> str | None:
         """The registered name closest to ``name``, if one is close."""
-        match = difflib.get_close_matches(name, list(self._entries), n=1, cutoff=0.6)
+        match = difflib.get_close_matches(name, list(self._all), n=1, cutoff=0.6)
         return match[0] if match else None
 
     def __contains__(self, name: object) -> bool:
-        return name in self._entries
+        return name in self._all
 
     def __iter__(self) -> Iterator[str]:
-        return iter(self._entries)
+        return iter(self._all)
 
     def __len__(self) -> int:
-        return len(self._entries)
+        return len(self._all)
 
     def __repr__(self) -> str:
         return f"Catalog({self.kind!r}: {self.listing()})"

@@ -10,7 +10,8 @@ for single 3-vectors a numpy call costs about a microsecond while a tuple expres
 of nanoseconds, and this module sits on the tick's hot path. ``tests/test_geometry.py`` checks
 every function against scipy's ``Rotation`` with property tests.
 
-The functions are the arithmetic layer's (:mod:`phast.arith`): marked :func:`~phast.arith.jitable`,
+The functions are arithmetic of the arithmetic layer (:mod:`phast.arith`): marked
+:func:`~phast.jit.jitable`,
 they are what the batch kernels compile too (a :class:`Pose` is a tuple ``((x, y, z), (w, x,
 y, z))`` there).
 """
@@ -20,7 +21,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from phast.arith import jitable
+from phast.jit import jitable
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]

@@ -1,5 +1,6 @@
 """Approaching a goal past obstacles: the rule a simulated operator and the shared-autonomy
-baselines use to bring a carried object to a stance beside its goal (docs/design.md §8, §16).
+baselines use to bring a carried object to a stance beside its goal (docs/design.md §8 and
+docs/design.md §16).
 
 Obstacles are rows ``(x, y, horizontal radius, top z)`` (m) in a flat table. Moving the
 object's origin from ``c`` towards ``g``, an obstacle is in the way when it lies ahead

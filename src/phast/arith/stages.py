@@ -1,4 +1,4 @@
-"""The input and safety stages' arithmetic (docs/design.md §2, §17).
+"""The input and safety stages' arithmetic (docs/design.md §2 and docs/design.md §17).
 
 :class:`~phast.runtime.input_stage.InputStage` and :class:`~phast.runtime.safety.SafetyStage`
 state the rules (their docstrings); this is what both engines compute with them:

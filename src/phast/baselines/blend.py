@@ -118,7 +118,7 @@ def stance_velocity(obj: WorldObject, cup: WorldObject,
     return (x, y, z), err
 
 
-def _direct_tree(controlled: str) -> PhastTree:
+def direct_tree(controlled: str) -> PhastTree:
     scan = Direct("move", object=controlled, speed=NOMINAL_SPEED_M_S, rate=NOMINAL_RATE_DEG_S)
     return PhastTree("Direct", [Phase("direct", [], [scan])], root_name="direct")
 
@@ -136,7 +136,7 @@ class BlendPolicy:
         self._obj = obj
         self._boxes = [obstacle_boxes(world, [c.name]) if avoid else [] for c in cands]
         self._belief = GoalBelief(obj, cands)
-        self._direct = _direct_tree(world.controlled).compile(world)
+        self._direct = direct_tree(world.controlled).compile(world)
         self.alpha_max = alpha_max
         self.p0 = p0
         self.phase_names: list[str] = self._direct.phase_names
@@ -187,7 +187,7 @@ class AutoPolicy:
         self.avoid = avoid
         self._boxes: list[ObstacleBox] = []
         self._belief = GoalBelief(obj, cands)
-        self._direct = _direct_tree(world.controlled).compile(world)
+        self._direct = direct_tree(world.controlled).compile(world)
         self._goal: WorldObject | None = cands[0] if len(cands) == 1 else None
         if self._goal is not None and avoid:
             self._boxes = obstacle_boxes(world, [self._goal.name])

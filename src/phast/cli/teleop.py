@@ -62,9 +62,9 @@ def _observers(groot: int | None, foxglove: int | None, record: str | None) -> l
     sinks. A port that is taken or a file that cannot be written is a usage error, before the
     device opens."""
     from phast.formats.recording import RecordingError
-    from phast.interop.attach import live_observers
     from phast.interop.foxglove import FoxgloveError
     from phast.interop.groot2 import Groot2Error
+    from phast.observers.attach import live_observers
 
     try:
         return live_observers(groot=groot, foxglove=foxglove, record=record)

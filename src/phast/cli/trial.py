@@ -20,10 +20,11 @@ from phast.controller import ControllerError, TreeController
 from phast.devices.source import DeviceSource
 from phast.files import describe, is_regular_file
 from phast.inputs.base import SourceError
-from phast.inputs.registry import PRESETS, SOURCES, input_kinds, make_source
+from phast.inputs.registry import PRESETS, SOURCES
 from phast.robots.registry import ROBOTS, RobotUnavailable
 from phast.runtime.observer import Observer
 from phast.runtime.result import TrialResult
+from phast.runtime.sources import input_kinds, make_source
 from phast.runtime.trial import TrialConfig, TrialError, check_duration_s, check_rate_hz, run_trial
 from phast.scene import SceneError, load_scene, scene_beside
 from phast.tasks.base import TaskError
@@ -123,9 +124,9 @@ def run(
     input, or a ROS 2 joystick) on a simulated robot (or a ROS 2 arm)."""
     from phast.formats.recording import RecordingError
     from phast.inputs.replay import ReplayError
-    from phast.interop.attach import live_observers
     from phast.interop.foxglove import FoxgloveError, RecordingWriteError
     from phast.interop.groot2 import Groot2Error
+    from phast.observers.attach import live_observers
 
     _usage_checks(tree, scene, sim, robot, operator, rate, duration, input_spec)
     check_ports(groot, foxglove)

@@ -14,7 +14,7 @@ from typing import Any
 
 from phast.inputs.base import HOLD, InputEnded, InputError, InputSource, Sample, SourceError, TrialView
 from phast.inputs.presets import OperatorPreset
-from phast.inputs.registry import PRESETS, SOURCES, make_source
+from phast.inputs.registry import PRESETS, SOURCES
 
 _LAZY = {
     "SimulatedOperator": "phast.inputs.operators",
@@ -39,7 +39,6 @@ __all__ = [
     "SourceError",
     "TrialNoise",
     "TrialView",
-    "make_source",
     "read_replay_csv",
 ]
 

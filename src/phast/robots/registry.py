@@ -4,8 +4,10 @@ Each entry is a factory ``(scene) -> Simulation`` (a :class:`~phast.robots.base.
 one too: the loop drives both alike). Built in: ``kinematic`` (the kinematic arm of
 :mod:`phast.sim.kinematic`), ``mujoco`` (the Kinova JACO in MuJoCo,
 :mod:`phast.sim.mujoco_robot`) and ``ros2`` (an arm on ROS 2, through Zenoh,
-:mod:`phast.interop.ros2.robot`), named lazily so that this module imports none of them. Add
-your own with ``ROBOTS.add("myarm", factory)`` or ``ROBOTS.add("myarm", "mypackage.arm:make")``.
+:mod:`phast.interop.ros2.robot`): they live in layers above this one, so they are entry points
+of the group ``phast.robots`` (PHAST's ``pyproject.toml``), resolved lazily. Add your own with
+``ROBOTS.add("myarm", factory)``, ``ROBOTS.add("myarm", "mypackage.arm:make")`` or an entry
+point of your package.
 """
 
 from __future__ import annotations
@@ -21,11 +23,7 @@ if TYPE_CHECKING:
 
 RobotFactory = Callable[["Scene"], "Simulation"]
 
-ROBOTS: Catalog[RobotFactory] = Catalog("robot", {
-    "kinematic": "phast.sim.kinematic:KinematicRobot.from_scene",
-    "mujoco": "phast.sim.mujoco_robot:MujocoRobot",
-    "ros2": "phast.interop.ros2.robot:Ros2Robot.from_scene",
-})
+ROBOTS: Catalog[RobotFactory] = Catalog("robot", entry_points="phast.robots")
 """Robot name → factory making it for a scene."""
 
 REAL_ROBOTS: set[str] = {"ros2"}

@@ -4,7 +4,7 @@
 :func:`run_trial` is what ``phast run`` calls and what a sweep (``phast eval``) calls once per
 trial. It builds the world from the scene, the scene's task (:mod:`phast.tasks`), the bound
 controller, the robot (:data:`phast.robots.ROBOTS`, unless one is given), the input source
-(:func:`phast.inputs.make_source`) and the two stages; connects the robot, starts the task
+(:func:`phast.runtime.sources.make_source`) and the two stages; connects the robot, starts the task
 and the source; runs :func:`~phast.runtime.loop.run_loop` — as fast as possible, or in real
 time on absolute deadlines (:mod:`phast.runtime.clock`; always with a
 :class:`~phast.robots.base.RealRobot`) — and returns a
@@ -30,7 +30,6 @@ from dataclasses import replace
 from typing import Any
 
 from phast.inputs.base import InputError, TrialView
-from phast.inputs.registry import make_source
 from phast.robots.base import RealRobot, RobotFault
 from phast.robots.registry import make_robot
 from phast.runtime.clock import FastClock, RealTimeClock
@@ -40,6 +39,7 @@ from phast.runtime.loop import LoopEnd, run_loop
 from phast.runtime.observer import Observer, RunningTrial
 from phast.runtime.result import Counting, TrialResult
 from phast.runtime.safety import SafetyStage
+from phast.runtime.sources import make_source
 from phast.tasks.registry import task_class
 
 MAX_RATE_HZ = 10000.0

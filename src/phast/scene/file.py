@@ -274,7 +274,7 @@ def _build_object(name: str, t: dict[str, Any], top_z: float) -> SceneObject:
     position = (pos[0], pos[1], pos[2] if len(pos) == 3 else top_z + above)
     quat = _rpy_quat(t.get("rpy_deg", [0.0, 0.0, 0.0]))
     return SceneObject(name, Pose(position, quat), shape, keypoints,
-                       fill_ml=float(t.get("fill_ml", 0.0)),
+                       contents_ml=float(t.get("fill_ml", 0.0)),
                        obstacle=bool(t.get("obstacle", True)))
 
 
@@ -382,7 +382,7 @@ def scene_from_dict(data: dict[str, Any], source: str = "<scene>") -> Scene:
             shape,
             keypoints={"base": (0.0, 0.0, -half), "neck": (0.0, 0.0, half),
                        "centre": (0.0, 0.0, 0.0)},
-            fill_ml=fill,
+            contents_ml=fill,
         ))
     if "cup" in data:
         c = data["cup"]

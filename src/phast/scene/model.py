@@ -37,16 +37,16 @@ class SceneObject:
     """One object at the start of a trial: where it is, its shape, its named points.
 
     ``keypoints`` are body-frame points (metres), e.g. a bottle's ``base`` and ``neck``;
-    ``fill_ml`` is the liquid it holds at the start. ``obstacle``: whether the controlled
-    object must keep out of its shape (a vase, the cup a bottle pours into); obstacles count
-    for the tasks' collisions.
+    ``contents_ml`` is the volume it holds at the start (a scene file's ``fill_ml``).
+    ``obstacle``: whether the controlled object must keep out of its shape (a vase, the cup a
+    bottle pours into); obstacles count for the tasks' collisions.
     """
 
     name: str
     pose: Pose
     shape: Shape | None = None
     keypoints: Mapping[str, Vec3] = field(default_factory=dict)
-    fill_ml: float = 0.0
+    contents_ml: float = 0.0
     obstacle: bool = False
 
     def cylinder(self) -> Cylinder:

@@ -294,9 +294,9 @@ def _add_bottle(spec: mujoco.MjSpec, bottle: SceneObject, *, mocap: bool = False
     if not mocap:
         body.add_freejoint(name="bottle_free")
     if b.open_top:
-        mass = _EMPTY_BOTTLE_KG + 1e-3 * bottle.fill_ml
+        mass = _EMPTY_BOTTLE_KG + 1e-3 * bottle.contents_ml
         _vessel_geoms(body, bottle, "held", mass=mass / (_CUP_SEGMENTS + 1))
-        level = min(1.0, bottle.fill_ml / b.capacity_ml) * (b.height_m - _CUP_WALL_M)
+        level = min(1.0, bottle.contents_ml / b.capacity_ml) * (b.height_m - _CUP_WALL_M)
         if level > 0.0:
             body.add_geom(name="held_water", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
                           pos=[0.0, 0.0, b.bottom_z_m + _CUP_WALL_M + 0.5 * level],
@@ -308,7 +308,7 @@ def _add_bottle(spec: mujoco.MjSpec, bottle: SceneObject, *, mocap: bool = False
     neck_len = min(0.03, 0.15 * h)
     shoulder_len = min(0.025, 0.12 * h)
     body_len = h - neck_len - shoulder_len
-    mass = _EMPTY_BOTTLE_KG + 1e-3 * bottle.fill_ml
+    mass = _EMPTY_BOTTLE_KG + 1e-3 * bottle.contents_ml
     z0 = -0.5 * h
     _static_geom(body, name="bottle_body", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
                  pos=[0.0, 0.0, z0 + 0.5 * body_len], size=[r, 0.5 * body_len],

@@ -43,10 +43,11 @@ from phast.diagnostics import TreeFileError
 from phast.formats.btcpp import load_tree_string
 from phast.inputs.base import InputError, InputSource, Sample, SourceError, TrialView
 from phast.inputs.browser import close_link, open_link
-from phast.inputs.registry import PRESETS, make_source
+from phast.inputs.registry import PRESETS
 from phast.robots.registry import simulation_names
 from phast.runtime.config import TrialConfig
 from phast.runtime.observer import Observer
+from phast.runtime.sources import make_source
 from phast.runtime.trial import check_duration_s, check_rate_hz, run_trial
 from phast.scene import Scene, SceneError, load_scene
 from phast.studio.pacing import Pacer

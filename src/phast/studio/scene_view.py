@@ -39,7 +39,7 @@ def scene_json(scene: Scene) -> dict[str, Any]:
             shape = {"type": "cuboid", "size_m": list(obj.shape.size_m)}
         objects.append({"name": obj.name, "pose": pose_list(obj.pose), "shape": shape,
                         "keypoints": {k: list(v) for k, v in obj.keypoints.items()},
-                        "fill_ml": obj.fill_ml})
+                        "fill_ml": obj.contents_ml})
     table = scene.table
     return {"name": scene.name, "task": scene.task, "time_limit_s": scene.time_limit_s,
             "table": {"center_m": list(table.center_m), "size_m": list(table.size_m),

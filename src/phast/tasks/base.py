@@ -301,12 +301,12 @@ def pour_problems(scene: Scene, cups: Sequence[str]) -> list[str]:
     bottle = scene.object(scene.grasped)
     target = float(scene.task_settings["target_ml"])
     problems = []
-    if bottle.fill_ml <= 0.0:
+    if bottle.contents_ml <= 0.0:
         problems.append(f"{object_table(bottle.name)} fill_ml is 0: the bottle holds nothing to "
                         "pour")
-    elif target > bottle.fill_ml:
+    elif target > bottle.contents_ml:
         problems.append(f"target_ml {target:g} is more than the bottle holds "
-                        f"({object_table(bottle.name)} fill_ml = {bottle.fill_ml:g})")
+                        f"({object_table(bottle.name)} fill_ml = {bottle.contents_ml:g})")
     for name in cups:
         shape = scene.object(name).shape
         if isinstance(shape, Cylinder) and target > shape.capacity_ml:

@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from phast.baselines.blend import AutoController, BlendController, GoalBelief, _direct_tree
+from phast.baselines.blend import AutoController, BlendController, GoalBelief, direct_tree
 from phast.baselines.direct import DirectController
 from phast.baselines.fsm import StateMachine
 from phast.baselines.sct import SCTController
@@ -396,7 +396,7 @@ def compile_assist(controller: BlendController | AutoController, layout: Layout)
         mode = AUTO
         constants = (0.0, 0.0, float(controller.confidence), float(controller.gate),
                      float(controller.tilt_rate), *belief)
-    program = compile_tree(_direct_tree(layout.controlled), layout, name)
+    program = compile_tree(direct_tree(layout.controlled), layout, name)
     return replace(program, arrays=program.arrays._replace(mode=mode),
                    needs=replace(program.needs, beliefs=1),
                    assist=Assist(tuple(controller.candidates), bool(controller.avoid), constants))

@@ -206,4 +206,4 @@ def scene_summary(scene: Scene) -> dict[str, Any]:
     start = b.pose.position
     return {"goals": len(goals), "meant": meant,
             "start_distance_m": round(math.hypot(start[0] - cup[0], start[1] - cup[1]), 4),
-            "fill_ml": round(b.fill_ml, 1), "obstacle": int(scene.has("obstacle"))}
+            "fill_ml": round(b.contents_ml, 1), "obstacle": int(scene.has("obstacle"))}

@@ -145,7 +145,7 @@ class PourTask(PourViews, Task):
             return CupOpening(world.get(name).pose.position, o.radius_m, o.height_m)
 
         self.liquid = LiquidModel(
-            self.shape, bottle.fill_ml, opening(target),
+            self.shape, bottle.contents_ml, opening(target),
             discharge_coefficient=float(scene.task_settings["discharge_coefficient"]),
             others=tuple(opening(o) for o in others))
         self.target = target

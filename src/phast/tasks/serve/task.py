@@ -93,11 +93,11 @@ class ServeTask(ServeViews, Task):
         cup = scene.object(world.controlled)
         c = cup.cylinder()
         self.path = scene.paths[0]
-        self.fill_ml = cup.fill_ml
+        self.contents_ml = cup.contents_ml
         self.max_spill_fraction = float(settings["max_spill_fraction"])
         self.place_tolerance_m = float(settings.get("place_tolerance_m", 0.02))
         self.liquid = LiquidModel(
-            BottleShape(c.radius_m, c.height_m, c.radius_m), cup.fill_ml, None,
+            BottleShape(c.radius_m, c.height_m, c.radius_m), cup.contents_ml, None,
             discharge_coefficient=float(settings["discharge_coefficient"]),
             base_offset=(0.0, 0.0, c.bottom_z_m))
         self.obstacles = ObstacleWatch(scene, world, report_now=True)
@@ -119,7 +119,7 @@ class ServeTask(ServeViews, Task):
             problems.append("serving needs its goal, the tray, in goals")
         if "max_spill_fraction" not in scene.task_settings:
             problems.append("the serving settings lack max_spill_fraction")
-        if scene.grasped is not None and not problems and scene.object(scene.grasped).fill_ml <= 0:
+        if scene.grasped is not None and not problems and scene.object(scene.grasped).contents_ml <= 0:
             problems.append(f"{object_table(scene.grasped)} fill_ml is 0: serving carries a full "
                             "cup")
         if problems:
@@ -171,7 +171,7 @@ class ServeTask(ServeViews, Task):
         if self.obstacles.collided:
             return False, f"the cup hit the {self.obstacles.hit}"
         within = time_s <= self.scene.time_limit_s + 1e-9
-        spill_ok = self.liquid.spilled_ml <= self.max_spill_fraction * self.fill_ml + 1e-9
+        spill_ok = self.liquid.spilled_ml <= self.max_spill_fraction * self.contents_ml + 1e-9
         success = within and spill_ok
         return success, ("set down on the tray" if success else
                          "set down, but too much spilled" if within else
@@ -184,13 +184,13 @@ class ServeTask(ServeViews, Task):
         return {
             "place_error_m": round(float(s.place_d), 4),
             "spilled_ml": spilled,
-            "spill_pct": round(100.0 * spilled / self.fill_ml if self.fill_ml else 0.0, 4),
+            "spill_pct": round(100.0 * spilled / self.contents_ml if self.contents_ml else 0.0, 4),
             "collision": int(self.obstacles.collided),
             "min_clearance_m": self.obstacles.min_clearance(),
             "progress": round(float(s.progress), 4),
             "max_path_error_m": round(float(s.max_path_error_m), 4),
             "max_tilt_deg": round(float(s.max_tilt_deg), 3),
-            "fill_ml": self.fill_ml,
+            "fill_ml": self.contents_ml,
             "closest_obstacle": self.obstacles.closest,
         }
 

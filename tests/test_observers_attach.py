@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 
 from phast.cli import run_command
-from phast.interop.attach import live_observers
 from phast.interop.groot2 import Groot2Error
+from phast.observers.attach import live_observers
 
 ROOT = Path(__file__).resolve().parents[1]
 POUR = ROOT / "activities" / "pour.xml"

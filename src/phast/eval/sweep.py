@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import sys
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict
 from pathlib import Path
@@ -35,7 +36,7 @@ from phast.eval.lock import LockedError, OutputLock
 from phast.eval.outcome import EvalOptions, EvalOutcome
 from phast.eval.stats import summarize
 from phast.eval.store import Columns, ResultStore, StoreError
-from phast.eval.trials import ENGINES, REFERENCE, TrialSpec, result_row, run_spec, trial_seed
+from phast.eval.trials import BATCH, ENGINES, REFERENCE, TrialSpec, result_row, run_spec, trial_seed
 from phast.eval.work import UnitResult, UnitStream, WorkUnit
 from phast.formats.btcpp import dump_tree, load_tree
 from phast.inputs.registry import PRESETS
@@ -423,6 +424,11 @@ def _run_locked(opts: EvalOptions, out: Path, scene: Scene, task: Any,
     workers = opts.workers if opts.workers is not None else (os.cpu_count() or 1)
     workers = max(1, min(workers, total - already))
     engine = opts.engine if opts.trial_fn is run_spec else REFERENCE
+    if engine == BATCH and total > already and opts.dask is None:
+        # compiled once here, not in every worker at once; the workers load the disk cache
+        from phast.eval.batch import warm_up
+
+        warm_up(say=lambda line: print(f"phast eval: {line}", file=sys.stderr, flush=True))
     units = UnitStream(todo, engine, workers=workers, size=opts.batch_size)
     with store, ProgressView(total - already, already, live=opts.progress) as view:
         def sink(unit: WorkUnit, result: UnitResult) -> None:

@@ -89,4 +89,10 @@ def _cache_dir() -> str:
 if not config.CACHE_DIR:  # type: ignore[attr-defined]
     config.CACHE_DIR = _cache_dir()  # type: ignore[attr-defined]
 
+
+def cached() -> bool:
+    """Whether the disk cache holds the compiled loop of these sources (a first run after an
+    install or an update compiles it, which takes a minute or so)."""
+    return any(Path(config.CACHE_DIR).rglob("*run_chunk*.nbi"))  # type: ignore[attr-defined]
+
 register_marked()

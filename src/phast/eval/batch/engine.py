@@ -30,7 +30,8 @@ the trial length; larger groups run as several batches.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -172,13 +173,22 @@ def support(specs: Sequence[TrialSpec]) -> list[str | None]:
     return out
 
 
-def warm_up() -> None:
+def warm_up(say: Callable[[str], None] | None = None) -> None:
     """Load the kernels (compiling them if the disk cache has none yet): one trial of one
-    tick of the default scene, so that the first batch of a sweep runs at full speed."""
+    tick of the default scene, so that the first batch of a sweep runs at full speed. When
+    they must be compiled, ``say`` is told so before and how long it took after."""
     from phast.baselines.direct import DirectController
+    from phast.kernels import cached
 
+    cold = say is not None and not cached()
+    if cold and say is not None:
+        say("compiling the batch kernels for this installation (once after an install or an "
+            "update; a minute or so)")
+    t0 = time.monotonic()
     run_batch([TrialSpec("warm-up", "ideal", 0, 0, duration_s=0.01,
                          policy=DirectController())])
+    if cold and say is not None:
+        say(f"compiled the batch kernels in {time.monotonic() - t0:.0f} s")
 
 
 def run_batch(specs: Sequence[TrialSpec], *, chunk_ticks: int = DEFAULT_CHUNK_TICKS,

@@ -183,8 +183,8 @@ def public_names(src: Path, package: str = "phast") -> dict[str, list[str]]:
                 targets = node.targets if isinstance(node, ast.Assign) else [node.target]
                 defined = [t.id for t in targets if isinstance(t, ast.Name)
                            and t.id[:1].isupper() and not t.id.isupper()]
-            for d in defined:
-                if not d.startswith("_"):
+            for d in defined:  # a module's overloads of one name are one name
+                if not d.startswith("_") and name not in out.get(d, []):
                     out.setdefault(d, []).append(name)
     return out
 

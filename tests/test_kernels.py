@@ -31,8 +31,8 @@ from phast.eval.batch.scenes import fill_objects, fill_trial
 from phast.geometry import Pose, quat_from_axis_angle, quat_mul, quat_normalize
 from phast.inputs.operators import operator_constants
 from phast.inputs.presets import PRESETS
-from phast.kernels.policy import hand_input, policy_tick
-from phast.kernels.records import MAX_GOALS, STATE_TYPE, TRIAL
+from phast.kernels.policy import SCRATCH, hand_input, policy_tick
+from phast.kernels.records import STATE_TYPE, TRIAL
 from phast.kernels.robot import robot_step
 from phast.kernels.stages import input_update, safety_apply
 from phast.runtime.input_stage import InputStage
@@ -101,6 +101,34 @@ def _robot(state, scene, obj, targets, out):
         for j in range(7):
             out[k, j] = s.ee[j]
             out[k, 7 + j] = obj[0, 1, j]
+
+
+def test_the_kernels_count_no_references():
+    """Every compiled function of the kernels runs without numba's reference counts (they
+    allocate nothing); an allocation in one fails to compile."""
+    import importlib
+    import pkgutil
+
+    from numba.core.registry import CPUDispatcher
+
+    import phast.kernels
+
+    dispatchers = []
+    for info in pkgutil.iter_modules(phast.kernels.__path__):
+        module = importlib.import_module(f"phast.kernels.{info.name}")
+        dispatchers += [(f"{info.name}.{name}", f) for name, f in vars(module).items()
+                        if isinstance(f, CPUDispatcher) and f.__module__ == module.__name__]
+    assert len(dispatchers) > 20
+    assert [name for name, f in dispatchers if f.targetoptions.get("_nrt") is not False] == []
+
+    from phast.kernels.compiled import kernel
+
+    @kernel
+    def allocates(n):
+        return np.zeros(n).sum()
+
+    with pytest.raises(Exception, match="(?i)nrt|allocat|Only accept returning"):
+        allocates(3)
 
 
 @settings(max_examples=60, deadline=None)
@@ -214,7 +242,7 @@ def _tick(prog, state, scene, obj, radius, kps, nodes, u, dims, out, dt, data):
     hu = np.zeros(6)
     hand_input(prog.frame, obj[0], scene[0].controlled, u, dims, hu)
     active, cmd = policy_tick(prog, state[0], scene[0], obj[0], radius[0], kps[0], 0, nodes,
-                              hu, dims, dt, np.zeros((MAX_GOALS, 3)), data)
+                              hu, dims, dt, np.zeros(SCRATCH), data)
     for j in range(7):
         out[j] = cmd[j]
     return active

@@ -10,7 +10,7 @@ of a C call) to the same moment. The arithmetic itself is :mod:`phast.arith`'s a
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TypeVar
+from typing import Any, TypeVar, overload
 
 F = TypeVar("F", bound=Callable[..., object])
 
@@ -19,23 +19,48 @@ _COMPILING: list[bool] = []
 _ON_COMPILE: list[Callable[[], None]] = []
 
 
-def jitable(fn: F) -> F:
-    """Mark ``fn`` as arithmetic both engines call; returned unchanged.
+_INLINE: set[Callable[..., object]] = set()
+
+NUMBA_OPTIONS: Any = {"_nrt": False}
+"""The numba options of everything the kernels compile: no reference counts (the kernels
+and the arithmetic allocate nothing; :mod:`phast.kernels.compiled`)."""
+
+
+@overload
+def jitable(fn: F, /) -> F: ...
+
+
+@overload
+def jitable(*, inline: bool) -> Callable[[F], F]: ...
+
+
+def jitable(fn: F | None = None, /, *, inline: bool = False) -> F | Callable[[F], F]:
+    """Mark ``fn`` as arithmetic both engines call; returned unchanged. ``inline`` (as
+    ``@jitable(inline=True)``): the kernels inline it into its callers (a small function
+    called every tick with arrays, whose passing would cost more than its arithmetic).
 
     Importing numba costs a third of a second, which a command that never runs the batch
     engine should not pay; so the mark is registered with numba (``register_jitable``) only
-    when the kernels load (:func:`register_marked`), or at once once they have.
+    when the kernels load (:func:`register_marked`), or at once once they have. Like the
+    kernels, it is compiled without numba's reference counts (:mod:`phast.kernels.compiled`):
+    the arithmetic allocates nothing.
     """
-    _MARKED.append(fn)
-    if _COMPILING:
-        _register(fn)
-    return fn
+
+    def mark(f: F) -> F:
+        _MARKED.append(f)
+        if inline:
+            _INLINE.add(f)
+        if _COMPILING:
+            _register(f)
+        return f
+
+    return mark(fn) if fn is not None else mark
 
 
 def _register(fn: Callable[..., object]) -> None:
     from numba.extending import register_jitable
 
-    register_jitable(fn)
+    register_jitable(inline="always" if fn in _INLINE else "never", **NUMBA_OPTIONS)(fn)
 
 
 def when_compiling(register: Callable[[], None]) -> None:

@@ -22,6 +22,6 @@ equal to the bit: IEEE operations in the written order (no ``math.hypot``, no ``
 stored as ``1``/``0``, and a record's fields read and written by name only.
 """
 
-from phast.jit import jitable, marked, register_marked, when_compiling
+from phast.jit import NUMBA_OPTIONS, jitable, marked, register_marked, when_compiling
 
-__all__ = ["jitable", "marked", "register_marked", "when_compiling"]
+__all__ = ["NUMBA_OPTIONS", "jitable", "marked", "register_marked", "when_compiling"]

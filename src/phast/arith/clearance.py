@@ -27,7 +27,7 @@ import os
 from functools import lru_cache
 from typing import Any
 
-from phast.arith import jitable, when_compiling
+from phast.arith import NUMBA_OPTIONS, jitable, when_compiling
 from phast.arith.records import F8, I8, INF, RecordType, field
 
 MAX_DISTANCE_M = 100.0
@@ -157,7 +157,7 @@ def _compiled() -> None:
     their disk cache stays valid from one process to the next)."""
     import llvmlite.binding as llvm
     from llvmlite import ir
-    from numba import carray, types
+    from numba import types
     from numba.core import cgutils
     from numba.extending import intrinsic, overload
 
@@ -183,27 +183,29 @@ def _compiled() -> None:
         return sig, codegen
 
     @intrinsic
-    def _doubles_at(typingctx, address):  # type: ignore[no-untyped-def]
-        sig = types.CPointer(types.float64)(types.int64)
+    def _store(typingctx, address, value):  # type: ignore[no-untyped-def]
+        """``value`` (a double) at the memory ``address``."""
+        sig = types.void(types.int64, types.float64)
 
         def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
-            return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+            builder.store(args[1], builder.inttoptr(args[0], ir.DoubleType().as_pointer()))
+            return context.get_dummy_value()
 
         return sig, codegen
 
-    @overload(write_geom)
+    @overload(write_geom, jit_options=NUMBA_OPTIONS)
     def _write(xpos, xmat, row, pos, mat):  # type: ignore[no-untyped-def]
         def impl(xpos, xmat, row, pos, mat):  # type: ignore[no-untyped-def]
-            p = carray(_doubles_at(xpos + 24 * row), (3,))
-            m = carray(_doubles_at(xmat + 72 * row), (9,))
+            at = xpos + 24 * row
             for j in range(3):
-                p[j] = pos[j]
+                _store(at + 8 * j, pos[j])
+            at = xmat + 72 * row
             for j in range(9):
-                m[j] = mat[j]
+                _store(at + 8 * j, mat[j])
 
         return impl
 
-    @overload(geom_distance)
+    @overload(geom_distance, jit_options=NUMBA_OPTIONS)
     def _geom_distance(model, data, fromto):  # type: ignore[no-untyped-def]
         def impl(model, data, fromto):  # type: ignore[no-untyped-def]
             return _distance(model, data, MAX_DISTANCE_M, fromto)

@@ -102,7 +102,7 @@ def to_body(q: Any, vx: float, vy: float, vz: float) -> tuple[float, float, floa
             vz + w * tz + (x * ty - y * tx))
 
 
-@jitable
+@jitable(inline=True)
 def _noise_axis(s: Any, op: Any, k: int, j: int, motor: Any, signal: Any, decoder: Any,
                 tremor: Any) -> tuple[float, float, float]:
     """Axis ``j`` of :func:`noise_tick`."""

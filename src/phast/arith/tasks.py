@@ -25,7 +25,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from phast.arith import jitable, when_compiling
+from phast.arith import NUMBA_OPTIONS, jitable, when_compiling
 from phast.arith.records import RecordType
 
 
@@ -71,19 +71,19 @@ def _overload(state: RecordType, step: Callable[..., bool], perceive: Callable[.
     def ours(ts: Any) -> bool:
         return isinstance(ts, types.Record) and ts.dtype == dtype
 
-    @overload(task_step)
+    @overload(task_step, jit_options=NUMBA_OPTIONS)
     def _step(tp, ts, pose, dt, data):  # type: ignore[no-untyped-def]
         if not ours(ts):
             return None
         return lambda tp, ts, pose, dt, data: step(tp, ts, pose, dt, data)
 
-    @overload(task_perceive)
+    @overload(task_perceive, jit_options=NUMBA_OPTIONS)
     def _perceive(tp, ts, pose, ring, r):  # type: ignore[no-untyped-def]
         if not ours(ts):
             return None
         return lambda tp, ts, pose, ring, r: perceive(tp, ts, pose, ring, r)
 
-    @overload(task_decide)
+    @overload(task_decide, jit_options=NUMBA_OPTIONS)
     def _decide(tp, ts, s, ring, r, now, data):  # type: ignore[no-untyped-def]
         if not ours(ts):
             return None

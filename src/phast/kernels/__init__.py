@@ -36,7 +36,7 @@ from numba.core import config
 from phast.arith import register_marked
 
 _COMPILED_MARKS = (b"@jitable", b"register_jitable", b"implement_hooks", b"@overload",
-                   b"@njit", b"@intrinsic")
+                   b"@njit", b"@intrinsic", b"@kernel")
 """What makes a module's code part of the kernels (its text, for :func:`compiled_sources`)."""
 
 

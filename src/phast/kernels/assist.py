@@ -7,8 +7,8 @@ constants ``assist[A_*]``, the candidate goals ``goal[:n_goals]`` (object indice
 goal, the rows ``(x, y, horizontal radius, top z)`` (metres) of the obstacles the robot lifts
 the controlled object over on its way there, ``goal_n_boxes[g]`` rows of 4 from
 ``data[goal_boxes[g]]``. The belief is the trial's first (:class:`~phast.kernels.policy.NodeArrays`);
-``auto``'s locked goal (``locked_goal``, an index into ``goal``, ``-1`` none) and the input
-handed on (``assist_u``) are in its :data:`~phast.kernels.records.STATE`. The goals'
+``auto``'s locked goal (``locked_goal``, an index into ``goal``, ``-1`` none) is in its
+:data:`~phast.kernels.records.STATE`. The goals'
 positions are read from the world's arrays every tick, as the Python reads the objects'
 poses.
 """
@@ -16,10 +16,10 @@ poses.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from phast.arith.assist import blend_share, stance_command, tip_gate
 from phast.arith.belief import belief_update
+from phast.kernels.compiled import kernel
 from phast.kernels.records import Record, vec_at
 
 BLEND, AUTO = 2, 3
@@ -30,7 +30,7 @@ A_ALPHA_MAX, A_P0, A_CONFIDENCE, A_GATE, A_TILT_RATE, A_RATIONALITY, A_MEMORY_S,
     A_RADIUS_M = range(9)
 
 
-@njit(cache=True)
+@kernel
 def _believe(b: Record, sc: Record, obj: np.ndarray, u: np.ndarray, dt: float,
              goals: np.ndarray) -> None:
     """The belief ``b`` over the trial's candidate goals takes the input (``goals`` scratch
@@ -45,7 +45,7 @@ def _believe(b: Record, sc: Record, obj: np.ndarray, u: np.ndarray, dt: float,
                   sc.assist[A_MEMORY_S])
 
 
-@njit(cache=True)
+@kernel
 def _stance(sc: Record, obj: np.ndarray, goal: int,
             data: np.ndarray) -> tuple[float, float, float, float]:
     """The robot's command towards candidate ``goal``'s stance (``stance_velocity``)."""
@@ -54,14 +54,13 @@ def _stance(sc: Record, obj: np.ndarray, goal: int,
                           sc.goal_boxes[goal], sc.goal_n_boxes[goal])
 
 
-@njit(cache=True)
+@kernel
 def assist_input(mode: int, s: Record, sc: Record, obj: np.ndarray, b: Record,
-                 data: np.ndarray, u: np.ndarray, dims: int, dt: float,
-                 goals: np.ndarray) -> int:
+                 data: np.ndarray, u: np.ndarray, dims: int, dt: float, goals: np.ndarray,
+                 out: np.ndarray) -> int:
     """The input ``blend`` (``mode`` :data:`BLEND`) or ``auto`` (:data:`AUTO`) hands its
-    Direct SCAN for the user's ``u`` (``dims`` components), into ``s.assist_u``; returns its
+    Direct SCAN for the user's ``u`` (``dims`` components), into ``out`` (6); returns its
     number of components (``BlendPolicy.tick``, ``AutoPolicy.tick``)."""
-    out = s.assist_u
     if mode == BLEND:
         _believe(b, sc, obj, u, dt, goals)
         for j in range(6):

@@ -9,8 +9,8 @@ another inside the chunk (each trial's state stays in the cache); a trial that e
 marked ``done`` and skipped from then on. The chunk's noise arrays hold ticks
 ``k0 .. k1 - 1``, so memory does not grow with the trial length.
 
-The arrays a chunk is given are *borrowed* (:func:`~phast.kernels.borrow.borrow`): the
-caller holds them for the call, and the kernel's views and calls then count no references.
+The arrays a chunk is given are the caller's, held for the call; the kernels allocate
+nothing and count no references (:mod:`phast.kernels.compiled`).
 """
 
 from __future__ import annotations
@@ -18,7 +18,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from phast.arith.operator import (
     SAMPLE_FIELDS,
@@ -28,42 +27,38 @@ from phast.arith.operator import (
     operator_read,
 )
 from phast.arith.tasks import task_step
-from phast.kernels.borrow import borrow
-from phast.kernels.policy import SCRATCH, NodeArrays, hand_input, policy_tick
+from phast.kernels.compiled import kernel
+from phast.kernels.policy import SCRATCH, hand_input, policy_tick
 from phast.kernels.records import (
     ENDED_BY_TASK,
     FAULT,
     TICKS_USED_UP,
-    ProgramArrays,
     pose_at,
 )
 from phast.kernels.robot import robot_step
 from phast.kernels.stages import input_update, safety_apply
 
 _SAMPLE = 0
-_ZERO_U = _SAMPLE + SAMPLE_FIELDS
-_HU = _ZERO_U + 6
+_HU = _SAMPLE + SAMPLE_FIELDS
 _GOALS = _HU + 6
 
 
 def work_space() -> np.ndarray:
-    """The scratch space of :func:`run_chunk`: a sample, a zero input, the controller's input
-    and the controller's own (:data:`~phast.kernels.policy.SCRATCH`).
+    """The scratch space of :func:`run_chunk`: a sample, the controller's input (zero while the
+    input stage holds) and the controller's own (:data:`~phast.kernels.policy.SCRATCH`).
 
-    The caller allocates it and holds it for the call: an array allocated inside the kernel
-    and borrowed would be freed after its last use as an array of its own, and the next
-    allocation could take its memory.
+    The caller allocates it: the kernels allocate nothing (:mod:`phast.kernels.compiled`).
     """
     return np.zeros(_GOALS + SCRATCH)
 
 
-@njit(cache=True)
+@kernel
 def _row(buffer: np.ndarray, kk: int) -> int:
     """Row ``kk`` of a chunk's noise buffer, or its one row (a stream the trials lack)."""
     return kk if buffer.shape[0] > 1 else 0
 
 
-@njit(cache=True)
+@kernel
 def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # type: ignore[no-untyped-def]
               trial: np.ndarray, oper: np.ndarray, task_params: np.ndarray,
               task_state: np.ndarray, data: np.ndarray, obj: np.ndarray, radius: np.ndarray,
@@ -77,28 +72,13 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
     (:class:`~phast.eval.batch.person.PersonArrays`), ``nodes`` the trials' node arrays
     (:class:`~phast.kernels.policy.NodeArrays`), ``work`` the kernel's scratch space
     (:func:`work_space`)."""
-    work = borrow(work)
-    sample = work[_SAMPLE:_ZERO_U]
-    zero_u = work[_ZERO_U:_HU]
+    sample = work[_SAMPLE:_HU]
     hu = work[_HU:_GOALS]  # the controller's input (world frame)
     scratch = work[_GOALS:]
     frame = prog.frame
-    prog = ProgramArrays(prog.mode, prog.initial, frame, borrow(prog.cond_i),
-                         borrow(prog.cond_v), borrow(prog.scan_i), borrow(prog.scan_f),
-                         borrow(prog.groups), borrow(prog.trans), borrow(prog.beliefs_i),
-                         borrow(prog.beliefs_f), borrow(prog.user_i), borrow(prog.user_f))
-    nodes = NodeArrays(borrow(nodes.pairs), borrow(nodes.pair_off), borrow(nodes.fromto),
-                       borrow(nodes.paths), borrow(nodes.hints), borrow(nodes.beliefs),
-                       borrow(nodes.board))
-    live, state, trial, oper = borrow(live), borrow(state), borrow(trial), borrow(oper)
-    task_params, task_state, data = borrow(task_params), borrow(task_state), borrow(data)
-    obj, radius, keypoints = borrow(obj), borrow(radius), borrow(keypoints)
-    phase_time, obs_ring, send_ring = borrow(phase_time), borrow(obs_ring), borrow(send_ring)
-    motor, signal, decoder = borrow(motor), borrow(signal), borrow(decoder)
-    tremor, drops, n_drops = borrow(tremor), borrow(drops), borrow(n_drops)
-    switch_s, switch_fail = borrow(person.switch_s), borrow(person.switch_fail)
-    spurious_s, n_spurious = borrow(person.spurious_s), borrow(person.n_spurious)
-    lapses, n_lapses = borrow(person.lapses), borrow(person.n_lapses)
+    switch_s, switch_fail = person.switch_s, person.switch_fail
+    spurious_s, n_spurious = person.spurious_s, person.n_spurious
+    lapses, n_lapses = person.lapses, person.n_lapses
     running = 0
     for idx in range(live.shape[0]):
         i = live[idx]
@@ -151,12 +131,16 @@ def run_chunk(prog, live: np.ndarray, k0: int, k1: int, state: np.ndarray,  # ty
             ok = input_update(s, sc, t, sample[0] != 0.0, int(sample[1]), sample, t)
             if ok:
                 hand_input(frame, o, c, s.u, s.u_dims, hu)
-                active, cmd = policy_tick(prog, s, sc, o, rad, kps, i, nodes, hu, s.u_dims, dt,
-                                          scratch, data)
+                dims = s.u_dims
+            else:
+                for j in range(6):
+                    hu[j] = 0.0
+                dims = 3
+            active, cmd = policy_tick(prog, s, sc, o, rad, kps, i, nodes, hu, dims, dt,
+                                      scratch, data)
+            if ok:
                 command = safety_apply(s, sc, cmd)
             else:
-                active, cmd = policy_tick(prog, s, sc, o, rad, kps, i, nodes, zero_u, 3, dt,
-                                          scratch, data)
                 s.held += 1
                 ee = s.ee
                 command = (ee[0], ee[1], ee[2], ee[3], ee[4], ee[5], ee[6])

@@ -32,7 +32,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from phast.arith.belief import belief_update
 from phast.arith.clearance import clearance
@@ -49,6 +48,7 @@ from phast.arith.nodes import (
 )
 from phast.geometry import distance, pose_compose, quat_rotate
 from phast.kernels.assist import AUTO, BLEND, assist_input
+from phast.kernels.compiled import kernel
 from phast.kernels.records import MAX_GOALS, Record, pose_at, vec_at
 from phast.kernels.user import call_measure, call_step
 
@@ -62,9 +62,9 @@ DIRECT, PROJECT_TO_LINE, ROTATE_ABOUT, FOLLOW_PATH, KEEP_OUT, HOLD_UPRIGHT, USER
 """SCAN kinds (``USER_STEP``: a user's ``STEP``)."""
 MAX_USER_OBJECTS = 8
 """Objects a node of a user's own may read, at most."""
-SCRATCH = 7 + 7 * MAX_USER_OBJECTS
-"""Doubles of the controller's scratch space: a belief's candidates' positions, or a user's
-node's pose and objects."""
+SCRATCH = max(7 + 7 * MAX_USER_OBJECTS, 3 * MAX_GOALS + 6)
+"""Doubles of the controller's scratch space: a belief's candidates' positions (and a
+shared-autonomy baseline's input), or a user's node's pose and objects."""
 
 # Columns of the program tables (see phast.kernels.records.ProgramArrays).
 C_KIND, C_A, C_B, C_OP, C_SLOT, C_HINT = range(6)
@@ -99,13 +99,13 @@ class NodeArrays(NamedTuple):
     board: np.ndarray
 
 
-@njit(cache=True)
+@kernel
 def _object(ref: int, board: np.ndarray) -> int:
     """The object a table names (``-1``: an empty blackboard entry)."""
     return ref if ref >= 0 else board[-ref - 1]
 
 
-@njit(cache=True)
+@kernel
 def _gather(ui: np.ndarray, obj: np.ndarray, board: np.ndarray, out: np.ndarray) -> bool:
     """The poses of a user's node's objects into ``out`` (rows of 7); ``False`` when one
     names an empty entry."""
@@ -118,122 +118,168 @@ def _gather(ui: np.ndarray, obj: np.ndarray, board: np.ndarray, out: np.ndarray)
     return True
 
 
-@njit(cache=True)
-def _holds(x: float, op: int, v: float) -> bool:
-    if op == LT:
-        return x < v
-    if op == LE:
-        return x <= v
-    if op == GT:
-        return x > v
-    return x >= v
+@kernel
+def _user_measure(ui: np.ndarray, uf: np.ndarray, obj: np.ndarray, board: np.ndarray,
+                  scratch: np.ndarray) -> float:
+    """A user's ``MEASURE`` (NaN when an object it reads names an empty entry)."""
+    if not _gather(ui, obj, board, scratch):
+        return math.nan
+    return call_measure(ui[U_ADDRESS], uf.ctypes.data, ui[U_ARGS], scratch.ctypes.data,
+                        ui[U_OBJECTS])
 
 
-@njit(cache=True)
-def _feature(ci: np.ndarray, obj: np.ndarray, i: int, nodes: NodeArrays, prog,  # type: ignore[no-untyped-def]
-             scratch: np.ndarray, data: np.ndarray) -> float:
-    """The value of condition ``ci``'s feature now (NaN when it names an empty entry); a
-    path search moves its hint, a goal inference writes its entry."""
-    kind = ci[C_KIND]
+@kernel
+def _progress(ci: np.ndarray, a: int, obj: np.ndarray, paths: np.ndarray, hints: np.ndarray,
+              data: np.ndarray) -> float:
+    """``PathProgress`` of object ``a``; the path search moves its hint."""
+    path = paths[ci[C_SLOT]]
+    h = ci[C_HINT]
+    value, seg = path_progress(data, path[0], path[1], vec_at(obj[a]), hints[h])
+    hints[h] = seg
+    return value
+
+
+@kernel
+def _clearance(p: int, a: int, b: int, obj: np.ndarray, pairs: np.ndarray,
+               pair_off: np.ndarray) -> float:
+    """The clearance (m) between objects ``a`` and ``b`` through pair model ``p``."""
+    off = pair_off[p]
+    return clearance(pairs[p], off[0], off[1], pose_at(obj[a]), pose_at(obj[b]), 0)[0]
+
+
+@kernel
+def _confidence(slot: int, beliefs: np.ndarray, beliefs_i: np.ndarray,
+                board: np.ndarray) -> float:
+    """``InferGoal``'s confidence in its best candidate, which it writes to its entry."""
+    b = beliefs[slot]
+    bi = beliefs_i[slot]
+    best = b.best
+    board[bi[B_OUTPUT]] = bi[B_CANDIDATES + best]
+    return b.probs[best]
+
+
+@kernel(inline=True)
+def _all_hold(cond_i: np.ndarray, cond_v: np.ndarray, first: int, end: int,  # type: ignore[no-untyped-def]
+              obj: np.ndarray, i: int, nodes: NodeArrays, prog, scratch: np.ndarray,
+              data: np.ndarray) -> bool:
+    """Whether conditions ``first .. end - 1`` all hold, evaluated in order (the first that
+    fails ends it: a condition not reached is not measured, so its path search and its goal
+    entry stay as they are). A feature naming an empty blackboard entry is NaN, which holds
+    for no comparison."""
     board = nodes.board[i]
-    if kind == USER:
-        ui = prog.user_i[ci[C_SLOT]]
-        if not _gather(ui, obj, board, scratch):
-            return math.nan
-        return call_measure(ui[U_ADDRESS], prog.user_f[ci[C_SLOT]].ctypes.data, ui[U_ARGS],
-                            scratch.ctypes.data, ui[U_OBJECTS])
-    beliefs_i = prog.beliefs_i
-    if kind == CONFIDENCE:
-        b = nodes.beliefs[i, ci[C_SLOT]]
-        bi = beliefs_i[ci[C_SLOT]]
-        best = b.best
-        board[bi[B_OUTPUT]] = bi[B_CANDIDATES + best]
-        return b.probs[best]
-    a = _object(ci[C_A], board)
-    if a < 0:
-        return math.nan
-    if kind == TILT:
-        return tilt_deg((obj[a, 3], obj[a, 4], obj[a, 5], obj[a, 6]))
-    if kind == PROGRESS:
-        q = ci[C_SLOT]
-        h = ci[C_HINT]
-        path = nodes.paths[i, q]
-        value, seg = path_progress(data, path[0], path[1], vec_at(obj[a]),
-                                   nodes.hints[i, h])
-        nodes.hints[i, h] = seg
-        return value
-    b = _object(ci[C_B], board)
-    if b < 0:
-        return math.nan
-    if kind == DISTANCE:
-        return distance(vec_at(obj[a]), vec_at(obj[b]))
-    if kind == DISTANCE_XY:
-        return distance_xy_m(vec_at(obj[a]), vec_at(obj[b]))
-    p = ci[C_SLOT]
-    off = nodes.pair_off[i, p]
-    return clearance(nodes.pairs[i, p], off[0], off[1], pose_at(obj[a]), pose_at(obj[b]), 0)[0]
-
-
-@njit(cache=True)
-def _all_hold(prog, first: int, end: int, obj: np.ndarray, i: int, nodes: NodeArrays,  # type: ignore[no-untyped-def]
-              scratch: np.ndarray, data: np.ndarray) -> bool:
-    """Whether conditions ``first .. end - 1`` all hold (evaluated in order, the first that
-    fails ends it)."""
-    cond_i, cond_v = prog.cond_i, prog.cond_v
     for c in range(first, end):
         ci = cond_i[c]
-        if not _holds(_feature(ci, obj, i, nodes, prog, scratch, data), ci[C_OP], cond_v[c]):
+        kind = ci[C_KIND]
+        x = math.nan
+        if kind == USER:
+            x = _user_measure(prog.user_i[ci[C_SLOT]], prog.user_f[ci[C_SLOT]], obj, board,
+                              scratch)
+        elif kind == CONFIDENCE:
+            x = _confidence(ci[C_SLOT], nodes.beliefs[i], prog.beliefs_i, board)
+        else:
+            a = ci[C_A] if ci[C_A] >= 0 else board[-ci[C_A] - 1]
+            if a >= 0:
+                if kind == TILT:
+                    x = tilt_deg((obj[a, 3], obj[a, 4], obj[a, 5], obj[a, 6]))
+                elif kind == PROGRESS:
+                    x = _progress(ci, a, obj, nodes.paths[i], nodes.hints[i], data)
+                else:
+                    b = ci[C_B] if ci[C_B] >= 0 else board[-ci[C_B] - 1]
+                    if b >= 0:
+                        pa = (obj[a, 0], obj[a, 1], obj[a, 2])
+                        pb = (obj[b, 0], obj[b, 1], obj[b, 2])
+                        if kind == DISTANCE:
+                            x = distance(pa, pb)
+                        elif kind == DISTANCE_XY:
+                            x = distance_xy_m(pa, pb)
+                        else:
+                            x = _clearance(ci[C_SLOT], a, b, obj, nodes.pairs[i],
+                                           nodes.pair_off[i])
+        op = ci[C_OP]
+        v = cond_v[c]
+        if op == LT:
+            held = x < v
+        elif op == LE:
+            held = x <= v
+        elif op == GT:
+            held = x > v
+        else:
+            held = x >= v
+        if not held:
             return False
     return True
 
 
-@njit(cache=True)
+@kernel
+def _user_step(ui: np.ndarray, uf: np.ndarray, pose, u: np.ndarray, dims: int, dt: float,  # type: ignore[no-untyped-def]
+               obj: np.ndarray, board: np.ndarray, scratch: np.ndarray):
+    """A user's ``STEP`` on ``pose`` (the pose as it is when an object it reads names an
+    empty entry)."""
+    objects = scratch[7:]
+    if not _gather(ui, obj, board, objects):
+        return pose
+    (scratch[0], scratch[1], scratch[2]), (scratch[3], scratch[4], scratch[5],
+                                           scratch[6]) = pose
+    call_step(ui[U_ADDRESS], scratch.ctypes.data, u.ctypes.data, dims, dt, uf.ctypes.data,
+              ui[U_ARGS], objects.ctypes.data, ui[U_OBJECTS])
+    return ((scratch[0], scratch[1], scratch[2]),
+            (scratch[3], scratch[4], scratch[5], scratch[6]))
+
+
+@kernel
+def _follow(si: np.ndarray, sf: np.ndarray, pose, u: np.ndarray, dt: float,  # type: ignore[no-untyped-def]
+            paths: np.ndarray, hints: np.ndarray, data: np.ndarray):
+    """``FollowPath`` on ``pose``; the path search moves its hint."""
+    path = paths[si[S_SLOT]]
+    h = si[S_HINT]
+    moved, seg = follow_path_step(pose, u, dt, data, path[0], path[1], hints[h], sf[S_F0],
+                                  sf[S_F1])
+    hints[h] = seg
+    return moved
+
+
+@kernel
+def _keep_out(p: int, margin: float, pose, now, t: int, obj: np.ndarray,  # type: ignore[no-untyped-def]
+              pairs: np.ndarray, pair_off: np.ndarray, fromto: np.ndarray):
+    """``KeepOut`` of object ``t`` through pair model ``p`` on ``pose``."""
+    off = pair_off[p]
+    addr = pairs[p]
+    return keep_out_step(pose, now, pose_at(obj[t]), margin, addr, off[0], off[1], fromto[p],
+                         addr[P_FROMTO])
+
+
+@kernel(inline=True)
 def _scan(si: np.ndarray, sf: np.ndarray, pose, now, u: np.ndarray, dims: int,  # type: ignore[no-untyped-def]
           dt: float, obj: np.ndarray, radius: np.ndarray, keypoints: np.ndarray, i: int,
           nodes: NodeArrays, prog, scratch: np.ndarray, data: np.ndarray):
     """SCAN ``si`` (numbers ``sf``) on the composed ``pose``; ``now`` the controlled object's
-    pose at the start of the tick."""
+    pose at the start of the tick. A SCAN whose target names an empty entry leaves the pose
+    as it is."""
     kind = si[S_KIND]
-    if kind == USER_STEP:
-        ui = prog.user_i[si[S_SLOT]]
-        objects = scratch[7:]
-        if not _gather(ui, obj, nodes.board[i], objects):
-            return pose
-        (scratch[0], scratch[1], scratch[2]), (scratch[3], scratch[4], scratch[5],
-                                               scratch[6]) = pose
-        call_step(ui[U_ADDRESS], scratch.ctypes.data, u.ctypes.data, dims, dt,
-                  prog.user_f[si[S_SLOT]].ctypes.data, ui[U_ARGS], objects.ctypes.data,
-                  ui[U_OBJECTS])
-        return ((scratch[0], scratch[1], scratch[2]),
-                (scratch[3], scratch[4], scratch[5], scratch[6]))
     if kind == DIRECT:
         return direct_step(pose, u, dims, dt, sf[S_F0], sf[S_F1])
     if kind == HOLD_UPRIGHT:
         return hold_upright_step(pose, now, sf[S_F0])
     if kind == FOLLOW_PATH:
-        path = nodes.paths[i, si[S_SLOT]]
-        h = si[S_HINT]
-        moved, seg = follow_path_step(pose, u, dt, data, path[0], path[1], nodes.hints[i, h],
-                                      sf[S_F0], sf[S_F1])
-        nodes.hints[i, h] = seg
-        return moved
-    t = _object(si[S_TARGET], nodes.board[i])
+        return _follow(si, sf, pose, u, dt, nodes.paths[i], nodes.hints[i], data)
+    board = nodes.board[i]
+    if kind == USER_STEP:
+        return _user_step(prog.user_i[si[S_SLOT]], prog.user_f[si[S_SLOT]], pose, u, dims, dt,
+                          obj, board, scratch)
+    t = si[S_TARGET] if si[S_TARGET] >= 0 else board[-si[S_TARGET] - 1]
     if t < 0:
         return pose
     if kind == PROJECT_TO_LINE:
-        return project_step(pose, u, dt, vec_at(obj[t]), sf[S_F0])
+        return project_step(pose, u, dt, (obj[t, 0], obj[t, 1], obj[t, 2]), sf[S_F0])
     if kind == ROTATE_ABOUT:
         kp = keypoints[si[S_OBJECT], si[S_KEYPOINT]]
-        return rotate_step(pose, u, dt, vec_at(obj[t]), radius[t], vec_at(kp), sf[S_F0],
-                           sf[S_F1])
-    p = si[S_SLOT]
-    off = nodes.pair_off[i, p]
-    addr = nodes.pairs[i, p]
-    return keep_out_step(pose, now, pose_at(obj[t]), sf[S_F0], addr, off[0], off[1],
-                         nodes.fromto[i, p], addr[P_FROMTO])
+        return rotate_step(pose, u, dt, (obj[t, 0], obj[t, 1], obj[t, 2]), radius[t],
+                           (kp[0], kp[1], kp[2]), sf[S_F0], sf[S_F1])
+    return _keep_out(si[S_SLOT], sf[S_F0], pose, now, t, obj, nodes.pairs[i],
+                     nodes.pair_off[i], nodes.fromto[i])
 
 
-@njit(cache=True)
+@kernel
 def hand_input(frame: int, obj: np.ndarray, c: int, u: np.ndarray, dims: int,
                out: np.ndarray) -> None:
     """The controller's input: ``u`` (``dims`` components) into ``out``; with ``frame``
@@ -247,7 +293,7 @@ def hand_input(frame: int, obj: np.ndarray, c: int, u: np.ndarray, dims: int,
                                              (u[3], u[4], u[5]))
 
 
-@njit(cache=True)
+@kernel
 def _watch(beliefs_i: np.ndarray, beliefs_f: np.ndarray, obj: np.ndarray, c: int, i: int,
            nodes: NodeArrays, u: np.ndarray, dt: float, scratch: np.ndarray) -> None:
     """Every goal inference's belief takes the tick's input (``scratch`` for the candidates'
@@ -265,21 +311,33 @@ def _watch(beliefs_i: np.ndarray, beliefs_f: np.ndarray, obj: np.ndarray, c: int
                       beliefs_f[k, B_RATIONALITY], beliefs_f[k, B_MEMORY])
 
 
-@njit(cache=True)
-def _tables_tick(prog, s: Record, sc: Record, obj: np.ndarray, radius: np.ndarray,  # type: ignore[no-untyped-def]
-                 keypoints: np.ndarray, i: int, nodes: NodeArrays, u: np.ndarray, dims: int,
-                 dt: float, scratch: np.ndarray, data: np.ndarray):
-    """A tree's (``prog.mode`` not :data:`MACHINE`) or a machine's tick on the input ``u``."""
+@kernel
+def policy_tick(prog, s: Record, sc: Record, obj: np.ndarray, radius: np.ndarray,  # type: ignore[no-untyped-def]
+                keypoints: np.ndarray, i: int, nodes: NodeArrays, u: np.ndarray, dims: int,
+                dt: float, scratch: np.ndarray, data: np.ndarray):
+    """One controller tick of trial ``i`` on the input ``u`` (``dims`` components): the
+    active phase (``-1`` none) and the end-effector command (``scratch`` :data:`SCRATCH`
+    doubles; ``data`` the batch's tables). A shared-autonomy baseline first makes its own
+    input of the user's; then a tree (``prog.mode`` not :data:`MACHINE`) or a machine
+    ticks."""
+    mode = prog.mode
+    if mode in (BLEND, AUTO):
+        goals = scratch[:3 * MAX_GOALS].reshape((MAX_GOALS, 3))
+        assisted = scratch[3 * MAX_GOALS:3 * MAX_GOALS + 6]
+        dims = assist_input(mode, s, sc, obj, nodes.beliefs[i, 0], data, u, dims, dt, goals,
+                            assisted)
+        u = assisted
     groups = prog.groups
+    cond_i, cond_v = prog.cond_i, prog.cond_v
     c = sc.controlled
     if prog.beliefs_i.shape[0] > 0:
         _watch(prog.beliefs_i, prog.beliefs_f, obj, c, i, nodes, u, dt, scratch)
-    now = pose_at(obj[c])
+    now = ((obj[c, 0], obj[c, 1], obj[c, 2]), (obj[c, 3], obj[c, 4], obj[c, 5], obj[c, 6]))
     group = -1
-    if prog.mode != MACHINE:
+    if mode != MACHINE:
         for g in range(groups.shape[0]):
-            if _all_hold(prog, groups[g, G_COND], groups[g, G_COND_END], obj, i, nodes,
-                         scratch, data):
+            if _all_hold(cond_i, cond_v, groups[g, G_COND], groups[g, G_COND_END], obj, i,
+                         nodes, prog, scratch, data):
                 group = g
                 break
         active = group
@@ -287,8 +345,8 @@ def _tables_tick(prog, s: Record, sc: Record, obj: np.ndarray, radius: np.ndarra
         trans = prog.trans
         cur = s.current
         for tr in range(groups[cur, G_TRANS], groups[cur, G_TRANS_END]):
-            if _all_hold(prog, trans[tr, T_GUARD], trans[tr, T_GUARD_END], obj, i, nodes,
-                         scratch, data):
+            if _all_hold(cond_i, cond_v, trans[tr, T_GUARD], trans[tr, T_GUARD_END], obj, i,
+                         nodes, prog, scratch, data):
                 cur = trans[tr, T_TARGET]
                 s.current = cur
                 s.fired += 1
@@ -302,23 +360,9 @@ def _tables_tick(prog, s: Record, sc: Record, obj: np.ndarray, radius: np.ndarra
             pose = _scan(scan_i[j], scan_f[j], pose, now, u, dims, dt, obj, radius, keypoints,
                          i, nodes, prog, scratch, data)
     if sc.command_composed:
-        (px, py, pz), (qw, qx, qy, qz) = pose_compose(pose, pose_at(sc.grasp_inv))
+        g = sc.grasp_inv
+        (px, py, pz), (qw, qx, qy, qz) = pose_compose(pose, ((g[0], g[1], g[2]),
+                                                             (g[3], g[4], g[5], g[6])))
     else:
         (px, py, pz), (qw, qx, qy, qz) = pose
     return active, (px, py, pz, qw, qx, qy, qz)
-
-
-@njit(cache=True)
-def policy_tick(prog, s: Record, sc: Record, obj: np.ndarray, radius: np.ndarray,  # type: ignore[no-untyped-def]
-                keypoints: np.ndarray, i: int, nodes: NodeArrays, u: np.ndarray, dims: int,
-                dt: float, scratch: np.ndarray, data: np.ndarray):
-    """One controller tick of trial ``i``: the active phase (``-1`` none) and the
-    end-effector command (``scratch`` :data:`SCRATCH` doubles; ``data`` the batch's
-    tables)."""
-    if prog.mode == BLEND or prog.mode == AUTO:
-        goals = scratch[:3 * MAX_GOALS].reshape((MAX_GOALS, 3))
-        n = assist_input(prog.mode, s, sc, obj, nodes.beliefs[i, 0], data, u, dims, dt, goals)
-        return _tables_tick(prog, s, sc, obj, radius, keypoints, i, nodes, s.assist_u, n, dt,
-                            scratch, data)
-    return _tables_tick(prog, s, sc, obj, radius, keypoints, i, nodes, u, dims, dt, scratch,
-                        data)

@@ -28,12 +28,12 @@ import math
 from typing import Any, NamedTuple
 
 import numpy as np
-from numba.extending import register_jitable
 
 from phast.arith.belief import MAX_GOALS as BELIEF_MAX_GOALS
 from phast.arith.operator import OPERATOR as OPERATOR_RECORD
 from phast.arith.operator import OPERATOR_STATE
 from phast.arith.records import F8, I8, RecordType, field, merged
+from phast.jit import jitable
 
 Pose7 = tuple[float, float, float, float, float, float, float]
 """A pose as seven numbers ``(x, y, z, qw, qx, qy, qz)``, as the kernels' tables hold it."""
@@ -88,9 +88,9 @@ LOOP = RecordType("Loop", [
     # the controller: a machine's state and its transitions fired, the phase of the last tick
     field("current", I8), field("fired", I8), field("prev_active", I8, default=-2),
     field("phase_transitions", I8),
-    # shared autonomy: auto's locked goal (-1 none) and the input the controller hands its
-    # Direct SCAN (the belief is the trial's first, phast.kernels.policy.NodeArrays)
-    field("locked_goal", I8, default=-1), field("assist_u", F8, 6),
+    # shared autonomy: auto's locked goal (-1 none; the belief is the trial's first,
+    # phast.kernels.policy.NodeArrays)
+    field("locked_goal", I8, default=-1),
     # the loop's metrics
     field("held", I8), field("path_m"), field("effort"), field("last_pos", F8, 3),
 ])
@@ -141,21 +141,21 @@ class ProgramArrays(NamedTuple):
 RUNNING, ENDED_BY_TASK, TICKS_USED_UP, FAULT = range(4)
 
 
-@register_jitable
+@jitable(inline=True)
 def pose_at(a: np.ndarray) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
     """The pose ``((x, y, z), (w, x, y, z))`` held in the 7-vector ``a`` (an object's row, a
     record's pose field), as the arithmetic takes it."""
     return ((a[0], a[1], a[2]), (a[3], a[4], a[5], a[6]))
 
 
-@register_jitable
+@jitable(inline=True)
 def put_pose(a: np.ndarray, pose: tuple[tuple[float, float, float],
                                         tuple[float, float, float, float]]) -> None:
     """Write ``pose`` into the 7-vector ``a``."""
     (a[0], a[1], a[2]), (a[3], a[4], a[5], a[6]) = pose
 
 
-@register_jitable
+@jitable(inline=True)
 def vec_at(a: np.ndarray) -> tuple[float, float, float]:
     """The 3-vector held in ``a``."""
     return (a[0], a[1], a[2])

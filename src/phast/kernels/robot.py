@@ -5,14 +5,14 @@ trial's object array."""
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from phast.arith.arm import arm_step
 from phast.geometry import pose_compose
+from phast.kernels.compiled import kernel
 from phast.kernels.records import Record, pose_at, put_pose, vec_at
 
 
-@njit(cache=True)
+@kernel
 def robot_step(s: Record, sc: Record, obj: np.ndarray) -> bool:
     """Advance the arm of state ``s`` by one period towards ``s.target``; ``False`` when the
     state became non-finite (the reference raises a robot fault there)."""
@@ -38,7 +38,7 @@ def robot_step(s: Record, sc: Record, obj: np.ndarray) -> bool:
     return True
 
 
-@njit(cache=True)
+@kernel
 def place_ee(s: Record, sc: Record, obj: np.ndarray) -> None:
     """Write the end effector (object 0) and the grasped object into ``obj`` (``World.set_ee_pose``)."""
     ee = s.ee

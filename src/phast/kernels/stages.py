@@ -5,13 +5,13 @@ apply it) for one trial of a batch: the trial's sample in, its counters in its s
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from phast.arith.stages import bound_command, components_valid, radial_deadband, stale
+from phast.kernels.compiled import kernel
 from phast.kernels.records import Pose7, Record, pose_at
 
 
-@njit(cache=True)
+@kernel
 def input_update(s: Record, sc: Record, t: float, present: bool, dims: int,
                  values: np.ndarray, ts: float) -> bool:
     """Take the tick's sample (if ``present``: ``dims`` components at ``values[2:]``);
@@ -38,7 +38,7 @@ def input_update(s: Record, sc: Record, t: float, present: bool, dims: int,
     return True
 
 
-@njit(cache=True)
+@kernel
 def safety_apply(s: Record, sc: Record, cmd: Pose7) -> Pose7:
     """The bounded command for the arm now at ``s.ee`` (``SafetyStage.apply``)."""
     pose, refused, limited = bound_command(((cmd[0], cmd[1], cmd[2]),

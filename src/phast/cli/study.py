@@ -22,7 +22,15 @@ import typer
 from phast.baselines.registry import BASELINES
 from phast.cli.common import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, MAX_SEED, fail, say, variadic
 from phast.eval.executors import ExecutorError, TrialFailed
-from phast.eval.outcome import DEFAULT_BASELINES, STUDY_BASELINES, EvalOptions
+from phast.eval.outcome import (
+    DEFAULT_BASELINES,
+    DEFAULT_TRIALS,
+    STUDY_BASELINES,
+    STUDY_TRIALS,
+    EvalOptions,
+    default_trials,
+)
+from phast.eval.plan import SweepPlan
 from phast.eval.sweep import DEFAULT_TREES, STUDY_TREES, EvalError, run_eval
 from phast.eval.trials import BATCH, ENGINES
 from phast.inputs.registry import PRESETS
@@ -79,8 +87,10 @@ def eval_(
     operators: Annotated[list[str] | None, typer.Option(
         "--operators", metavar="PRESET...",
         help=f"operator presets (default: all: {' '.join(PRESETS.names())})")] = None,
-    trials: Annotated[int, typer.Option(min=1, metavar="N",
-                                        help="trials per controller × operator")] = 100,
+    trials: Annotated[int | None, typer.Option(
+        min=1, metavar="N", help=f"trials per controller × operator (default "
+        f"{DEFAULT_TRIALS}); with --scenes random:N or --participants M, repetitions of each "
+        f"scene × participant (default {STUDY_TRIALS}: N × M trials per cell)")] = None,
     sim: Annotated[str, typer.Option(help=f"simulation: {', '.join(simulation_names())}")] = "kinematic",
     seed: Annotated[int, typer.Option(
         min=0, max=MAX_SEED, metavar="S", help="base seed; trial i's seed is derived from it")] = 0,
@@ -120,18 +130,24 @@ def eval_(
 ) -> None:
     """A simulated user study: every controller × operator preset × trial in the closed loop.
 
-    Writes trials.csv, summary.json, figures and report.html to --out. Rerunning with the same
-    --out runs only the trials not yet in trials.csv.
+    Prints its plan first (the trial count and how it is made up, the engines, a rough
+    time). Writes trials.csv, summary.json, figures and report.html to --out. Rerunning with
+    the same --out runs only the trials not yet in trials.csv.
     """
+    def show_plan(plan: SweepPlan) -> None:
+        say(plan.text(), err=as_json)
+
     opts = EvalOptions(
         trees=_split(trees), main=main,
         baselines=(_split([baselines]) or []) if baselines is not None else list(
             STUDY_BASELINES if scenes != "default" or participants is not None
             else DEFAULT_BASELINES),
-        operators=_split(operators), trials=trials, sim=sim, seed=seed, workers=workers,
+        operators=_split(operators),
+        trials=trials if trials is not None else default_trials(scenes, participants),
+        sim=sim, seed=seed, workers=workers,
         dask=dask, out=out, scene=scene, rate_hz=rate, duration_s=duration,
         figures=not no_figures, scenes=scenes, participants=participants, engine=engine,
-        batch_size=batch_size,
+        batch_size=batch_size, on_plan=show_plan,
     )
     if engine not in ENGINES:
         fail(f"--engine: unknown engine {engine!r} (choose from {', '.join(ENGINES)})",
@@ -164,9 +180,13 @@ def eval_(
         where = ", ".join(f"{n} on the {e} engine" for e, n in outcome.engines.items())
         if where:
             done += f" ({where})"
-        say(f"{done}; results in {outcome.out}/ (report.html, summary.json, trials.csv)")
+        say(f"{done}; results in {outcome.out}/ (summary.json, trials.csv)")
         for reason, n in outcome.fallbacks.items():
             say(f"note: {n} trials ran on the reference engine: {reason}")
         for note in outcome.notes:
             say(f"note: {note}")
+        if not no_figures:
+            what = "the study: hypotheses, comparisons, figures" if outcome.design \
+                else "the figures and tables"
+            say(f"report: {outcome.out / 'report.html'} ({what})")
     raise typer.Exit(EXIT_OK)

@@ -28,6 +28,7 @@ import sys
 import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from contextlib import contextmanager
 from functools import partial
 from typing import Any
 
@@ -330,7 +331,7 @@ class ProgressView:
             )
 
             self._progress = Progress(
-                TextColumn("[bold]eval"), BarColumn(), MofNCompleteColumn(),
+                TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
                 TextColumn("{task.fields[rate]}"), TimeElapsedColumn(), TimeRemainingColumn(),
                 console=Console(file=self.stream), transient=False,
             )
@@ -343,6 +344,29 @@ class ProgressView:
 
     def _say(self, text: str) -> None:
         print(text, file=self.stream, flush=True)
+
+    @contextmanager
+    def stage(self, text: str) -> Iterator[None]:
+        """Show ``text`` while the block runs (work before the trials, such as compiling the
+        batch kernels), then how long it took; the trials' rate and remaining time are
+        measured from its end."""
+        t0 = time.monotonic()
+        task = None
+        if self._progress is not None:
+            task = self._progress.add_task(text, total=None, rate="")
+        else:
+            self._say(f"eval: {text} ...")
+        try:
+            yield
+        finally:
+            took = time.monotonic() - t0
+            if self._progress is not None and task is not None:
+                self._progress.update(task, total=1, completed=1,
+                                      description=f"{text.split(' (')[0]}: {took:.1f} s")
+                self._progress.reset(self._task, total=self.total)
+            else:
+                self._say(f"eval: ready after {took:.1f} s")
+            self._t0 = time.monotonic()
 
     def _rate(self) -> str:
         dt = time.monotonic() - self._t0

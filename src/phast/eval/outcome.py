@@ -3,19 +3,33 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from phast.eval.trials import BATCH, TrialFn, run_spec
 from phast.observers.trace import Trace
+
+if TYPE_CHECKING:
+    from phast.eval.plan import SweepPlan
 from phast.scene.model import Scene
 from phast.tasks.base import Task
 
 DEFAULT_BASELINES = ("direct",)
 STUDY_BASELINES = ("direct", "direct6", "autoswitch", "blend", "auto")
 """The baselines of a study (``--scenes random:N`` or ``--participants M``) by default."""
+DEFAULT_TRIALS = 100
+"""Trials per controller × operator on one scene with the operator presets, by default."""
+STUDY_TRIALS = 1
+"""Repetitions per scene × participant in a study, by default: every scene and participant
+is a trial already (``random:6`` with 2 participants is 12 trials per cell)."""
+
+
+def default_trials(scenes: str, participants: int | None) -> int:
+    """``--trials``'s default: :data:`STUDY_TRIALS` in a study (randomised scenes or drawn
+    participants), else :data:`DEFAULT_TRIALS`."""
+    return STUDY_TRIALS if scenes != "default" or participants is not None else DEFAULT_TRIALS
 
 
 @dataclass
@@ -26,7 +40,8 @@ class EvalOptions:
     the reference engine; ``"reference"`` runs every trial on the reference engine.
     ``batch_size``: trials per batch (default: chosen from the trial and worker counts).
     ``trial_fn`` replaces the reference engine's trial function (tests); a sweep with one of
-    its own runs every trial through it.
+    its own runs every trial through it. ``on_plan`` is called with the sweep's
+    :class:`~phast.eval.plan.SweepPlan` once it is known, before the first trial runs.
     """
 
     trees: Sequence[str] | None = None
@@ -49,6 +64,7 @@ class EvalOptions:
     trial_fn: TrialFn = run_spec
     scenes: str = "default"
     participants: int | None = None
+    on_plan: Callable[[SweepPlan], None] | None = None
 
 
 @dataclass
@@ -82,3 +98,5 @@ class EvalOutcome:
     engine: str = BATCH
     engines: dict[str, int] = field(default_factory=dict)
     fallbacks: dict[str, int] = field(default_factory=dict)
+    plan: SweepPlan | None = None
+    """What the sweep said it would do before it started."""

@@ -33,10 +33,11 @@ from phast.eval.executors import ProgressView, dask_address_problem, execute_uni
 from phast.eval.fitting import FittedTree, fit_problem
 from phast.eval.lock import LockedError, OutputLock
 from phast.eval.outcome import EvalOptions, EvalOutcome
+from phast.eval.plan import SweepPlan, engine_counts, estimate_s
 from phast.eval.stats import summarize
 from phast.eval.store import Columns, ResultStore, StoreError
 from phast.eval.trials import ENGINES, REFERENCE, TrialSpec, result_row, run_spec, trial_seed
-from phast.eval.work import UnitResult, UnitStream, WorkUnit
+from phast.eval.work import UnitResult, UnitStream, WorkUnit, load_batch_kernels
 from phast.formats.btcpp import dump_tree, load_tree
 from phast.inputs.registry import PRESETS
 from phast.observers.trace import Trace, TraceObserver
@@ -416,15 +417,27 @@ def _run_locked(opts: EvalOptions, out: Path, scene: Scene, task: Any,
                 else opts.trials)
     total = per_cell * len(controllers) * len(operators)
     already = sum(1 for r in store.rows if wanted(r))
-    todo = (s for s in iter_plan(controllers, operators, opts.trials, opts.seed, sim=opts.sim,
-                                 rate_hz=opts.rate_hz, duration_s=opts.duration_s, scene=scene,
-                                 design=design)
-            if not store.has(s.key))
+    def remaining() -> Iterator[TrialSpec]:
+        return (s for s in iter_plan(controllers, operators, opts.trials, opts.seed,
+                                     sim=opts.sim, rate_hz=opts.rate_hz,
+                                     duration_s=opts.duration_s, scene=scene, design=design)
+                if not store.has(s.key))
+
     workers = opts.workers if opts.workers is not None else (os.cpu_count() or 1)
     workers = max(1, min(workers, total - already))
     engine = opts.engine if opts.trial_fn is run_spec else REFERENCE
-    units = UnitStream(todo, engine, workers=workers, size=opts.batch_size)
+    sweep_plan = _sweep_plan(opts, design, names, operators, total, already, engine, workers,
+                             remaining(), scene)
+    if opts.on_plan is not None:
+        opts.on_plan(sweep_plan)
+    units = UnitStream(remaining(), engine, workers=workers, size=opts.batch_size)
     with store, ProgressView(total - already, already, live=opts.progress) as view:
+        if sweep_plan.engines.get("batch") and opts.dask is None:
+            # Loaded (compiled on a first run) here, before the workers start: they then load
+            # the kernels from the disk cache instead of compiling them side by side.
+            with view.stage("loading the batch kernels (compiled on a first run: up to a "
+                            "minute)"):
+                load_batch_kernels()
         def sink(unit: WorkUnit, result: UnitResult) -> None:
             store.extend(result.rows)
             for row in result.rows:
@@ -449,7 +462,8 @@ def _run_locked(opts: EvalOptions, out: Path, scene: Scene, task: Any,
     outcome = EvalOutcome(out, summary, rows, ran, already, store.dropped,
                           names, operators, scene, task, engine=opts.engine,
                           engines=dict(sorted(engines.items())),
-                          fallbacks=dict(written.get("reference_because", {})))
+                          fallbacks=dict(written.get("reference_because", {})),
+                          plan=sweep_plan)
     outcome.trees = [n for n, _, _ in trees]
     if _study(design):
         from phast.eval.analysis import study_outputs
@@ -493,6 +507,22 @@ def _run_locked(opts: EvalOptions, out: Path, scene: Scene, task: Any,
             write_study_page(outcome, opts)
         write_study_report(outcome, opts)
     return outcome
+
+
+def _sweep_plan(opts: EvalOptions, design: Design, names: Sequence[str],
+                operators: Sequence[str], total: int, already: int, engine: str, workers: int,
+                todo: Iterator[TrialSpec], scene: Scene) -> SweepPlan:
+    """What the sweep will do (:mod:`phast.eval.plan`)."""
+    engines, reasons = engine_counts(todo, engine)
+    limit_s = max((sc.time_limit_s for _, sc in design.scenes), default=scene.time_limit_s)
+    ticks = max(1, round((limit_s if opts.duration_s is None else opts.duration_s)
+                         * opts.rate_hz))
+    return SweepPlan(
+        trials=opts.trials, controllers=tuple(names), operators=tuple(operators), total=total,
+        already=already, scenes=len(design.scenes) if design.random_scenes else None,
+        participants=design.per_operator if design.drawn_participants else None,
+        engine=engine, engines=engines, reasons=reasons, workers=workers,
+        estimate_s=estimate_s(engines, ticks, workers))
 
 
 def typical_traces(spec_of: Callable[[dict[str, Any]], TrialSpec], names: Sequence[str],

@@ -214,7 +214,13 @@ def authoring_report(pour: PhastTree, others: dict[str, PhastTree] | None = None
         growth.append(row)
     report["growth"] = growth
     for name, t in (others or {}).items():
-        report[name] = compare(t)
+        try:
+            report[name] = compare(t)
+        except (ValueError, KeyError):
+            # Its Conditions are not all thresholds on a feature (goal inference): the tree
+            # has no state-machine translation to compare with.
+            report[name] = {"tree": tree_size(t).to_json(),
+                            "note": "no state machine: not every Condition is a threshold"}
     return report
 
 

@@ -218,6 +218,12 @@ def _segments(trace: Trace) -> list[tuple[int, float, float]]:
     return segs
 
 
+def strip_labels(controller: str, phase_names: Sequence[str], trees: Sequence[str]) -> list[str]:
+    """The labels of a controller's phases in the timeline's strip: a tree's phase names; a
+    baseline's own name (its one "phase" is its control law, whatever it is called inside)."""
+    return list(phase_names) if controller in trees else [controller]
+
+
 def phase_timeline(outcome: EvalOutcome, path: Path) -> Path | None:
     traces = outcome.traces
     if not traces:
@@ -227,7 +233,11 @@ def phase_timeline(outcome: EvalOutcome, path: Path) -> Path | None:
 
     views = outcome.task.views(outcome.scene)
     names = [c for c in outcome.controllers if c in traces]
-    colours = phase_colours(*(traces[n][1].phase_names for n in names))
+
+    def strip_names(name: str) -> list[str]:
+        return strip_labels(name, traces[name][1].phase_names, outcome.trees)
+
+    colours = phase_colours(*(strip_names(n) for n in names))
     fig, axes = plt.subplots(len(names), 1, figsize=(9.0, 2.1 * len(names) + 1.0), sharex=True,
                              squeeze=False)
     t_end = max(tr.t[-1] for _, tr in traces.values() if tr.t)
@@ -247,8 +257,9 @@ def phase_timeline(outcome: EvalOutcome, path: Path) -> Path | None:
         op = row["operator"]
         a = trace.arrays()
         band = ax.get_xaxis_transform()  # x in seconds, y in axes fractions
+        labels = strip_names(name)
         for k, start, length in _segments(trace):
-            phase = trace.phase_names[k] if k >= 0 else None
+            phase = (labels[k] if k < len(labels) else labels[-1]) if k >= 0 else None
             used.setdefault(phase, colours[phase])
             ax.broken_barh([(start, length)], (0.84, 0.16), color=colours[phase], linewidth=0,
                            transform=band)

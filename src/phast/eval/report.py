@@ -1,4 +1,9 @@
-"""``report.html``: the sweep on one page — the answer, the table, the figures, the sizes."""
+"""``report.html``: the sweep on one page — the answer, the table, the figures, the sizes.
+
+For a study (randomised scenes or drawn participants) the page opens with the study itself
+(:mod:`phast.eval.study_report`: the hypotheses and their verdicts, the main table, the paired
+comparisons, the validation), rendered from ``study.md``, and goes on with the sweep's
+details. Every table follows a sentence on what its statistics mean."""
 
 from __future__ import annotations
 
@@ -22,6 +27,7 @@ th { background: #f4f4f4; } td.l, th.l { text-align: left; }
 img { max-width: 100%; border: 1px solid #eee; margin: 0.5em 0 1.5em; }
 .ok { color: #1a7f37; font-weight: 600; } .bad { color: #b42318; font-weight: 600; }
 code { background: #f4f4f4; padding: 0 0.2em; }
+.study th, .study td { text-align: left; vertical-align: top; }
 """
 
 
@@ -67,9 +73,20 @@ def engines_paragraph(outcome: EvalOutcome) -> str:
     return text + " Both engines give the same rows (docs/design.md §17).</p>"
 
 
+SUMMARY_TEXT = (
+    "<p>How to read it: <b>success</b> is the share of trials that ended in success, with "
+    "Wilson's 95 % <b>interval</b> (the true rate lies in it with 95 % confidence; the fewer "
+    "the trials, the wider it is); <b>median time</b> is the Kaplan–Meier median time to "
+    "success, failures counted as not done by the time limit (— when fewer than half "
+    "succeeded); the task's columns are means over the trials (shares for collisions); "
+    "<b>mode switches</b> is the mean count of switches between translation and rotation; "
+    "<b>no phase</b> the mean time in which no phase of the tree was active and the robot "
+    "held.</p>")
+
+
 def authoring_tables(a: dict[str, Any]) -> str:
     if not a or "error" in a:
-        return f"<p>{_e(a.get('error', 'not computed'))}</p>" if a else ""
+        return ""
     parts = ["<table><tr><th class=l>activity</th><th class=l>model</th><th>phases/states</th>"
              "<th>conditions/transitions</th><th>guards</th><th>SCANs</th>"
              "<th>size</th></tr>"]
@@ -84,6 +101,8 @@ def authoring_tables(a: dict[str, Any]) -> str:
                 continue
             if key == "tree":
                 cells = (m["phases"], m["conditions"], "—", m["scans"])
+                if models.get("note"):
+                    label += f" ({_e(models['note'])})"
             else:
                 cells = (m["states"], m["transitions"], m["guards"], m["scans"])
             parts.append(f"<tr><td class=l>{_e(activity)}</td><td class=l>{label}</td>"
@@ -112,7 +131,16 @@ def write_study_report(outcome: EvalOutcome, opts: EvalOptions) -> Path:
     checks = outcome.task.targets(outcome.summary)
     views = outcome.task.views(outcome.scene)
     outcomes_title = " and ".join(["Completion time", *(d.short for d in views.distributions)])
-    body = [f"<h1>PHAST evaluation: {len(outcome.rows)} simulated trials</h1>",
+    body: list[str] = []
+    if outcome.design:
+        from phast.eval.study_report import study_html, study_markdown
+
+        markdown = study_markdown(outcome, opts).replace(
+            "# PHAST study", f"# PHAST study: {len(outcome.rows)} simulated trials", 1)
+        body += [f"<div class=study>{study_html(markdown)}</div>", "<h1>The sweep in detail</h1>"]
+    else:
+        body.append(f"<h1>PHAST evaluation: {len(outcome.rows)} simulated trials</h1>")
+    body += [
             f"<p>Controllers: {_e(', '.join(outcome.controllers))}. Operators: "
             f"{_e(', '.join(outcome.operators))}. {opts.trials} trials per cell, base seed "
             f"{opts.seed}, simulation <code>{_e(opts.sim)}</code> at {opts.rate_hz:g} Hz. "
@@ -127,22 +155,25 @@ def write_study_report(outcome: EvalOutcome, opts: EvalOptions) -> Path:
             cls, mark = ("ok", "met") if ok else ("bad", "not met") if ok is not None else ("", "?")
             body.append(f"<li>{_e(text)} — <span class={cls}>{mark}</span></li>")
         body.append("</ul>")
-    body.append("<h2>Summary</h2>" + summary_table(outcome.summary, views.summary))
+    body.append("<h2>Summary</h2>" + SUMMARY_TEXT + summary_table(outcome.summary, views.summary))
     for name, title in ((outcomes_file(outcome), outcomes_title),
                         ("mode_switches.png", "Mode switches of direct teleoperation"),
                         ("phase_timeline.png", "A typical trial per controller")):
         if name in figs:
             body.append(f"<h2>{title}</h2><img src='{name}' alt='{_e(title)}'>")
-    body.append("<h2>Authoring size: PHAST tree vs state machine</h2>"
-                "<p>Tree: phases + conditions + SCANs. State machine: states + transitions + "
-                "guards (its states run the same SCANs). Counted from the structures.</p>")
-    body.append(authoring_tables(outcome.authoring))
+    sizes = authoring_tables(outcome.authoring)
+    if sizes:
+        body.append("<h2>Authoring size: PHAST tree vs state machine</h2>"
+                    "<p>Tree: phases + conditions + SCANs. State machine: states + transitions "
+                    "+ guards (its states run the same SCANs). Counted from the structures.</p>")
+        body.append(sizes)
     if "authoring_growth.png" in figs:
         body.append("<img src='authoring_growth.png' alt='authoring growth'>")
     if outcome.notes:
         body.append("<h2>Notes</h2><ul>" + "".join(f"<li>{_e(n)}</li>" for n in outcome.notes)
                     + "</ul>")
-    page = ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>PHAST evaluation</title>"
+    title = "PHAST study" if outcome.design else "PHAST evaluation"
+    page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{title}</title>"
             f"<style>{_CSS}</style></head><body>{''.join(body)}</body></html>\n")
     path = out / "report.html"
     path.write_text(page, encoding="utf-8")

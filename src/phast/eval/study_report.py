@@ -1,32 +1,70 @@
-"""The study's page: ``study.md`` (and the same as ``study.html``), docs/design.md §16.
+"""The study's page: ``study.md``, rendered into ``report.html`` (docs/design.md §16).
 
 In order: what was run (the command's design), the hypotheses — fixed in
 ``phast/data/hypotheses.txt`` before any study was run, so they stand before the numbers on the
-page —, the headline figure, the
-main table (per operator and controller: collision-free success with its Wilson interval,
-Kaplan–Meier median time to success, collisions, mode-switch share of time, chatter, effort
-meant), the paired comparisons (``comparisons.json``), the validation of the operator model,
-and the other figures.
+page — with a verdict each (:mod:`phast.eval.hypotheses`), the headline figure, the main table
+(per operator and controller: collision-free success with its Wilson interval, Kaplan–Meier
+median time to success, collisions, mode-switch share of time, chatter, effort meant), the
+paired comparisons (``comparisons.json``), the validation of the operator model, and the other
+figures; each table follows a paragraph on what its statistics mean. :func:`study_html`
+renders the Markdown with markdown-it-py (CommonMark and tables; raw HTML in it is shown as
+text).
 """
 
 from __future__ import annotations
 
-import html
 from collections.abc import Mapping, Sequence
-from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from markdown_it import MarkdownIt
+
 from phast.eval.analysis import NOT_OUTCOMES
+from phast.eval.hypotheses import NOT_TESTED, REFUTED, SUPPORTED, Results, Verdict, verdicts
 
 if TYPE_CHECKING:
     from phast.eval.outcome import EvalOptions, EvalOutcome
 
-def hypotheses() -> tuple[str, ...]:
-    """The study's hypotheses, written before the study was run (``phast/data/hypotheses.txt``,
-    one a line)."""
-    text = resources.files("phast.data").joinpath("hypotheses.txt").read_text(encoding="utf-8")
-    return tuple(line for line in text.splitlines() if line and not line.startswith("#"))
+MAIN_TABLE_TEXT = (
+    "How to read it. **Success** is the share of trials that ended in success by the task's "
+    "rule (done within the time limit, nothing collided). The **95 % interval** is Wilson's score interval: the "
+    "true success rate lies in it with 95 % confidence; with few trials it is wide (12 trials "
+    "span about ±25 points), so differences inside it are noise. **Median time to success** "
+    "is the Kaplan–Meier median with failures counted as not done by the time limit (— when "
+    "fewer than half succeeded). **Collisions** is the share of trials in which the held "
+    "object entered another object. **Mode-switch share** is the share of task time spent "
+    "switching between translation and rotation (direct teleoperation with modes). "
+    "**Transitions / min** counts phase changes a minute (chatter between phases). **Effort "
+    "meant** is the input the operator meant to give, integrated over the trial (full "
+    "deflection for a second counts 1).")
+COMPARISON_TEXT = (
+    "How to read it. Each row pairs the tree with a baseline on the same trials (the same "
+    "scene, participant and seed). **Pairs** is the number of such trials; **only tree** and "
+    "**only baseline** count the pairs in which only one of the two succeeded — the only "
+    "pairs that tell them apart. **Difference** is the tree's success rate minus the "
+    "baseline's, in points. The **95 % interval** (Newcombe's, for paired data) holds the true "
+    "difference with 95 % confidence: one that contains 0 shows no difference. **p (exact "
+    "McNemar)** is the chance of discordant pairs at least this uneven if the two controllers "
+    "were equally good. **p (Holm)** is that chance adjusted for the number of comparisons "
+    "on the page (the more comparisons, the more likely one is small by luck): below 0.05 the "
+    "difference is significant.")
+VALIDATION_TEXT = (
+    "How to read it. **Model** is what the simulated participants did (emergent) or were "
+    "drawn with (by construction); **cited** is what the cited study measured in people. An "
+    "emergent figure near the cited one supports the operator model; one by construction "
+    "only checks that the parameter file was read as written.")
+VERDICT_TEXT = (
+    "Each hypothesis is judged by a rule fixed with it: *supported* when the results meet "
+    "it, *refuted* when they do not (a difference that the hypothesis asks to be significant "
+    "and that is not, after Holm's correction, does not meet it), *not tested* when the "
+    "sweep did not run the controllers or operators it is about. \"The PHAST tree\" is the "
+    "sweep's first tree.")
+MARK = {SUPPORTED: "✔ supported", REFUTED: "✘ refuted", NOT_TESTED: "– not tested"}
+
+
+def _cell(text: str) -> str:
+    """Text for a Markdown table cell."""
+    return str(text).replace("|", "\\|").replace("\n", " ")
 
 
 def _pct(x: float | None) -> str:
@@ -62,7 +100,7 @@ def main_table(summary: Sequence[Mapping[str, Any]]) -> list[str]:
 
 def comparison_table(comps: Sequence[Mapping[str, Any]]) -> list[str]:
     lines = ["| operator | tree | baseline | pairs | only tree | only baseline | difference "
-             "| 95 % interval (Newcombe) | p (exact McNemar) | p (Holm) |",
+             "(points) | 95 % interval (Newcombe) | p (exact McNemar) | p (Holm) |",
              "|---|---|---|---:|---:|---:|---:|---:|---:|---:|"]
     for c in comps:
         lo, hi = c["diff_ci95"]
@@ -104,28 +142,54 @@ def design_lines(outcome: EvalOutcome, opts: EvalOptions) -> list[str]:
     ]
 
 
-def write_study_page(outcome: EvalOutcome, opts: EvalOptions) -> Path:
-    """Write ``study.md`` and ``study.html``; returns the Markdown file."""
+def verdict_table(found: Sequence[Verdict]) -> list[str]:
+    lines = ["| hypothesis | verdict | on what |", "|---|---|---|"]
+    for v in found:
+        label = f"**{v.hypothesis.key}.** " if v.hypothesis.key else ""
+        lines.append(f"| {label}{_cell(v.hypothesis.text)} | **{MARK[v.verdict]}** | "
+                     f"{_cell(v.because)} |")
+    return lines
+
+
+def study_results(outcome: EvalOutcome) -> Results:
+    return Results(outcome.trees, outcome.summary, outcome.comparisons, outcome.validation)
+
+
+def study_markdown(outcome: EvalOutcome, opts: EvalOptions) -> str:
+    """The study's page as Markdown (see the module docstring)."""
     figs = {p.name for p in outcome.figures}
+    found = verdicts(study_results(outcome))
     md = ["# PHAST study", "", *design_lines(outcome, opts), "", "## Hypotheses", "",
-          "Stated before the study was run:", "", *(f"- {h}" for h in hypotheses()), ""]
+          "Stated before the study was run, and judged on its results:", "",
+          *verdict_table(found), "", VERDICT_TEXT, ""]
     if "headline.png" in figs:
-        md += ["## Headline", "", "![headline](headline.png)", ""]
-    md += ["## Main table", "", *main_table(outcome.summary), "",
-           "## Paired comparisons (`comparisons.json`)", "",
+        md += ["## Headline", "", "![Collision-free success of each controller against the "
+               "operator's noise, a panel per number of goals](headline.png)", ""]
+    md += ["## Main table", "", MAIN_TABLE_TEXT, "", *main_table(outcome.summary), "",
+           "## Paired comparisons", "", COMPARISON_TEXT, "",
            *comparison_table(outcome.comparisons), "",
-           "## Validation of the operator model", "", *validation_table(outcome.validation),
-           ""]
-    for name, title in (("time_to_success.png", "Time to success"),
-                        ("mode_switch_share.png", "Mode-switch share of task time"),
-                        ("chatter.png", "Chatter (phase transitions per minute)")):
+           "## Validation of the operator model", "", VALIDATION_TEXT, "",
+           *validation_table(outcome.validation), ""]
+    for name, title, text in (
+            ("time_to_success.png", "Time to success",
+             "The share of trials done by each time (Kaplan–Meier), per operator."),
+            ("mode_switch_share.png", "Mode-switch share of task time",
+             "How much of the task time each controller spends switching modes."),
+            ("chatter.png", "Chatter (phase transitions per minute)",
+             "How often the active phase changes: many changes a minute mean the assistance "
+             "flickers between phases.")):
         if name in figs:
-            md += [f"## {title}", "", f"![{title}]({name})", ""]
+            md += [f"## {title}", "", text, "", f"![{title}]({name})", ""]
+    return "\n".join(md) + "\n"
+
+
+def study_html(markdown: str) -> str:
+    """The study's Markdown as HTML (a fragment for the report's body)."""
+    return str(MarkdownIt("commonmark", {"html": False}).enable("table").render(markdown))
+
+
+def write_study_page(outcome: EvalOutcome, opts: EvalOptions) -> Path:
+    """Write ``study.md`` (the report's study part, as Markdown); returns the file."""
     path = outcome.out / "study.md"
-    text = "\n".join(md) + "\n"
-    path.write_text(text, encoding="utf-8")
-    page = ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>PHAST study</title>"
-            "</head><body><pre style='white-space: pre-wrap'>" + html.escape(text)
-            + "</pre></body></html>\n")
-    (outcome.out / "study.html").write_text(page, encoding="utf-8")
+    path.write_text(study_markdown(outcome, opts), encoding="utf-8")
     return path

@@ -15,11 +15,12 @@ Errors and exit codes are those of :mod:`phast.cli.common`.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Annotated
 
 import typer
 
 from phast.cli import demo, ros2, studio, study, teleop, trees, trial
-from phast.cli.common import PhastGroup
+from phast.cli.common import PhastGroup, package_version
 
 app = typer.Typer(
     name="phast",
@@ -30,6 +31,23 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     rich_markup_mode="markdown",
 )
+
+
+def _version(value: bool) -> None:
+    if value:
+        print(f"phast {package_version()}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _options(
+    version: Annotated[bool, typer.Option(
+        "--version", is_eager=True, callback=_version,
+        help="Print PHAST's version and exit.")] = False,
+) -> None:
+    """PHAST: assistive teleoperation with phase-switching behavior trees."""
+
+
 app.command()(trees.check)
 app.command()(trees.show)
 app.command()(trees.fmt)

@@ -32,6 +32,31 @@ UsageError: Any = _errors.UsageError
 _NO_ARGS_IS_HELP: type[Exception] | tuple[()] = getattr(_errors, "NoArgsIsHelpError", ())
 
 EXIT_OK, EXIT_INVALID, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+DISTRIBUTION = "phast-teleop"
+"""The package PHAST is installed as (``pip install phast-teleop``)."""
+
+
+def package_version() -> str:
+    """The installed version of PHAST (``phast --version``)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(DISTRIBUTION)
+    except PackageNotFoundError:  # run from a source tree that is not installed
+        return "unknown (not installed)"
+
+
+def _flag_type_shown(self: Any, ctx: Any) -> str | None:
+    """An option's type in ``--help``: none for a flag, which takes no value (typer shows
+    ``<bool>`` beside flags as if they took one)."""
+    if getattr(self, "is_flag", False) or getattr(self, "count", False):
+        return None
+    return _TYPE_SHOWN(self, ctx)
+
+
+_TYPE_SHOWN: Any = getattr(typer.core.TyperOption, "display_type_rich", None)
+if _TYPE_SHOWN is not None:
+    typer.core.TyperOption.display_type_rich = _flag_type_shown  # type: ignore[method-assign]
 
 MAX_SEED = 2**32 - 1
 """Seeds are in [0, MAX_SEED] (what numpy's generators take; larger are refused as usage

@@ -28,7 +28,7 @@ from phast.devices.keyboard import keyboard_help
 from phast.devices.registry import DEVICES, get_kind, list_devices, open_device, parse_spec, spec_forms
 from phast.devices.source import DeviceSource
 from phast.files import describe, is_regular_file
-from phast.robots.registry import ROBOTS, RobotUnavailable
+from phast.robots.registry import ROBOTS, RobotUnavailable, simulation_names
 from phast.runtime.observer import Observer
 from phast.runtime.trial import TrialError, check_duration_s, check_rate_hz
 from phast.tasks.base import TaskError
@@ -102,7 +102,9 @@ def teleop(
         "buttons")] = None,
     scene: Annotated[str | None, typer.Option(help="scene file (TOML); default: the packaged "
                                               "scene")] = None,
-    sim: Annotated[str, typer.Option(help=f"simulation: {ROBOTS.listing()}")] = "kinematic",
+    sim: Annotated[str, typer.Option(
+        help=f"the robot: {', '.join(simulation_names())} (simulated), or ros2 (an arm on a "
+        "ROS 2 system)")] = "kinematic",
     rate: Annotated[float, typer.Option(help="tick rate, Hz")] = 100.0,
     view: Annotated[str | None, typer.Option(
         help="window: MuJoCo's viewer; none: the terminal only (default: window when there is "

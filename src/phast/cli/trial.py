@@ -21,7 +21,7 @@ from phast.devices.source import DeviceSource
 from phast.files import describe, is_regular_file
 from phast.inputs.base import SourceError
 from phast.inputs.registry import PRESETS, SOURCES, input_kinds, make_source
-from phast.robots.registry import ROBOTS, RobotUnavailable
+from phast.robots.registry import ROBOTS, RobotUnavailable, simulation_names
 from phast.runtime.observer import Observer
 from phast.runtime.result import TrialResult
 from phast.runtime.trial import TrialConfig, TrialError, check_duration_s, check_rate_hz, run_trial
@@ -84,10 +84,13 @@ def run(
     scene: Annotated[str | None, typer.Option(help="scene file (TOML); default: the tree's own "
                                               "(the .toml beside it), else the packaged "
                                               "scene")] = None,
-    sim: Annotated[str, typer.Option(help=f"simulation: {ROBOTS.listing()}")] = "kinematic",
+    sim: Annotated[str, typer.Option(
+        help=f"the simulated robot: {', '.join(simulation_names())} (an arm on a ROS 2 "
+        "system is --robot ros2)")] = "kinematic",
     robot: Annotated[str | None, typer.Option(
-        help=f"the robot to drive, simulated or real: {ROBOTS.listing()} (default: --sim's; "
-        "ros2 runs in real time, see [robot.ros2] in the scene)")] = None,
+        help=f"the robot to drive, simulated or real: {ROBOTS.listing()} (default: --sim's). "
+        "Use --robot ros2 for an arm on a ROS 2 system: it runs in real time, see "
+        "[robot.ros2] in the scene")] = None,
     zenoh: Annotated[str | None, typer.Option(
         help="Zenoh router of the ROS 2 system, e.g. tcp/localhost:7447 (for --robot ros2 and "
         "--input ros2-joy; default: the scene's [robot.ros2] zenoh)")] = None,

@@ -26,17 +26,18 @@ if TYPE_CHECKING:
     from phast.eval.outcome import EvalOptions, EvalOutcome
 
 MAIN_TABLE_TEXT = (
-    "How to read it. **Success** is the share of trials that ended in success by the task's "
-    "rule (done within the time limit, nothing collided). The **95 % interval** is Wilson's score interval: the "
-    "true success rate lies in it with 95 % confidence; with few trials it is wide (12 trials "
-    "span about ±25 points), so differences inside it are noise. **Median time to success** "
-    "is the Kaplan–Meier median with failures counted as not done by the time limit (— when "
-    "fewer than half succeeded). **Collisions** is the share of trials in which the held "
-    "object entered another object. **Mode-switch share** is the share of task time spent "
-    "switching between translation and rotation (direct teleoperation with modes). "
-    "**Transitions / min** counts phase changes a minute (chatter between phases). **Effort "
-    "meant** is the input the operator meant to give, integrated over the trial (full "
-    "deflection for a second counts 1).")
+    "How to read it. **Success** is the share of trials that ended in success by the "
+    "task's rule (done within the time limit, nothing collided). The **95 % interval** is"
+    " Wilson's score interval: the true success rate lies in it with 95 % confidence; "
+    "with few trials it is wide (12 trials span about ±25 points), so differences inside "
+    "it are noise. **Median time to success** is the Kaplan–Meier median with failures "
+    "counted as not done by the time limit (— when fewer than half succeeded). "
+    "**Collisions** is the share of trials in which the held object entered another "
+    "object. **Mode-switch share** is the share of task time spent switching between "
+    "translation and rotation (direct teleoperation with modes). **Transitions / min** "
+    "counts phase changes a minute (chatter between phases). **Effort meant** is the "
+    "input the operator meant to give, integrated over the trial (full deflection for a "
+    "second counts 1).")
 COMPARISON_TEXT = (
     "How to read it. Each row pairs the tree with a baseline on the same trials (the same "
     "scene, participant and seed). **Pairs** is the number of such trials; **only tree** and "

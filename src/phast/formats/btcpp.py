@@ -35,6 +35,7 @@ from __future__ import annotations
 import difflib
 import errno
 import os
+import re
 import xml.etree.ElementTree as ET
 import xml.sax
 from dataclasses import dataclass, field
@@ -136,6 +137,34 @@ class _TooDeep(Exception):
         self.line = line
 
 
+_END_TAG = re.compile(rb"</\s*([^\s>]+)")
+
+
+def _unclosed(builder: _Builder, exc: xml.sax.SAXParseException, data: bytes
+              ) -> tuple[str, int, str] | None:
+    """For a tag left open (the parser stops at a closing tag of another element, or at the end
+    of the file): the message, the line of the element left open (the cause) and the fix."""
+    what = exc.getMessage()
+    if what not in ("mismatched tag", "no element found") or not builder.stack:
+        return None
+    open_elem = builder.stack[-1]
+    name = open_elem.attrib.get("name")
+    shown = f"<{open_elem.tag}{f' name={name!r}' if name else ''}>"
+    line = exc.getLineNumber() or 0
+    if what == "mismatched tag":
+        text = data.splitlines()[line - 1] if 0 < line <= len(data.splitlines()) else b""
+        col = exc.getColumnNumber() or 0
+        found = _END_TAG.search(text, max(0, col - 2)) or _END_TAG.search(text)
+        closing = f"</{found.group(1).decode(errors='replace')}>" if found else "a closing tag"
+        where = f"{closing} at line {line} closes another element"
+    else:
+        where = "the file ends before it is closed"
+    return (f"not well-formed XML: {shown} opened at line {open_elem.line} is never closed "
+            f"({where})", open_elem.line,
+            f"close it with </{open_elem.tag}> (or write it as <{open_elem.tag} .../> if it "
+            "has no children)")
+
+
 def parse_xml(data: bytes, file: str) -> tuple[XElem | None, list[Diagnostic]]:
     """Parse XML safely; returns the root element or the diagnostics explaining why not."""
 
@@ -160,6 +189,9 @@ def parse_xml(data: bytes, file: str) -> tuple[XElem | None, list[Diagnostic]]:
             hint="remove the <!DOCTYPE ...> block and any &entity; references",
         )
     except xml.sax.SAXParseException as exc:
+        unclosed = _unclosed(builder, exc, data)
+        if unclosed is not None:
+            return None, err("xml", *unclosed)
         return None, err("xml", f"not well-formed XML: {exc.getMessage()}", exc.getLineNumber() or 0,
                          "fix the XML syntax at that line")
     except _TooDeep as exc:

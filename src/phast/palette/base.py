@@ -36,6 +36,14 @@ ConditionFn = Callable[[], bool]
 ScanFn = Callable[[Pose, Sequence[float], float], Pose]
 
 
+def _guess(name: str, names: Sequence[str]) -> str:
+    """``", did you mean 'cup'?"`` for the closest of ``names`` to a misspelt ``name``."""
+    import difflib
+
+    close = difflib.get_close_matches(str(name), [str(n) for n in names], n=1, cutoff=0.6)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
 class NodeError(ValueError):
     """A node built with wrong ports, or compiled against a world that lacks what it names."""
 
@@ -117,27 +125,28 @@ class Node:
             value = self.params[p.name]
             if p.kind == "object" and blackboard_key(value) is None and not world.has(value):
                 problems.append(
-                    f"port {p.name!r} names object {value!r}, which the scene does not have "
-                    f"(objects: {', '.join(world.names())})"
+                    f"port {p.name!r} names object {value!r}, which the scene does not have"
+                    f"{_guess(value, world.names())} (objects: {', '.join(world.names())})"
                 )
             if p.kind == "objects":
                 missing = [v for v in value if not world.has(v)]
                 if missing:
+                    guesses = "".join(_guess(v, world.names()) for v in missing[:1])
                     problems.append(
                         f"port {p.name!r} names {', '.join(map(repr, missing))}, which the scene "
-                        f"does not have (objects: {', '.join(world.names())})")
+                        f"does not have{guesses} (objects: {', '.join(world.names())})")
             if p.kind == "path" and value not in world.paths:
                 problems.append(
-                    f"port {p.name!r} names path {value!r}, which the scene does not have "
-                    f"(paths: {', '.join(world.paths) or 'none'})"
+                    f"port {p.name!r} names path {value!r}, which the scene does not have"
+                    f"{_guess(value, list(world.paths))} (paths: {', '.join(world.paths) or 'none'})"
                 )
             if p.kind == "keypoint":
                 owner = self.params[p.keypoint_of]
                 if world.has(owner) and value not in world.get(owner).keypoints:
                     kps = ", ".join(sorted(world.get(owner).keypoints)) or "none"
                     problems.append(
-                        f"port {p.name!r} names keypoint {value!r}, which {owner!r} does not have "
-                        f"(keypoints: {kps})"
+                        f"port {p.name!r} names keypoint {value!r}, which {owner!r} does not have"
+                        f"{_guess(value, list(world.get(owner).keypoints))} (keypoints: {kps})"
                     )
         return problems
 

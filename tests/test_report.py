@@ -93,3 +93,22 @@ def test_the_start_sample_takes_the_first_ticks_phase(world, pour_path):
     tr = trace.trace
     assert tr.phase[0] == -1 and tr.phase[1] >= 0
     assert trace.trace.arrays()["phase"][0] == tr.phase[1]
+
+
+def test_a_trial_stopped_on_purpose_is_reported_as_stopped_not_failed(tmp_path):
+    from dataclasses import replace as _replace
+
+    from phast.observers.trace import TraceObserver
+    from phast.report.page import write_trial_report
+    from phast.runtime.trial import TrialConfig, run_trial
+    from phast.scene import load_scene
+
+    tracer = TraceObserver()
+    scene = load_scene()
+    result = run_trial(TrialConfig(load_controller("direct"), scene, "joystick",
+                                   duration_s=0.2), observers=[tracer])
+    stopped = _replace(result, success=False, reason="stopped by the user after 9.2 s")
+    page = write_trial_report(tmp_path, stopped, tracer.trace, scene).read_text()
+    title = page[page.index("<h1>"):page.index("</h1>")]
+    assert "stopped by the user after 9.2 s" in title and "did not succeed" not in title
+    assert "took longer. A tick at 100 Hz has 10,000 µs" in page

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import shutil
 import time
 from pathlib import Path
@@ -200,7 +201,9 @@ def test_the_page_s_input_moves_the_bottle_and_stop_ends_the_run(client):
         ws.send_text(json.dumps({"type": "stop"}))
         got = messages(ws, until="end")
     end = got[-1]
-    assert end["type"] == "end" and "stopped in the studio" in end["reason"]
+    assert end["type"] == "end" and end["stopped"] is True
+    assert re.fullmatch(r"stopped by the user after \d+\.\d s", end["reason"])
+    assert "failed" not in end["reason"] and end["result"]["reason"] == end["reason"]
     assert 0 < end["result"]["time_s"] < 8.0
 
 

@@ -243,7 +243,10 @@ def test_you_drive_the_bottle_with_the_keyboard_and_releasing_holds(page: Page):
     page.wait_for_function(READOUT_BELOW, arg=["x", x2 - 0.01], timeout=10000)
     page.keyboard.up("s")
     page.click("#run-stop")
-    expect(page.locator("#run-verdict")).to_contain_text("stopped in the studio", timeout=20000)
+    expect(page.locator("#run-verdict")).to_have_text(
+        re.compile(r"^Stopped: stopped by the user after \d+\.\d s"), timeout=20000)
+    expect(page.locator("#run-end")).to_have_attribute("data-stopped", "true")
+    expect(page.locator("#run-verdict")).not_to_contain_text("failed")
     page.click("#run-reset")
     expect(page.locator("#run-state")).to_have_attribute("data-state", "none")
     expect(page.locator("#run-start")).to_be_enabled()
@@ -400,6 +403,7 @@ def test_a_gamepad_drives_the_bottle_through_the_gamepad_api(browser: Browser,
         x2, k2 = readout(p)
         assert k2 > k1 and x2 == x1 > x0 + 0.03
         p.click("#run-stop")
-        expect(p.locator("#run-verdict")).to_contain_text("stopped in the studio", timeout=20000)
+        expect(p.locator("#run-verdict")).to_contain_text("stopped by the user after",
+                                                          timeout=20000)
     finally:
         context.close()

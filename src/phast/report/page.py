@@ -18,6 +18,10 @@ from phast.scene.model import Scene
 from phast.tasks.registry import TASKS
 from phast.tree import PhastTree
 
+STOPPED = "stopped "
+"""How the reason of a trial a person ended on purpose begins (a stop button, Stop in the
+studio): the trial did not fail, it was stopped."""
+
 
 def _row(label: str, value: str) -> str:
     return f"<tr><th>{html.escape(label)}</th><td>{html.escape(value)}</td></tr>"
@@ -64,7 +68,12 @@ def write_trial_report(out_dir: str | Path, result: TrialResult, trace: Trace, s
         write_png(frame.rgb, out / name)
         frame_files.append((name, f"t = {frame.t:.1f} s — {frame.label}"))
 
-    verdict = "succeeded" if result.success else f"did not succeed ({result.reason})"
+    if result.success:
+        verdict = "succeeded"
+    elif result.reason.startswith(STOPPED):  # a person ended it on purpose: not a failure
+        verdict = result.reason
+    else:
+        verdict = f"did not succeed ({result.reason})"
     rows = [
         _row("controller", result.controller),
         _row("operator", f"{result.operator} (seed {result.seed})"),
@@ -76,8 +85,13 @@ def write_trial_report(out_dir: str | Path, result: TrialResult, trace: Trace, s
         _row("rejected inputs", str(result.rejected_inputs)),
     ]
     if result.ticks and result.tick_us.get("median"):
+        budget_us = 1e6 / result.rate_hz
         rows.append(_row("loop step", f"median {result.tick_us['median']:.1f} µs, "
-                                      f"p99 {result.tick_us['p99']:.1f} µs"))
+                                      f"p99 {result.tick_us['p99']:.1f} µs — the time one tick "
+                                      "takes (read the input, tick the tree, filter and send "
+                                      "the command, step the simulation); p99: 1 tick in 100 "
+                                      f"took longer. A tick at {result.rate_hz:g} Hz has "
+                                      f"{budget_us:,.0f} µs"))
     controller = html.escape(result.controller)
     parts = [
         "<!doctype html><html><head><meta charset='utf-8'>",

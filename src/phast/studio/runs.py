@@ -41,7 +41,7 @@ from phast.baselines.registry import BASELINES, load_controller
 from phast.controller import Controller, ControllerError, TreeController
 from phast.diagnostics import TreeFileError
 from phast.formats.btcpp import load_tree_string
-from phast.inputs.base import InputError, InputSource, Sample, SourceError, TrialView
+from phast.inputs.base import InputEnded, InputSource, Sample, SourceError, TrialView
 from phast.inputs.browser import close_link, open_link
 from phast.inputs.registry import PRESETS, make_source
 from phast.robots.registry import simulation_names
@@ -64,7 +64,8 @@ UNWATCHED_S = 30.0
 WATCHER_BACKLOG = 256
 """Messages a watcher may fall behind before its oldest are dropped."""
 
-STOPPED_REASON = "stopped in the studio"
+STOPPED_REASON = "stopped by the user"
+"""How a run the page's Stop ended says so (then ``after T s``): a stop, never a failure."""
 
 
 class RunError(ValueError):
@@ -92,8 +93,8 @@ class RunRequest:
 
 class StoppableSource:
     """An input source that ends the trial at the next tick once :meth:`stop` is called (an
-    :class:`~phast.inputs.base.InputError` with :data:`STOPPED_REASON`), else passes the
-    inner source through."""
+    :class:`~phast.inputs.base.InputEnded`, the person ending it on purpose: ``stopped by the
+    user after 9.2 s``), else passes the inner source through."""
 
     def __init__(self, inner: InputSource) -> None:
         self.inner = inner
@@ -116,7 +117,7 @@ class StoppableSource:
 
     def read(self, t: float) -> Sequence[Sample]:
         if self.stopped:
-            raise InputError(STOPPED_REASON)
+            raise InputEnded(f"{STOPPED_REASON} after {t:.1f} s")
         return self.inner.read(t)
 
 
@@ -238,7 +239,8 @@ class Run:
             if self.request.operator == BROWSER:
                 close_link(self.id)
             self._deliver("end", json.dumps({"type": "end", "result": None,
-                                             "reason": STOPPED_REASON, "success": False}))
+                                             "reason": f"{STOPPED_REASON} before it started",
+                                             "success": False, "stopped": True}))
             self._on_finish(self)
             return
         self.source.stop()
@@ -270,7 +272,8 @@ class Run:
         self.result = data
         self.state = "done"
         self._publish("end", json.dumps({"type": "end", "result": data, "reason": result.reason,
-                                  "success": result.success}))
+                                         "success": result.success,
+                                         "stopped": self.source.stopped and not result.success}))
         try:
             self._report(result, trace)
         except Exception as exc:  # the run is over; the report is a bonus

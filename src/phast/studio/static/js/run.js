@@ -231,10 +231,15 @@ export class RunView {
     this.setState("done");
     this.el.end.hidden = false;
     const r = m.result;
-    this.el.verdict.textContent = r
-      ? `${r.success ? "Success" : "Not done"}: ${r.reason} after ${r.time_s.toFixed(1)} s — report below`
-      : `Stopped: ${m.reason}`;
+    if (m.stopped) {
+      this.el.verdict.textContent = r ? `Stopped: ${m.reason} — report below` : `Stopped: ${m.reason}`;
+    } else {
+      this.el.verdict.textContent = r
+        ? `${r.success ? "Success" : "Not done"}: ${r.reason} after ${r.time_s.toFixed(1)} s — report below`
+        : `Stopped: ${m.reason}`;
+    }
     this.el.end.dataset.success = String(Boolean(m.success));
+    this.el.end.dataset.stopped = String(Boolean(m.stopped));
   }
 
   // --- the operator "you" ------------------------------------------------------------------

@@ -7,6 +7,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 from phast.analysis.check import check_tree, check_tree_text
@@ -14,6 +16,7 @@ from phast.cli import app
 from phast.scene import load_scene
 
 runner = CliRunner()
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def cli_json(*args: str) -> dict:
@@ -66,3 +69,35 @@ def test_a_broken_text_is_reported_not_raised():
     got = check_tree_text("<root BTCPP_format='4'><BehaviorTree ID='T'>", "x.xml").to_json()
     assert not got["valid"] and got["errors"][0]["file"] == "x.xml"
     assert "coverage" not in got and "phases" not in got
+
+
+NEAR_ONLY = """<root BTCPP_format="4">
+  <BehaviorTree ID="Near">
+    <Fallback name="pour">
+      <Sequence name="approach">
+        <Distance name="near_cup" a="bottle" b="cup" op="le" value="0.50"/>
+        <ProjectToLine name="to_cup" object="bottle" target="cup"/>
+      </Sequence>
+    </Fallback>
+  </BehaviorTree>
+</root>
+"""
+
+
+def test_a_scene_that_starts_where_no_phase_is_active_is_a_finding_with_the_start():
+    scene = load_scene()
+    check = check_tree_text(NEAR_ONLY, "near.xml", scene)
+    start = [w for w in check.to_json()["warnings"] if w["rule"] == "start-in-gap"]
+    assert len(start) == 1 and start[0]["line"] == 3 and start[0]["node"] == "pour"
+    assert "the scene starts where no phase is active (bottle 0.69 m from the cup)" in \
+        start[0]["message"] and "near_cup in approach" in start[0]["message"]
+    (finding,) = check.to_json()["coverage"]["start"]
+    world = scene.build_world()
+    start_m = float(np.linalg.norm(np.subtract(world.get("bottle").pose.position,
+                                               world.get("cup").pose.position)))
+    assert finding["witness"] == {"distance(bottle,cup)": pytest.approx(start_m)}
+    # no scene, no start to judge; a tree active at the start: no finding
+    assert not [w for w in check_tree_text(NEAR_ONLY, "near.xml").to_json()["warnings"]
+                if w["rule"] == "start-in-gap"]
+    shipped = check_tree(str(ROOT / "activities" / "pour.xml"), scene)
+    assert "start-in-gap" not in {w["rule"] for w in shipped.to_json()["warnings"]}

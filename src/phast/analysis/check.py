@@ -8,7 +8,9 @@ so the command line and the studio say the same about the same tree.
    (:func:`phast.formats.btcpp.load_tree`);
 2. with a scene, every object and keypoint the tree names must exist in the scene's world;
 3. a valid tree is analysed for coverage (:func:`phast.analysis.coverage.analyze`): its
-   findings join the diagnostics as warnings (errors with ``strict``).
+   findings join the diagnostics as warnings (errors with ``strict``); with a scene, also
+   whether the scene starts where no phase is active
+   (:func:`~phast.analysis.coverage.start_in_gap`).
 
 :meth:`TreeCheck.to_json` is one entry of ``phast check --json``.
 """
@@ -18,7 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from phast.analysis.coverage import CoverageReport, CoverageTooComplex, analyze
+from phast.analysis.coverage import CoverageReport, CoverageTooComplex, analyze, start_in_gap
 from phast.analysis.features import is_self_distance
 from phast.diagnostics import Diagnostic
 from phast.formats.btcpp import LoadResult, load_tree, load_tree_string
@@ -110,5 +112,9 @@ def _finish(result: LoadResult, path: str, scene: Scene | None, scene_name: str,
             "findings for this tree", tree.source or path, tree.line, tree.root_name,
             "fewer phases, or conditions on fewer features, keep the analysis exact"))
         return TreeCheck(result, None)
+    if scene is not None:
+        found = start_in_gap(report, scene.build_world(), result.tree.source or path)
+        if found is not None:
+            report.findings.insert(0, found)
     result.diagnostics.extend(report.diagnostics(strict=strict))
     return TreeCheck(result, report)

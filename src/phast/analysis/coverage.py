@@ -14,6 +14,8 @@ priority order the analysis computes, exactly:
 - **redundant** conditions: implied by the other conditions of the same phase;
 - **out of reach**: a SCAN that acts toward a ``target`` while its phase is active at
   arbitrarily large distance between the SCAN's ``object`` and ``target``;
+- **a start in a gap** (:func:`start_in_gap`, with a scene): the scene's start state is where
+  no phase is active, so the robot holds from the first tick;
 - **unwritten reads** and **filters first** (:mod:`phast.analysis.dataflow`): a node reading a
   blackboard entry on a path where no ``InferGoal`` has written it, and a filter SCAN
   (``KeepOut``) placed first in its phase, where it filters nothing.
@@ -39,6 +41,7 @@ from phast.analysis.dataflow import filters_first, unwritten_reads
 from phast.analysis.features import (
     Feature,
     FeatureSpace,
+    condition_feature_id,
     condition_text,
     feature_id,
     is_self_distance,
@@ -65,13 +68,14 @@ from phast.palette.conditions import Distance
 from phast.tree import Phase, PhastTree
 from phast.world import World
 
-KINDS = ("gap", "never-active", "redundant", "reach", "unwritten", "filter-first", "shadowed",
-         "sampling")
-WARNING_KINDS = ("gap", "never-active", "redundant", "reach", "unwritten", "filter-first",
-                 "sampling")
+KINDS = ("start", "gap", "never-active", "redundant", "reach", "unwritten", "filter-first",
+         "shadowed", "sampling")
+WARNING_KINDS = ("start", "gap", "never-active", "redundant", "reach", "unwritten",
+                 "filter-first", "sampling")
 """Finding kinds that ``phast check`` reports as warnings (``shadowed`` is information)."""
 
-RULES = {"gap": "coverage-gap", "never-active": "never-active", "redundant": "redundant",
+RULES = {"start": "start-in-gap", "gap": "coverage-gap", "never-active": "never-active",
+         "redundant": "redundant",
          "reach": "out-of-reach", "shadowed": "shadowed", "sampling": "coverage",
          "unwritten": "unwritten-read", "filter-first": "filter-first"}
 
@@ -216,6 +220,7 @@ class CoverageReport:
                 for pc in self.phases
             ],
             "gaps": [finding(f) for f in self.gaps],
+            "start": [finding(f) for f in self.of("start")],
             "unreachable": [finding(f) for f in self.unreachable],
             "redundant": [finding(f) for f in self.redundant],
             "shadowed": [finding(f) for f in self.shadowed],
@@ -797,6 +802,46 @@ class _Analysis:
                 ))
 
 
+def start_in_gap(report: CoverageReport, world: World, file: str = "") -> Finding | None:
+    """A finding when no phase of ``report``'s tree is active in ``world``'s state (a scene's
+    start: the robot would hold from the first tick), with that state as its witness; ``None``
+    when a phase is active there, or when a condition cannot be judged before the trial has
+    run (it reads a blackboard entry nothing has written yet)."""
+    from phast.palette.base import compile_node
+    from phast.palette.blackboard import Blackboard
+
+    tree = report.tree
+    board = Blackboard()
+    values: dict[int, float] = {}
+    failing: list[tuple[Phase, Condition]] = []
+    try:
+        for phase in tree.phases:
+            first_failing = None
+            for cond in phase.conditions:
+                if isinstance(cond, ThresholdCondition) and cond.FEATURE:
+                    i = report.space.index(condition_feature_id(cond))
+                    values.setdefault(i, float(cond.measure_with(world, board)()))
+                if first_failing is None and not compile_node(cond, world, board)():
+                    first_failing = cond
+            if first_failing is None:
+                return None  # this phase is active at the start
+            failing.append((phase, first_failing))
+    except Exception:  # a condition that cannot be judged on a world alone (a user's, a read)
+        return None
+    state = report.space.state_text({i: round(v, 2) for i, v in values.items()}) \
+        or "the scene's start state"
+    why = ", ".join(f"{c.name} in {p.name}" for p, c in failing)
+    return Finding(
+        "start",
+        f"the scene starts where no phase is active ({state}): the robot holds from the first "
+        f"tick and the user cannot move it (failing: {why})",
+        [c.name for _, c in failing],
+        {report.space[i].key: v for i, v in sorted(values.items())}, state,
+        node=tree.root_name, line=tree.line, file=file or tree.source,
+        hint="add a phase that is active at the start (or widen a phase's conditions to "
+             "include it), or end the tree with a phase without conditions")
+
+
 def analyze(tree: PhastTree, world: World | None = None, *, samples: int = 4000,
             seed: int = 0) -> CoverageReport:
     """The coverage of ``tree`` (see the module documentation).
@@ -807,4 +852,5 @@ def analyze(tree: PhastTree, world: World | None = None, *, samples: int = 4000,
     return _Analysis(tree, world, samples, seed).run()
 
 
-__all__ = ["CoverageReport", "CoverageTooComplex", "Finding", "PhaseCoverage", "analyze"]
+__all__ = ["CoverageReport", "CoverageTooComplex", "Finding", "PhaseCoverage", "analyze",
+           "start_in_gap"]

@@ -15,7 +15,11 @@ never changes the trial. It publishes, as JSON text:
     world's objects (the end effector ``ee`` among them), the arm's chain when the simulation has one,
     the task's markers (a stream of liquid: ``[x, y, z, radius]``), the task's series now and
     its state (``task``: what recordings write on the task's channel, pouring's liquid), the
-    filtered input ``u`` and whether it was usable (``ok``; false: the robot held);
+    filtered input ``u`` and whether it was usable (``ok``; false: the robot held), and
+    ``ignored``: the input has been given for :data:`IGNORED_TICKS` ticks or more while the
+    controlled object stayed where it was (the active phase turns it into no motion; the
+    ``start`` message's ``phase_hints`` say what each phase answers to,
+    :mod:`~phast.studio.hints`);
 ``event``
     every event of the trial (``phase``, ``input_rejected``, ``watchdog_hold``, ...).
 
@@ -34,10 +38,17 @@ from phast.colours import phase_colours
 from phast.geometry import Vec3
 from phast.observers.trace import tree_thresholds
 from phast.runtime.observer import Observer, RunningTrial
+from phast.studio.hints import phase_hints
 from phast.studio.scene_view import arm_reader, pose_list, scene_json
 
 FRAME_HZ = 30.0
 """Frames a second of trial time the stream aims at (the run view's target is ≥ 20 Hz)."""
+IGNORED_TICKS = 10
+"""Ticks of input without motion before a frame says the input is ignored."""
+INPUT_GIVEN = 0.2
+"""The input's norm above which it counts as given (full deflection is 1 per axis)."""
+STILL_M = 1e-6
+"""A controlled object that moved less than this in a tick (m, and rad of rotation) stayed."""
 
 
 def _finite(x: float) -> float | None:
@@ -56,6 +67,8 @@ class FrameStream(Observer):
         """The trial time of the newest frame (s)."""
         self._names: tuple[str, ...] = ()
         self._arm: Callable[[], list[Vec3]] | None = None
+        self._last_pose: tuple[float, ...] = ()
+        self._still = 0
 
     def on_start(self, trial: RunningTrial) -> None:
         config = trial.config
@@ -101,12 +114,14 @@ class FrameStream(Observer):
             "panels": panels,
             "thresholds": {k: [[v, name] for v, name in items]
                            for k, items in tree_thresholds(policy).items()},
+            "phase_hints": phase_hints(policy.tree),
             "deadband": trial.inputs.deadband,
             "watchdog_s": trial.inputs.timeout_s,
         }))
         self._frame(trial, -1, [])
 
     def on_tick(self, trial: RunningTrial) -> None:
+        self._watch_input(trial)
         if trial.k % self.stride == 0 and trial.tick is not None:
             self._frame(trial, trial.tick.active, trial.tick.statuses)
 
@@ -117,6 +132,19 @@ class FrameStream(Observer):
     def on_end(self, trial: RunningTrial, result: Any) -> None:
         if trial.tick is not None:
             self._frame(trial, trial.tick.active, trial.tick.statuses)
+
+    def _watch_input(self, trial: RunningTrial) -> None:
+        """Count the ticks in a row with input given and the controlled object still."""
+        pose = trial.world.get(trial.world.controlled).pose
+        now = (*pose.position, *pose.quat)
+        last, self._last_pose = self._last_pose, now
+        u = trial.u
+        given = trial.ok and math.sqrt(sum(float(c) * c for c in u)) > INPUT_GIVEN
+        if not given or not last:
+            self._still = 0
+            return
+        moved = max(abs(a - b) for a, b in zip(now, last, strict=True))
+        self._still = self._still + 1 if moved < STILL_M else 0
 
     def _frame(self, trial: RunningTrial, active: int, statuses: list[int]) -> None:
         world = trial.world
@@ -139,6 +167,7 @@ class FrameStream(Observer):
             "task": trial.task.state(),
             "u": [_finite(float(v)) for v in trial.u],
             "ok": trial.ok,
+            "ignored": self._still >= IGNORED_TICKS,
         }, default=float))
 
 

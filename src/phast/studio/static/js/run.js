@@ -36,7 +36,7 @@ export class RunView {
       pause: $("#run-pause"), stop: $("#run-stop"), reset: $("#run-reset"), state: $("#run-state"),
       phase: $("#run-phase"), time: $("#run-time"), history: $("#phase-history"), nodes: $("#run-tree-view"),
       readout: $("#readout"), help: $("#you-help"), inputNow: $("#input-now"), end: $("#run-end"),
-      verdict: $("#run-verdict"), report: $("#report"), canvas: $("#scene3d"),
+      verdict: $("#run-verdict"), report: $("#report"), canvas: $("#scene3d"), hint: $("#run-hint"),
     };
     setOptions(this.el.sim, options.sims.map((s) => [s, s]));
     setOptions(this.el.operator, [...options.operators.map((o) => [o.name, `${o.name} (simulated)`]),
@@ -149,6 +149,8 @@ export class RunView {
     this.el.phase.dataset.phase = "";
     this.el.time.textContent = "";
     this.el.readout.textContent = "";
+    this.el.hint.hidden = true;
+    this.el.hint.dataset.kind = "";
     this.plots.clear();
     this.setState("none");
   }
@@ -206,7 +208,8 @@ export class RunView {
     });
     const phaseNode = m.nodes.find((n) => n.kind === "phase" && n.phase === f.active);
     if (phaseNode) this.nodeRows[phaseNode.slot]?.classList.add("active");
-    const name = f.phase ?? (f.active < 0 && f.k > 0 ? "none (hold)" : "—");
+    const name = f.phase ?? (f.active < 0 && f.k > 0 ? "none — the robot holds" : "—");
+    this.showHint(f, m);
     this.el.phase.textContent = name;
     this.el.phase.dataset.phase = f.phase ?? "";
     this.el.phase.style.color = f.active >= 0 ? m.phase_colours[f.active] : "";
@@ -216,6 +219,24 @@ export class RunView {
     this.el.readout.textContent = `${m.controlled} at (${pose.slice(0, 3).map((v) => v.toFixed(3)).join(", ")}) m · ${live.join(" · ")}`;
     Object.assign(this.el.readout.dataset, {x: pose[0], y: pose[1], z: pose[2], t: f.t, k: f.k});
     this.renderState();
+  }
+
+  /** Say in words why the robot does not follow the input: no phase is active, or the active
+   * phase turns this input into no motion (what its SCANs answer to, from the start message). */
+  showHint(f, m) {
+    let text = "";
+    let kind = "";
+    if (f.active < 0 && f.k > 0) {
+      kind = "no-phase";
+      text = `No phase is active: the tree has no phase for this state, so the robot holds whatever you do. The checker's coverage-gap (or start-in-gap) finding shows where; add a phase for it, or end the tree with a phase without conditions.`;
+    } else if (f.ignored && f.active >= 0) {
+      kind = "ignored";
+      const how = (m.phase_hints || [])[f.active];
+      text = `Phase ${f.phase} does not move the ${m.controlled} for this input${how ? `: ${how}` : "."}`;
+    }
+    this.el.hint.hidden = !text;
+    this.el.hint.textContent = text;
+    this.el.hint.dataset.kind = kind;
   }
 
   enterPhase(name, t) {

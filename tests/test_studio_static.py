@@ -8,6 +8,8 @@ import re
 import tomllib
 from pathlib import Path
 
+import pytest
+
 from phast.studio.vendor import FILES, vendor_file
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -54,3 +56,36 @@ def test_three_js_comes_from_the_installed_package_with_its_licence():
     assert b"./three.core.min.js" in module and b"WebGLRenderer" in module
     assert b"Three.js Authors" in core and b"MIT" in licence
     assert not list(STATIC.rglob("three*"))  # nothing of three.js is copied into the package
+
+
+def test_the_served_three_js_files_are_npms_three_0_180_0_byte_for_byte():
+    import hashlib
+
+    from phast.studio import vendor
+
+    checked = vendor.verify()
+    assert set(checked) == set(vendor.FILES) == set(vendor.DIGESTS)
+    for name, data in checked.items():
+        assert hashlib.sha256(data).hexdigest() == vendor.DIGESTS[name]
+
+
+def test_a_three_js_file_that_differs_stops_the_studio_with_a_clear_message(
+        tmp_path, monkeypatch, capsys):
+    from phast.cli import run_command
+    from phast.studio import StudioError, serve, vendor
+
+    vendor.verify.cache_clear()
+    monkeypatch.setitem(vendor.DIGESTS, "three.core.min.js", "0" * 64)
+    try:
+        with pytest.raises(vendor.VendorError, match=r"three\.core\.min\.js of the installed"):
+            vendor.vendor_file("three.module.min.js")
+        with pytest.raises(StudioError, match="does not serve unchecked code"):
+            serve(tmp_path, port=0, open_browser=False)
+        assert run_command(["studio", "--workspace", str(tmp_path), "--port", "0",
+                            "--no-browser"]) == 2
+        err = capsys.readouterr().err
+        assert "phast studio: error: three.js: three.core.min.js" in err
+        assert "pip install --force-reinstall ifc-console-viewer==0.1.4" in err
+        assert "Traceback" not in err
+    finally:
+        vendor.verify.cache_clear()

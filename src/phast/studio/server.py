@@ -1,6 +1,8 @@
 """Serving the studio: ``phast studio`` (docs/design.md §13).
 
-:func:`serve` binds the address (port 0: any free port), makes the token, prints exactly one
+:func:`serve` checks the three.js files it will serve against their pinned digests
+(:func:`phast.studio.vendor.verify`: it refuses to start on a mismatch), binds the address
+(port 0: any free port), makes the token, prints exactly one
 line, ``studio: http://HOST:PORT/?token=TOKEN``, opens the page in a browser unless told not
 to, and serves with uvicorn until interrupted; then it stops every run and removes the
 runs' reports. Binding anywhere but loopback is allowed when asked for and warned about on
@@ -18,6 +20,8 @@ from pathlib import Path
 
 from phast.studio.auth import allowed_hosts, new_token
 from phast.studio.limits import MAX_BODY_BYTES
+from phast.studio.vendor import VendorError
+from phast.studio.vendor import verify as verify_vendor
 from phast.studio.workspace import Workspace
 
 WS_MAX_MESSAGE_BYTES = 64 * 1024
@@ -65,6 +69,10 @@ def serve(workspace: str | Path, host: str = "127.0.0.1", port: int = 8710,
 
     from phast.studio.app import StudioSettings, create_app
 
+    try:
+        verify_vendor()  # never serve three.js whose bytes are not the pinned ones
+    except VendorError as exc:
+        raise StudioError(str(exc)) from None
     space = Workspace(workspace)
     sock = bind(host, port)
     bound_port = int(sock.getsockname()[1])

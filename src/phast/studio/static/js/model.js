@@ -103,9 +103,29 @@ export function serialize(tree, palette, modelXml = "") {
     out.push("      </Sequence>");
   }
   out.push("    </Fallback>", "  </BehaviorTree>");
-  if (modelXml) out.push(...modelXml.replace(/\s+$/, "").split("\n").map((l) => (l.startsWith("  ") ? l : `  ${l}`)));
+  const model = modelFor(modelXml, new Set(tree.phases.flatMap((p) => p.nodes.map((n) => n.id))));
+  if (model) out.push(...model.replace(/\s+$/, "").split("\n").map((l) => (l.startsWith("  ") ? l : `  ${l}`)));
   out.push("</root>", "");
   return {xml: out.join("\n"), lines};
+}
+
+/**
+ * The palette's ``TreeNodesModel`` (``modelXml``) cut down to the node types in ``ids``: a
+ * file carries the models of the nodes it uses, not the whole palette. "" when none is used.
+ */
+export function modelFor(modelXml, ids) {
+  if (!modelXml || !ids.size) return "";
+  const doc = new DOMParser().parseFromString(modelXml, "application/xml");
+  const root = doc.documentElement;
+  if (!root || root.tagName !== "TreeNodesModel") return "";
+  for (const decl of [...root.children]) {
+    if (ids.has(decl.getAttribute("ID"))) continue;
+    const before = decl.previousSibling;
+    if (before && before.nodeType === Node.TEXT_NODE && !before.textContent.trim()) before.remove();
+    decl.remove();
+  }
+  if (!root.children.length) return "";
+  return new XMLSerializer().serializeToString(root);
 }
 
 // --- finding and naming ---------------------------------------------------------------------

@@ -72,3 +72,11 @@ def test_a_misspelt_object_gets_a_did_you_mean(tmp_path, capsys):
     err = capsys.readouterr()
     text = err.out + err.err
     assert "names object 'cpu', which the scene does not have; did you mean 'cup'?" in text
+
+
+def test_missed_deadlines_are_said_with_what_they_mean(capsys):
+    assert run_command(["run", "direct", "--realtime", "--duration", "0.3"]) == 0
+    out = capsys.readouterr().out
+    line = next(ln for ln in out.splitlines() if "real time:" in ln)
+    assert re.search(r"real time: \d+ of 30 ticks \(\d+\.\d %\) missed their deadline "
+                     r"\(started later than their slot of 10 ms", line)

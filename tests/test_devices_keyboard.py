@@ -22,6 +22,7 @@ def clock() -> Clock:
 
 
 def window_keyboard(clock, **options):
+    options.setdefault("ramp_s", 0.0)  # full speed at once, unless a test says otherwise
     return open_device("keyboard", terminal=False, window=True, clock=clock, **options)
 
 
@@ -120,7 +121,8 @@ def test_without_releases_the_default_clutch_is_off_and_says_so(clock):
 def test_a_configured_clutch_is_kept_as_given(clock, tmp_path):
     cfg = tmp_path / "kb.toml"
     cfg.write_text('[device.keyboard.buttons]\nclutch = "tab"\n')
-    with open_device("keyboard", terminal=False, window=True, window_releases=False, clock=clock,
+    with open_device("keyboard", terminal=False, window=True, window_releases=False, ramp_s=0.0,
+                     clock=clock,
                      config=cfg) as kb:
         kb.key_pulse("tab")
         assert kb.read().buttons == frozenset({"clutch"})
@@ -170,3 +172,27 @@ def test_the_readme_shows_the_same_keys():
 
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
     assert keyboard_help() in readme
+
+
+def test_a_held_key_ramps_from_a_quarter_to_full_speed(clock):
+    from phast.devices.keyboard import RAMP_S, RAMP_START, key_speed
+
+    assert key_speed(0.0) == RAMP_START == 0.25 and key_speed(RAMP_S) == 1.0
+    assert key_speed(RAMP_S / 2) == pytest.approx((1 + RAMP_START) / 2)
+    assert key_speed(0.0, ramp_s=0.0) == 1.0
+    with window_keyboard(clock, ramp_s=1.0) as kb:
+        kb.key_down("w")
+        assert kb.read().axes[0] == pytest.approx(0.25)
+        clock.t = 0.5
+        kb.key_down("w")  # an auto-repeat of a held key does not restart the ramp
+        assert kb.read().axes[0] == pytest.approx(0.625)
+        clock.t = 2.0
+        kb.key_down("shift")
+        assert kb.read().axes[3] == pytest.approx(1.0)  # the ramp is the key's, not Shift's
+        kb.key_up("shift")
+        kb.key_up("w")
+        assert kb.read().axes[0] == 0.0
+        kb.key_down("w")  # pressed again: from a quarter again
+        assert kb.read().axes[0] == pytest.approx(0.25)
+    with pytest.raises(DeviceError, match="ramp_s"):
+        window_keyboard(clock, ramp_s=-1.0)

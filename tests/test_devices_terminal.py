@@ -41,7 +41,7 @@ def test_a_plain_terminal_sends_characters_held_by_auto_repeat(terminal):
     master, slave = terminal
     clock = Clock()
     before = termios.tcgetattr(slave)
-    kb = open_device("keyboard", terminal_fd=slave, clock=clock)
+    kb = open_device("keyboard", terminal_fd=slave, clock=clock, ramp_s=0.0)
     try:
         assert drain(master) == b"\x1b[?u\x1b[c"  # it asked; nobody answered: no kitty protocol
         assert not kb.releases
@@ -71,7 +71,7 @@ def test_a_kitty_terminal_reports_presses_and_releases(terminal):
     master, slave = terminal
     os.write(master, b"\x1b[?0u\x1b[?62;22c")  # the answers to the query, ready before it is asked
     clock = Clock()
-    kb = open_device("keyboard", terminal_fd=slave, clock=clock)
+    kb = open_device("keyboard", terminal_fd=slave, clock=clock, ramp_s=0.0)
     try:
         assert kb.releases
         sent = drain(master)
@@ -102,7 +102,7 @@ def test_ctrl_c_from_a_kitty_terminal_is_still_an_interrupt(terminal):
     got = []
     old = signal.signal(signal.SIGINT, lambda *a: got.append("SIGINT"))
     try:
-        with open_device("keyboard", terminal_fd=slave) as kb:
+        with open_device("keyboard", terminal_fd=slave, ramp_s=0.0) as kb:
             os.write(master, b"\x1b[99;5u")
             kb.read()
     finally:
@@ -113,7 +113,7 @@ def test_ctrl_c_from_a_kitty_terminal_is_still_an_interrupt(terminal):
 def test_a_sequence_split_across_reads_is_joined(terminal):
     master, slave = terminal
     os.write(master, b"\x1b[?0u\x1b[?62c")
-    with open_device("keyboard", terminal_fd=slave) as kb:
+    with open_device("keyboard", terminal_fd=slave, ramp_s=0.0) as kb:
         os.write(master, b"\x1b[10")
         assert kb.read().axes[1] == 0.0
         os.write(master, b"0u")  # d pressed

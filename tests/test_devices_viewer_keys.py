@@ -45,7 +45,7 @@ def test_keys_in_the_viewer_window_are_exact_and_do_not_toggle_its_shortcuts(mon
 
         model = mujoco.MjModel.from_xml_string(SCENE)
         data = mujoco.MjData(model)
-        kb = open_device("keyboard", terminal=False, window=True)
+        kb = open_device("keyboard", terminal=False, window=True, ramp_s=0.0)
         keys = ViewerKeys(kb.key_event)
         before = set(threading.enumerate())
         viewer = mujoco.viewer.launch_passive(model, data, key_callback=keys.key_callback,

@@ -307,7 +307,11 @@ def print_summary(out: Any, result: TrialResult, record: str | None = None) -> N
               f"commands; tick {result.tick_us['median']:.0f} µs median, "
               f"{result.tick_us['p99']:.0f} µs p99", markup=False)
     if result.realtime:
-        out.print(f"  real time: {result.missed_deadlines} missed deadlines, lateness "
+        share = result.missed_deadlines / result.ticks if result.ticks else 0.0
+        out.print(f"  real time: {result.missed_deadlines} of {result.ticks} ticks "
+                  f"({100 * share:.1f} %) missed their deadline (started later than their "
+                  f"slot of {1e3 / result.rate_hz:g} ms: the machine was busy; the trial's "
+                  f"numbers are the same, the robot moved a little late), lateness "
                   f"{result.lateness_us['median']:.0f} µs median", markup=False)
     for part, counted in result.counts.items():
         shown = ", ".join(

@@ -13,7 +13,11 @@ M                  mode: translation ↔ rotation (direct teleoperation)
 Q or Esc           stop: end the session (Ctrl-C in the terminal does too)
 =================  ===============================================================
 
-Each axis reads +1, −1 or 0 (both keys of a pair cancel). The keyboard's own axes are named
+A held key ramps up (:func:`key_speed`): it starts at a quarter of full speed
+(:data:`RAMP_START`) and reaches full speed after :data:`RAMP_S` seconds held, so a tap nudges
+and a hold goes on faster (option ``ramp_s``; 0: full speed at once). Each axis then reads
+between −1 and +1 (both keys of a pair cancel). The studio's page uses the same keys and the
+same ramp (docs/design.md §13). The keyboard's own axes are named
 ``x y z rx ry rz`` and its buttons are the keys (``a``–``z``, ``0``–``9``, ``space``, ``tab``,
 ``enter``, ``escape``, ``backspace``, ``shift``), so a ``[device.keyboard]`` mapping can
 reassign them (``stop = "x"``). Default deadzone 0 (keys have no rest noise) and no stuck check
@@ -58,6 +62,7 @@ KEYS: tuple[tuple[str, str], ...] = (
     ("A / D", "+y / -y (left / right)"),
     ("R / F", "+z / -z (up / down)"),
     ("Shift + W S A D R F", "rotate about x, y, z instead"),
+    ("(hold longer)", "faster: a quarter speed at first, full speed after 1 s held"),
     ("Space", "clutch: hold while moving (where keys report releases)"),
     ("M", "mode: translation <-> rotation (direct teleoperation)"),
     ("Q or Esc", "stop: end the session (also Ctrl-C)"),
@@ -69,6 +74,18 @@ _AXIS_KEYS = (("w", "s"), ("a", "d"), ("r", "f"))
 
 REPEAT_DELAY_S = 0.7
 REPEAT_GAP_S = 0.15
+RAMP_START = 0.25
+"""The speed of a key just pressed, as a share of full speed."""
+RAMP_S = 1.0
+"""How long a key is held before it gives full speed (s)."""
+
+
+def key_speed(held_s: float, ramp_s: float = RAMP_S) -> float:
+    """The share of full speed a key held for ``held_s`` seconds gives: :data:`RAMP_START` at
+    first, rising linearly to 1 at ``ramp_s`` (1 at once when ``ramp_s`` is 0)."""
+    if ramp_s <= 0.0 or held_s >= ramp_s:
+        return 1.0
+    return RAMP_START + (1.0 - RAMP_START) * max(0.0, held_s) / ramp_s
 DEFAULTS_WHERE = "the defaults of keyboard"
 DEFAULTS = Mapping(
     axes=KEY_AXES, deadzone=0.0, stuck_s=0.0,
@@ -90,9 +107,14 @@ class KeyboardDevice(Device):
 
     def __init__(self, mapping: Mapping, *, clock: Clock = time.monotonic, terminal: bool | None = None,
                  window: bool = False, window_releases: bool = True, terminal_fd: int | None = None,
-                 repeat_delay_s: float = REPEAT_DELAY_S, repeat_gap_s: float = REPEAT_GAP_S) -> None:
+                 repeat_delay_s: float = REPEAT_DELAY_S, repeat_gap_s: float = REPEAT_GAP_S,
+                 ramp_s: float = RAMP_S) -> None:
         if not (0.0 < repeat_gap_s <= repeat_delay_s and math.isfinite(repeat_delay_s)):
             raise DeviceError("keyboard: need 0 < repeat_gap_s <= repeat_delay_s")
+        if not (math.isfinite(ramp_s) and 0.0 <= ramp_s <= 10.0):
+            raise DeviceError("keyboard: ramp_s is in [0, 10] s (0: full speed at once)")
+        self.ramp_s = float(ramp_s)
+        self._since: dict[str, float] = {}
         self.repeat_delay_s = float(repeat_delay_s)
         self.repeat_gap_s = float(repeat_gap_s)
         self._lock = threading.Lock()
@@ -149,12 +171,14 @@ class KeyboardDevice(Device):
             return
         now = self.clock() if t is None else t
         with self._lock:
+            held = self._until.get(name, -math.inf) > now
+            if not held and action is not KeyAction.UP:
+                self._since[name] = now
             if action is KeyAction.DOWN:
                 self._until[name] = math.inf
             elif action is KeyAction.UP:
                 self._until.pop(name, None)
             else:
-                held = self._until.get(name, -math.inf) > now
                 self._until[name] = now + (self.repeat_gap_s if held else self.repeat_delay_s)
 
     def held(self, now: float | None = None) -> frozenset[str]:
@@ -171,9 +195,17 @@ class KeyboardDevice(Device):
         now = self.clock()
         until = self._until
         inf = -math.inf
+        since = self._since
+        ramp = self.ramp_s
+
+        def speed(key: str) -> float:
+            if until.get(key, inf) <= now:
+                return 0.0
+            return key_speed(now - since.get(key, now), ramp)
+
         v = [0.0, 0.0, 0.0]
         for k, (plus, minus) in enumerate(_AXIS_KEYS):
-            v[k] = float(until.get(plus, inf) > now) - float(until.get(minus, inf) > now)
+            v[k] = speed(plus) - speed(minus)
         if until.get("shift", inf) > now:
             axes: tuple[float, ...] = (0.0, 0.0, 0.0, v[0], v[1], v[2])
         else:
@@ -223,5 +255,7 @@ KIND = DeviceKind(
                    "without releases: how long a first press counts as held (s)"),
         KindOption("repeat_gap_s", REPEAT_GAP_S, float,
                    "without releases: how long each auto-repeat keeps a key held (s)"),
+        KindOption("ramp_s", RAMP_S, float,
+                   "how long a key is held before it gives full speed (s; 0: at once)"),
     ),
 )

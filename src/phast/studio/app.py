@@ -46,6 +46,7 @@ from pydantic import BaseModel, Field
 from phast.analysis.check import TreeCheck, check_tree, check_tree_text
 from phast.baselines.registry import BASELINES
 from phast.colours import NO_PHASE, PHASE_CYCLE
+from phast.devices.keyboard import KEYS, RAMP_S, RAMP_START
 from phast.formats.btcpp import tree_nodes_model
 from phast.inputs.browser import LINKS
 from phast.inputs.registry import PRESETS
@@ -249,6 +250,8 @@ def create_app(settings: StudioSettings) -> Any:
                    for n in PRESETS.names()]
         return {"sims": simulation_names(), "operators": presets, "browser": BROWSER,
                 "baselines": BASELINES.names(), "three": three_version(),
+                "keys": [list(row) for row in KEYS],
+                "key_ramp": {"start": RAMP_START, "seconds": RAMP_S},
                 "phase_colours": list(PHASE_CYCLE), "no_phase_colour": NO_PHASE}
 
     # --- runs ----------------------------------------------------------------------------

@@ -7,7 +7,8 @@ never changes the trial. It publishes, as JSON text:
     once, before the first tick: the controller and its nodes (slot, name, kind, phase,
     node type), the phases and their colours, the scene (:func:`~phast.studio.scene_view.
     scene_json`), the task's series and panels with the tree's thresholds per feature, the
-    tick rate, the duration and the input interface;
+    tick rate, the duration and the input interface, and the ``targets`` the readouts give the
+    direction and offset to;
 ``frame``
     every ``stride`` ticks (about ``frame_hz`` a second of trial time): the tick's index
     ``k`` and time ``t`` (s), the active phase (index, ``-1`` none, and name), every node's
@@ -106,6 +107,7 @@ class FrameStream(Observer):
             "no_phase_colour": colours[None],
             "scene": scene_json(trial.scene),
             "controlled": world.controlled,
+            "targets": _targets(trial.scene),
             "arm": "links" if self._arm is not None else "schematic",
             "task": task.NAME,
             "task_channel": task.CHANNEL,
@@ -169,6 +171,15 @@ class FrameStream(Observer):
             "ok": trial.ok,
             "ignored": self._still >= IGNORED_TICKS,
         }, default=float))
+
+
+def _targets(scene: Any) -> list[str]:
+    """What the readouts give the direction and offset to: the scene's goals, else the first
+    object that is not held."""
+    if scene.goals:
+        return list(scene.goals)
+    others = [o.name for o in scene.objects if o.name != scene.grasped]
+    return others[:1]
 
 
 def _digits(fmt: str) -> int:

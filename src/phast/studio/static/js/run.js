@@ -10,13 +10,26 @@ import {Plots} from "./plots.js";
 import {SceneView} from "./scene3d.js";
 
 const INPUT_HZ = 30;
-const KEYS = {
-  // axis index, sign: linear ux uy uz (world x forward, y left, z up), angular wx wy wz
-  KeyW: [0, 1], ArrowUp: [0, 1], KeyS: [0, -1], ArrowDown: [0, -1],
-  KeyA: [1, 1], ArrowLeft: [1, 1], KeyD: [1, -1], ArrowRight: [1, -1],
-  KeyR: [2, 1], PageUp: [2, 1], KeyF: [2, -1], PageDown: [2, -1],
-  KeyJ: [3, -1], KeyL: [3, 1], KeyI: [4, 1], KeyK: [4, -1], KeyU: [5, 1], KeyO: [5, -1],
-};
+// The keys of phast teleop's keyboard (docs/design.md §12; the table the server sends is the
+// one phast teleop prints): axis index, sign of ux uy uz (world x forward, y left, z up);
+// with Shift the same keys rotate about x, y, z (wx wy wz).
+const AXIS_KEYS = {KeyW: [0, 1], KeyS: [0, -1], KeyA: [1, 1], KeyD: [1, -1], KeyR: [2, 1], KeyF: [2, -1]};
+const STOP_KEYS = new Set(["KeyQ", "Escape"]);
+const SHIFT_KEYS = new Set(["ShiftLeft", "ShiftRight"]);
+
+/** The share of full speed of a key held ``heldS`` seconds: the keyboard device's ramp. */
+export function keySpeed(heldS, ramp) {
+  if (!ramp || ramp.seconds <= 0 || heldS >= ramp.seconds) return 1;
+  return ramp.start + ((1 - ramp.start) * Math.max(0, heldS)) / ramp.seconds;
+}
+
+/** "0.31 m forward, 0.05 m left, 0.10 m down (0.33 m away)": ``d`` from the object to a target. */
+export function offsetText(d) {
+  const words = [[d[0], "forward", "back"], [d[1], "left", "right"], [d[2], "up", "down"]]
+    .filter(([v]) => Math.abs(v) >= 0.005).map(([v, plus, minus]) => `${Math.abs(v).toFixed(2)} m ${v > 0 ? plus : minus}`);
+  const dist = Math.hypot(d[0], d[1], d[2]);
+  return `${words.join(", ") || "here"} (${dist.toFixed(2)} m away)`;
+}
 const STATUS_CLASS = ["st-0", "st-1", "st-2", "st-3"];
 
 export class RunView {
@@ -28,7 +41,8 @@ export class RunView {
     this.ws = null;
     this.run = null; // {id, operator}
     this.state = "none";
-    this.keys = new Set();
+    this.keys = new Map(); // code → when it was pressed (ms)
+    this.shift = false;
     this.frameTimes = [];
     this.received = {frames: 0, first: 0, last: 0, maxGapMs: 0}; // what benchmarks/studio_stream.py reads
     this.el = {
@@ -51,7 +65,8 @@ export class RunView {
     this.el.operator.addEventListener("change", () => this.showHelp());
     window.addEventListener("keydown", (e) => this.key(e, true));
     window.addEventListener("keyup", (e) => this.key(e, false));
-    window.addEventListener("blur", () => this.keys.clear());
+    window.addEventListener("blur", () => { this.keys.clear(); this.shift = false; });
+    this.renderKeyTable();
     setInterval(() => this.sendInput(), 1000 / INPUT_HZ);
     this.showHelp();
     this.setState("none");
@@ -66,6 +81,14 @@ export class RunView {
 
   showHelp() {
     this.el.help.hidden = this.el.operator.value !== this.options.browser;
+  }
+
+  /** The keyboard's keys, as phast teleop prints them (one table for both). */
+  renderKeyTable() {
+    const table = $("#key-table");
+    if (!table) return;
+    table.replaceChildren(...(this.options.keys || []).map(([keys, what]) => h("tr", {},
+      h("th", {}, keys), h("td", {}, what))));
   }
 
   setState(state) {
@@ -216,7 +239,13 @@ export class RunView {
     this.el.time.textContent = `t = ${f.t.toFixed(2)} s of ${m.duration_s.toFixed(0)} s${f.ok ? "" : " · holding: no usable input"}`;
     const pose = f.poses[m.controlled];
     const live = m.series.map((s, i) => (f.sample[i] === null ? "" : `${s.label} ${f.sample[i].toFixed(s.digits)} ${s.unit}`)).filter(Boolean);
-    this.el.readout.textContent = `${m.controlled} at (${pose.slice(0, 3).map((v) => v.toFixed(3)).join(", ")}) m · ${live.join(" · ")}`;
+    const toward = (m.targets || []).filter((name) => f.poses[name]).map((name) => {
+      const p = f.poses[name];
+      return `${name}: ${offsetText([p[0] - pose[0], p[1] - pose[1], p[2] - pose[2]])}`;
+    });
+    this.el.readout.textContent = [`${m.controlled} at (${pose.slice(0, 3).map((v) => v.toFixed(3)).join(", ")}) m`,
+      ...toward, ...live].join(" · ");
+    this.el.readout.dataset.toward = toward.join(" · ");
     Object.assign(this.el.readout.dataset, {x: pose[0], y: pose[1], z: pose[2], t: f.t, k: f.k});
     this.renderState();
   }
@@ -266,19 +295,27 @@ export class RunView {
   // --- the operator "you" ------------------------------------------------------------------
 
   key(e, down) {
-    if ($("#view-run").hidden || !(e.code in KEYS)) return;
+    if ($("#view-run").hidden) return;
+    if (!(e.code in AXIS_KEYS) && !STOP_KEYS.has(e.code) && !SHIFT_KEYS.has(e.code)) return;
     if (e.target instanceof HTMLInputElement || e.target instanceof HTMLSelectElement) return;
     if (!this.run || this.run.operator !== this.options.browser) return;
     e.preventDefault();
-    if (down) this.keys.add(e.code);
-    else this.keys.delete(e.code);
+    this.shift = e.shiftKey;
+    if (STOP_KEYS.has(e.code)) {
+      if (down && (this.state === "running" || this.state === "paused")) this.send({type: "stop"});
+      return;
+    }
+    if (!(e.code in AXIS_KEYS)) return;
+    if (down && !this.keys.has(e.code)) this.keys.set(e.code, performance.now());
+    else if (!down) this.keys.delete(e.code);
   }
 
   axes() {
     const u = [0, 0, 0, 0, 0, 0];
-    for (const code of this.keys) {
-      const [axis, sign] = KEYS[code];
-      u[axis] += sign;
+    const now = performance.now();
+    for (const [code, since] of this.keys) {
+      const [axis, sign] = AXIS_KEYS[code];
+      u[axis + (this.shift ? 3 : 0)] += sign * keySpeed((now - since) / 1000, this.options.key_ramp);
     }
     const pads = navigator.getGamepads ? [...navigator.getGamepads()].filter(Boolean) : [];
     const pad = pads[0];

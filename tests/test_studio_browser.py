@@ -108,7 +108,7 @@ def test_build_the_corrected_pouring_tree_from_empty_and_save_it(page: Page, stu
     value.fill("-1")  # refused: out of [0, 100] m
     expect(value).to_have_class(re.compile(r"\binvalid\b"))
     expect(page.locator('.port[data-port="value"] .error')).to_contain_text("[0, 100]")
-    expect(page.locator('.node[data-name="far_from_cup"] .ports')).not_to_contain_text("value")
+    expect(page.locator('.node[data-name="far_from_cup"] .ports')).not_to_contain_text("-1")
     value.fill("0.30")
     drag(page, "Direct", f"{phase('phase_1')} .lane.scans")
     set_ports(page, "move_freely", object="bottle", speed="0.10")
@@ -157,6 +157,9 @@ def test_build_the_corrected_pouring_tree_from_empty_and_save_it(page: Page, stu
     assert check.returncode == 0, check.stdout + check.stderr
     assert structure(saved) == structure(ROOT / "activities" / "pour.xml")
     assert read_tree(saved).name == "Pour"
+    # the file carries the models of the node types it uses, not the whole palette's
+    modelled = set(re.findall(r'<(?:Condition|Action) ID="(\w+)"', saved.read_text()))
+    assert modelled == {"Distance", "Tilt", "Direct", "RotateAbout", "ProjectToLine"}
 
 
 def test_the_paper_tree_s_coverage_gap_is_shown_on_its_root(page: Page):
@@ -407,3 +410,156 @@ def test_a_gamepad_drives_the_bottle_through_the_gamepad_api(browser: Browser,
                                                           timeout=20000)
     finally:
         context.close()
+
+
+# --- the newcomer's path: the editor helps, the run view explains ------------------------------
+
+MISSING_OP = """<?xml version="1.0" encoding="UTF-8"?>
+<root BTCPP_format="4" main_tree_to_execute="T">
+  <BehaviorTree ID="T">
+    <Fallback name="phases">
+      <Sequence name="near">
+        <Distance name="close" a="bottle" b="cup" value="0.3"/>
+        <Direct name="move" object="bottle"/>
+      </Sequence>
+    </Fallback>
+  </BehaviorTree>
+</root>
+"""
+
+
+def js(page: Page, module: str, expression: str):
+    """Evaluate ``expression`` with the page's module ``module`` imported as ``m``."""
+    return page.evaluate(f"async () => {{ const m = await import('/static/js/{module}'); "
+                         f"return {expression}; }}")
+
+
+def test_a_new_tree_starts_without_errors_and_nodes_arrive_filled_in(page: Page):
+    page.select_option("#template-select", "empty")
+    summary = page.locator("#check-summary")
+    expect(summary).to_have_class(re.compile(r"\bempty\b"))
+    expect(summary).to_contain_text("An empty tree")
+    expect(page.locator("#diagnostics li")).to_have_count(0)
+    # a click adds a node (a new phase: none is selected), Enter on a card adds to its phase
+    page.click('.palette-card[data-id="Distance"]')
+    node = page.locator('.node[data-id="Distance"]')
+    expect(node).to_have_count(1)
+    expect(node.locator(".ports")).to_contain_text("a=bottle b=cup ≤ value=0.35")
+    page.focus('.palette-card[data-id="ProjectToLine"]')
+    page.keyboard.press("Enter")
+    expect(page.locator(".phase")).to_have_count(1)
+    expect(page.locator('.phase .node[data-id="ProjectToLine"] .ports')).to_contain_text(
+        "object=bottle target=cup")
+    expect(summary).to_contain_text("valid: 1 phase", timeout=10000)
+    expect(page.locator("#phase-map")).to_be_visible(timeout=15000)
+    # op as symbols in the form
+    page.click('.node[data-id="Distance"]')
+    labels = page.locator("#port-op option").all_inner_texts()
+    assert labels[1:] == ["<  less than", "≤  at most", ">  more than", "≥  at least"]
+    # with errors the map stays, greyed; opened, it is shown large
+    page.click('.node[data-id="ProjectToLine"] button[title="delete"]')
+    expect(summary).to_contain_text("invalid", timeout=10000)
+    expect(page.locator("#phase-map")).to_be_visible()
+    expect(page.locator("#phase-map")).to_have_class(re.compile(r"\bstale\b"))
+    expect(page.locator("#map-note")).to_contain_text("Greyed")
+    page.click("#phase-map")
+    expect(page.locator("#map-dialog")).to_be_visible()
+    width = page.locator("#map-large").evaluate("el => el.getBoundingClientRect().width")
+    assert width > 2 * page.locator("#phase-map").evaluate("el => el.getBoundingClientRect().width")
+    page.click("#map-close")
+    expect(page.locator("#map-dialog")).to_be_hidden()
+
+
+def test_fixes_are_phrased_for_the_page_not_as_xml(page: Page, studio: LiveStudio):
+    (studio.workspace / "missing_op.xml").write_text(MISSING_OP)
+    page.focus("#open-select")  # the menu reads the workspace again
+    expect(page.locator('#open-select option[value="missing_op.xml"]')).to_have_count(1)
+    page.select_option("#open-select", "missing_op.xml")
+    item = page.locator('#diagnostics li[data-rule="rule-6"]')
+    expect(item).to_contain_text("missing required port 'op'", timeout=10000)
+    expect(item.locator(".hint")).to_contain_text("fix: set op in the node's form")
+    expect(item.locator(".hint")).not_to_contain_text('op="..."')
+    assert js(page, "editor.js", "m.pageHint('add a <Sequence> per phase')") == \
+        "drop a Condition or SCAN below the phases to make a phase"
+
+
+def test_the_page_helpers_ramp_keys_zoom_plots_and_keep_labels_apart(page: Page):
+    ramp = "{start: 0.25, seconds: 1}"
+    assert js(page, "run.js", f"[m.keySpeed(0, {ramp}), m.keySpeed(0.5, {ramp}), "
+              f"m.keySpeed(3, {ramp})]") == [0.25, 0.625, 1]
+    assert js(page, "run.js", "m.offsetText([0.31, -0.05, -0.1])") == \
+        "0.31 m forward, 0.05 m right, 0.10 m down (0.33 m away)"
+    assert js(page, "run.js", "m.operatorLabel('browser:2ba509fd6af5')") == "you (keyboard or gamepad)"
+    assert js(page, "run.js", "m.operatorLabel('bci')") == "bci (simulated)"
+    assert js(page, "plots.js", "[m.timeSpan(1, 60), m.timeSpan(20, 60), m.timeSpan(70, 60)]") == \
+        [5, 23, 70]
+    tops = js(page, "plots.js", "m.spreadLabels([50, 52, 120], 0, 200)")
+    assert tops[1] - tops[0] >= 13 and tops[2] == 120
+    kept = js(page, "model.js", "m.modelFor('<TreeNodesModel>\\n<Condition ID=\"Tilt\"/>\\n"
+              "<Action ID=\"Direct\"/>\\n</TreeNodesModel>', new Set(['Direct']))")
+    assert "Direct" in kept and "Tilt" not in kept
+
+
+def test_the_run_view_says_why_nothing_moves_and_where_the_cup_is(page: Page, studio: LiveStudio):
+    near_only = MISSING_OP.replace('value="0.3"', 'op="le" value="0.3"').replace(
+        "Direct", "ProjectToLine").replace('object="bottle"/>', 'object="bottle" target="cup"/>')
+    (studio.workspace / "near_only.xml").write_text(near_only)
+    page.click("#tab-run")
+    page.select_option("#run-tree", "near_only.xml")
+    page.select_option("#run-operator", "browser")
+    expect(page.locator("#key-table")).to_contain_text("Shift + W S A D R F")
+    expect(page.locator("#key-table")).to_contain_text("rotate about x, y, z instead")
+    page.click("#run-start")
+    hint = page.locator("#run-hint")
+    expect(hint).to_have_attribute("data-kind", "no-phase", timeout=20000)
+    expect(hint).to_contain_text("No phase is active")
+    expect(page.locator("#run-phase")).to_have_text("none — the robot holds")
+    expect(page.locator("#readout")).to_contain_text(re.compile(r"cup: .*m forward.* m away"))
+    expect(page.locator(".state-legend")).to_contain_text("succeeded")
+    expect(page.locator("#run-tree-view h2")).to_contain_text("you (keyboard or gamepad)")
+    span = float(page.locator("#plots canvas").first.get_attribute("data-span") or "0")
+    assert 0 < span < 30  # the plot spans the run so far, not the whole 60 s
+    page.click("#run-stop")
+    expect(page.locator("#run-end")).to_have_attribute("data-stopped", "true", timeout=20000)
+
+
+TIP_ONLY = """<?xml version="1.0" encoding="UTF-8"?>
+<root BTCPP_format="4" main_tree_to_execute="T">
+  <BehaviorTree ID="T">
+    <Fallback name="phases">
+      <Sequence name="tip">
+        <RotateAbout name="tip_it" object="bottle" point="centre" target="cup"/>
+      </Sequence>
+    </Fallback>
+  </BehaviorTree>
+</root>
+"""
+
+
+def test_the_run_view_says_when_the_active_phase_ignores_the_input(page: Page,
+                                                                     studio: LiveStudio):
+    from phast.scene import load_scene
+
+    world = load_scene().build_world()
+    back = "s" if world.get("cup").pose.position[0] > world.get("bottle").pose.position[0] else "w"
+    (studio.workspace / "tip_only.xml").write_text(TIP_ONLY)
+    start_run(page, "tip_only.xml", "browser")
+    expect(page.locator("#run-state")).to_have_attribute("data-state", "running", timeout=20000)
+    page.click("#scene3d")
+    page.keyboard.down(back)  # upright already: pulling back does nothing in this phase
+    hint = page.locator("#run-hint")
+    expect(hint).to_have_attribute("data-kind", "ignored", timeout=10000)
+    expect(hint).to_contain_text("Phase tip does not move the bottle for this input")
+    expect(hint).to_contain_text("pull back to right it; it stops at upright")
+    page.keyboard.up(back)
+    page.keyboard.press("q")  # Q stops, as in phast teleop
+    expect(page.locator("#run-verdict")).to_contain_text("stopped by the user after",
+                                                         timeout=20000)
+
+
+@pytest.mark.mujoco
+def test_the_mujoco_arm_is_drawn_from_the_jaco_meshes(page: Page):
+    start_run(page, "pour.xml", "joystick", sim="mujoco")
+    expect(page.locator("#scene3d")).to_have_attribute("data-arm", "meshes", timeout=60000)
+    page.click("#run-stop")
+    expect(page.locator("#run-end")).to_have_attribute("data-stopped", "true", timeout=60000)

@@ -323,7 +323,10 @@ def _page_headers() -> dict[str, str]:
 def _scene_entry(path: str, scene: Scene) -> dict[str, Any]:
     world = scene.build_world()
     return {"path": path, "name": scene.name, "task": scene.task, "grasped": scene.grasped,
-            "objects": [{"name": n, "keypoints": sorted(world.get(n).keypoints)}
+            "goals": list(scene.goals), "paths": [p.name for p in scene.paths],
+            "obstacles": [o.name for o in scene.obstacles()],
+            "objects": [{"name": n, "keypoints": sorted(world.get(n).keypoints),
+                         "position": list(world.get(n).pose.position)}
                         for n in world.names()]}
 
 

@@ -13,7 +13,9 @@ never changes the trial. It publishes, as JSON text:
     every ``stride`` ticks (about ``frame_hz`` a second of trial time): the tick's index
     ``k`` and time ``t`` (s), the active phase (index, ``-1`` none, and name), every node's
     status (:class:`~phast.bt.status.Status` as ints, in the nodes' order), the poses of the
-    world's objects (the end effector ``ee`` among them), the arm's chain when the simulation has one,
+    world's objects (the end effector ``ee`` among them), the arm's chain when the simulation
+    has one and the poses of its meshed bodies (``arm_bodies``; the ``start`` message's
+    ``arm_meshes`` holds the JACO's meshes, :func:`~phast.studio.scene_view.arm_meshes`),
     the task's markers (a stream of liquid: ``[x, y, z, radius]``), the task's series now and
     its state (``task``: what recordings write on the task's channel, pouring's liquid), the
     filtered input ``u`` and whether it was usable (``ok``; false: the robot held), and
@@ -40,7 +42,7 @@ from phast.geometry import Vec3
 from phast.observers.trace import tree_thresholds
 from phast.runtime.observer import Observer, RunningTrial
 from phast.studio.hints import phase_hints
-from phast.studio.scene_view import arm_reader, pose_list, scene_json
+from phast.studio.scene_view import arm_meshes, arm_reader, pose_list, scene_json
 
 FRAME_HZ = 30.0
 """Frames a second of trial time the stream aims at (the run view's target is ≥ 20 Hz)."""
@@ -68,6 +70,7 @@ class FrameStream(Observer):
         """The trial time of the newest frame (s)."""
         self._names: tuple[str, ...] = ()
         self._arm: Callable[[], list[Vec3]] | None = None
+        self._arm_bodies: Callable[[], list[list[float]]] | None = None
         self._last_pose: tuple[float, ...] = ()
         self._still = 0
 
@@ -77,6 +80,8 @@ class FrameStream(Observer):
         world = trial.world
         self._names = tuple(world.names())
         self._arm = arm_reader(trial.robot)
+        meshes = arm_meshes(trial.robot)
+        self._arm_bodies = meshes[1] if meshes is not None else None
         policy = trial.policy
         ids: list[str] = []
         if policy.tree is not None:
@@ -109,6 +114,7 @@ class FrameStream(Observer):
             "controlled": world.controlled,
             "targets": _targets(trial.scene),
             "arm": "links" if self._arm is not None else "schematic",
+            "arm_meshes": meshes[0] if meshes is not None else None,
             "task": task.NAME,
             "task_channel": task.CHANNEL,
             "series": [{"name": s.name, "label": s.label, "unit": s.unit,
@@ -164,6 +170,7 @@ class FrameStream(Observer):
             "status": list(statuses),
             "poses": poses,
             "arm": self._arm() if self._arm is not None else None,
+            "arm_bodies": self._arm_bodies() if self._arm_bodies is not None else None,
             "markers": markers,
             "sample": [_finite(float(v)) for v in trial.task.sample()],
             "task": trial.task.state(),

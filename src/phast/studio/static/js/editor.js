@@ -6,10 +6,24 @@ import {api} from "./api.js";
 import {$, h, richText, setOptions} from "./dom.js";
 import {History} from "./history.js";
 import * as M from "./model.js";
-import {portField} from "./ports.js";
+import {OP_SYMBOL, portField} from "./ports.js";
 
 const CHECK_DELAY_MS = 250;
 const SYMBOL = {Condition: "Condition", Action: "SCAN"};
+
+/** A checker's fix in the page's words: the file's XML is the page's forms and lanes here. */
+export function pageHint(hint) {
+  if (!hint) return "";
+  let m = /^add (\w+)="\.\.\."\s*(.*)$/.exec(hint);
+  if (m) return `set ${m[1]} in the node's form${m[2] ? ` ${m[2]}` : ""}`;
+  m = /^write the value itself, e\.g\. (\w+)="(.*)"$/.exec(hint);
+  if (m) return `type the value itself into ${m[1]} (e.g. ${m[2]})`;
+  if (/^add a <Sequence> per phase/.test(hint)) return "drop a Condition or SCAN below the phases to make a phase";
+  m = /^add a SCAN \((.*)\)$/.exec(hint);
+  if (m) return `add a SCAN to the phase's "do" lane (${m[1]}): click it in the palette or drag it there`;
+  if (hint === "remove the attribute") return "remove it (in the XML view: the form has no such port)";
+  return hint.replace(/<Sequence>/g, "phase").replace(/<([A-Za-z]+)>/g, "$1");
+}
 
 export class Editor {
   constructor({palette, modelXml, colours, scene, onStatus, onSaved}) {
@@ -39,7 +53,10 @@ export class Editor {
       showXml: $("#show-xml"), savePath: $("#save-path"),
     };
     this.el.map.title = "open the phase map at full size";
-    this.el.map.addEventListener("click", () => this.mapUrl && window.open(this.mapUrl, "_blank"));
+    this.el.map.tabIndex = 0;
+    this.el.map.addEventListener("click", () => this.openMap());
+    this.el.map.addEventListener("keydown", (e) => { if (e.key === "Enter" || e.key === " ") { e.preventDefault(); this.openMap(); } });
+    $("#map-close")?.addEventListener("click", () => $("#map-dialog").close());
     this.renderPalette();
     this.bind();
     this.render();
@@ -199,7 +216,7 @@ export class Editor {
     if (d.kind === "palette") {
       let made = null;
       this.edit((t) => {
-        made = M.newNode(t, d.id);
+        made = M.newNode(t, d.id, this.palette, this.scene());
         M.insertNode(this.palette, M.findPhase(t, phaseUid).phase, made, beforeUid);
       }, {inspector: false});
       this.select("node", made.uid);
@@ -219,12 +236,40 @@ export class Editor {
     }
     let made = null;
     this.edit((t) => {
-      const node = d.kind === "palette" ? M.newNode(t, d.id) : M.removeNode(t, d.uid)?.node;
+      const node = d.kind === "palette" ? M.newNode(t, d.id, this.palette, this.scene()) : M.removeNode(t, d.uid)?.node;
       if (!node) return;
       made = node;
       M.addPhase(t, t.phases.length, [node]);
     }, {inspector: false});
     if (made) this.select("node", made.uid);
+  }
+
+  /**
+   * Add a node of palette type ``id`` without dragging (a click or Enter on its card): into
+   * the selected phase (or the phase of the selected node), else as a new last phase.
+   */
+  addFromPalette(id) {
+    if (this.unsupported) return;
+    const {kind, uid} = this.selected;
+    const phaseUid = kind === "phase" ? uid : kind === "node" ? M.findNode(this.tree, uid)?.phase.uid : null;
+    let made = null;
+    this.edit((t) => {
+      made = M.newNode(t, id, this.palette, this.scene());
+      const target = phaseUid ? M.findPhase(t, phaseUid) : null;
+      if (target) M.insertNode(this.palette, target.phase, made, null);
+      else M.addPhase(t, t.phases.length, [made]);
+    }, {inspector: false});
+    this.select("node", made.uid);
+    const where = phaseUid ? M.findNode(this.tree, made.uid)?.phase.name : "a new phase";
+    this.status(`added ${id} ${made.name} to ${where}`);
+  }
+
+  openMap() {
+    if (!this.mapUrl) return;
+    const dialog = $("#map-dialog");
+    $("#map-large").src = this.mapUrl;
+    $("#map-large").classList.toggle("stale", this.el.map.classList.contains("stale"));
+    if (typeof dialog.showModal === "function") dialog.showModal();
   }
 
   // --- checking --------------------------------------------------------------------------
@@ -248,6 +293,10 @@ export class Editor {
       return;
     }
     const {xml, lines} = this.xml();
+    if (!this.tree.phases.length) {
+      this.showEmpty(seq);
+      return;
+    }
     try {
       const result = await api.check(xml, this.path || "<editor>", this.scene().path);
       this.applyCheck(result, lines, seq, xml);
@@ -284,10 +333,31 @@ export class Editor {
     this.drawMap(result.valid, xml, seq);
   }
 
+  /** A tree without phases is a start, not an error: say what to do first. */
+  showEmpty(seq) {
+    if (seq !== this.checkSeq) return;
+    this.result = null;
+    this.findings = new Map();
+    this.el.summary.className = "summary empty";
+    this.el.summary.textContent = "An empty tree: click a node in the palette (or drag it here) to make the first phase.";
+    this.el.diagnostics.replaceChildren();
+    this.el.map.hidden = true;
+    this.el.map.classList.remove("stale");
+    this.el.mapNote.textContent = "The phase map appears once the tree has a phase.";
+    this.renderTree();
+    this.renderInspectorFindings();
+    this.renderXml();
+  }
+
   async drawMap(valid, xml, seq) {
     if (!valid) {
-      this.el.map.hidden = true;
-      this.el.mapNote.textContent = "No phase map while the tree has errors.";
+      // keep the last map, greyed: it is the map of the last valid tree, not of this one
+      const shown = Boolean(this.mapUrl);
+      this.el.map.hidden = !shown;
+      this.el.map.classList.toggle("stale", shown);
+      this.el.mapNote.textContent = shown
+        ? "Greyed: the map of the tree before its errors. Fix them to redraw it."
+        : "The phase map appears once the tree has no errors.";
       return;
     }
     try {
@@ -297,7 +367,8 @@ export class Editor {
       this.mapUrl = URL.createObjectURL(blob);
       this.el.map.src = this.mapUrl;
       this.el.map.hidden = false;
-      this.el.mapNote.textContent = "Which phase is active in every state (exact, from the checker).";
+      this.el.map.classList.remove("stale");
+      this.el.mapNote.textContent = "Which phase is active in every state (exact, from the checker). Click it to see it large.";
     } catch (err) {
       this.el.map.hidden = true;
       this.el.mapNote.textContent = `No phase map: ${err.message}`;
@@ -328,14 +399,17 @@ export class Editor {
 
   renderPalette() {
     const groups = [["Condition", "Conditions — when is a phase active?"], ["Action", "SCANs — how is the input reshaped?"]];
-    const out = [h("p", {class: "palette-hint"}, "Drag a node into a phase, or below the phases to make a new one.")];
+    const out = [h("p", {class: "palette-hint"}, "Click a node (or press Enter on it) to add it to the selected phase, or a new phase when none is selected; or drag it where it goes.")];
     for (const [kind, title] of groups) {
       const types = this.palette.filter((t) => t.kind === kind);
       if (!types.length) continue;
       out.push(h("section", {class: "palette-group", "data-kind": kind}, h("h2", {}, title),
         ...types.map((t) => h("div", {
           class: `palette-card ${kind === "Action" ? "scan" : "condition"}`, draggable: "true",
-          "data-id": t.id, title: t.ports.map((p) => p.name).join(", "),
+          "data-id": t.id, title: `add ${t.id} (ports: ${t.ports.map((p) => p.name).join(", ")})`,
+          tabindex: "0", role: "button", "aria-label": `add ${t.id}`,
+          onclick: () => this.addFromPalette(t.id),
+          onkeydown: (e) => { if (e.key === "Enter" || e.key === " ") { e.preventDefault(); this.addFromPalette(t.id); } },
           ondragstart: (e) => this.startDrag(e, {kind: "palette", id: t.id}),
           ondragend: () => this.endDrag(),
         }, h("div", {class: "id"}, t.id), h("div", {class: "desc"}, ...richText(t.description))))));
@@ -478,7 +552,7 @@ export class Editor {
   renderNode(phase, node) {
     const kind = M.kindOf(this.palette, node.id);
     const selected = this.selected.kind === "node" && this.selected.uid === node.uid;
-    const ports = Object.entries(node.ports).map(([k, v]) => `${k}=${v}`).join(" ");
+    const ports = Object.entries(node.ports).map(([k, v]) => (k === "op" && OP_SYMBOL[v] ? `${OP_SYMBOL[v]}` : `${k}=${v}`)).join(" ");
     return this.flag(h("div", {
       class: `node ${kind === "Condition" ? "condition" : "scan"}${selected ? " selected" : ""}`, draggable: "true",
       "data-uid": node.uid, "data-id": node.id, "data-name": node.name, "data-kind": kind || "",
@@ -508,7 +582,7 @@ export class Editor {
       class: sev, "data-rule": d.rule, "data-node": d.node,
       onclick: () => this.selectByName(d.node),
     }, h("span", {class: "rule"}, `${d.rule} `), d.node ? h("b", {}, `${d.node}: `) : null, d.message,
-    d.hint ? h("div", {class: "hint"}, `fix: ${d.hint}`) : null)));
+    d.hint ? h("div", {class: "hint"}, `fix: ${pageHint(d.hint)}`) : null)));
   }
 
   selectByName(name) {

@@ -163,9 +163,68 @@ export function uniqueName(tree, base) {
   }
 }
 
-/** A new node of type ``id`` with its required ports unset and a fresh name. */
-export function newNode(tree, id) {
-  return {uid: uid(), id, name: uniqueName(tree, snake(id)), ports: {}};
+// Comparisons a new Condition starts with, by node type: a threshold a person would try first.
+const FIRST_OP = {Distance: "le", Tilt: "gt", PathProgress: "ge", Clearance: "lt", Height: "gt"};
+const FIRST_VALUE = {Tilt: "30", PathProgress: "0.5", Clearance: "0.05", Height: "0.05"};
+
+const round2 = (x) => (Math.round(x * 20) / 20).toFixed(2);
+
+/**
+ * Values for the required ports of a new node of palette type ``type`` in ``scene`` (the
+ * scenes API's entry): the held object for ``object`` and ``a``, the goal (or the first other
+ * object) for ``target``, ``b`` and ``above``, an obstacle for ``obstacle``, the owner's
+ * centre (or first keypoint), the scene's first path, every goal as candidates, ``{goal}``
+ * for an output, and a first comparison (``Distance``: within half the start distance).
+ * Optional ports are left to their declared defaults.
+ */
+export function defaultPorts(type, scene) {
+  const ports = {};
+  if (!type) return ports;
+  const objects = (scene?.objects || []).filter((o) => o.name !== "ee");
+  const held = scene?.grasped || objects[0]?.name || "";
+  const others = objects.map((o) => o.name).filter((n) => n !== held);
+  const goal = scene?.goals?.[0] || others[0] || "";
+  const obstacle = (scene?.obstacles || []).find((n) => n !== held && !(scene?.goals || []).includes(n) && n !== goal)
+    || (scene?.obstacles || []).find((n) => n !== held) || goal;
+  const pick = (name) => ({object: held, a: held, target: goal, b: goal, above: goal, obstacle}[name] ?? goal);
+  for (const port of type.ports) {
+    if (!port.required) continue;
+    let value = "";
+    switch (port.kind) {
+      case "object": value = pick(port.name); break;
+      case "objects": value = (scene?.goals?.length ? scene.goals : others).join(","); break;
+      case "keypoint": {
+        const owner = objects.find((o) => o.name === ports[port.keypoint_of]);
+        const kps = owner ? owner.keypoints : [];
+        value = kps.includes("centre") ? "centre" : kps[0] || "";
+        break;
+      }
+      case "path": value = scene?.paths?.[0] || ""; break;
+      case "blackboard": value = "{goal}"; break;
+      case "enum": value = port.name === "op" ? FIRST_OP[type.id] || port.choices[0] : port.choices[0]; break;
+      case "float":
+      case "int":
+        if (type.id === "Distance" && port.name === "value") {
+          const a = objects.find((o) => o.name === ports.a);
+          const b = objects.find((o) => o.name === ports.b);
+          const d = a?.position && b?.position ? Math.hypot(...a.position.map((x, i) => x - b.position[i])) : 0.6;
+          value = round2(Math.max(0.05, d / 2));
+        } else {
+          value = FIRST_VALUE[type.id] ?? String(Number.isFinite(port.low) ? port.low : 0);
+        }
+        break;
+      default: value = "";
+    }
+    if (value !== "") ports[port.name] = value;
+  }
+  return ports;
+}
+
+/** A new node of type ``id`` with a fresh name and its required ports filled with
+ * :func:`defaultPorts` from the palette and the scene (none without them). */
+export function newNode(tree, id, palette = null, scene = null) {
+  const ports = palette ? defaultPorts(typeOf(palette, id), scene) : {};
+  return {uid: uid(), id, name: uniqueName(tree, snake(id)), ports};
 }
 
 // --- edits (each changes ``tree`` in place) --------------------------------------------------

@@ -5,6 +5,29 @@
 import {h} from "./dom.js";
 
 const PAD = {left: 46, right: 8, top: 16, bottom: 18};
+const MIN_SPAN_S = 5;
+const LABEL_GAP_PX = 13;
+
+/** The time axis's span (s): the run so far with room ahead (at least ``MIN_SPAN_S``), never
+ * past the trial's length, so an early run fills the plot rather than a sliver of it. */
+export function timeSpan(tNow, duration) {
+  const full = Math.max(duration || 0, tNow || 0, 1e-3);
+  return Math.min(full, Math.max(MIN_SPAN_S, (tNow || 0) * 1.15));
+}
+
+/** Label heights (px, top of the text) that keep ``ys`` at least ``gap`` apart, in order,
+ * within [top, bottom]: labels of thresholds close together are stacked, not overlaid. */
+export function spreadLabels(ys, top, bottom, gap = LABEL_GAP_PX) {
+  const order = ys.map((y, i) => [y, i]).sort((a, b) => a[0] - b[0]);
+  const out = new Array(ys.length);
+  let last = -Infinity;
+  for (const [y, i] of order) {
+    const placed = Math.min(bottom, Math.max(top, y, last + gap));
+    out[i] = placed;
+    last = placed;
+  }
+  return out;
+}
 
 export class Plots {
   constructor(container) {
@@ -87,7 +110,7 @@ export class Plots {
     const margin = (hi - lo) * 0.08;
     lo -= margin;
     hi += margin;
-    const T = Math.max(this.duration || 1, this.t.at(-1) || 0);
+    const T = timeSpan(this.t.at(-1) || 0, this.duration);
     const X = (t) => x0 + ((x1 - x0) * t) / T;
     const Y = (v) => y1 - ((y1 - y0) * (v - lo)) / (hi - lo);
     // phase bands
@@ -110,20 +133,23 @@ export class Plots {
     g.fillText(fmt(hi - margin), x0 - 4, y0 + 8);
     g.fillText(fmt(lo + margin), x0 - 4, y1);
     g.textAlign = "left";
-    g.fillText(`${T.toFixed(0)} s`, x1 - 24, hgt - 4);
-    // thresholds and references
+    g.fillText("0", x0, hgt - 4);
+    g.textAlign = "right";
+    g.fillText(`${T < 10 ? T.toFixed(1) : T.toFixed(0)} s`, x1, hgt - 4);
+    g.textAlign = "left";
+    canvas.dataset.span = T.toFixed(2);
+    // thresholds and references: dashed lines; their labels after the curves (below)
     g.setLineDash([5, 4]);
+    const labels = [];
     for (const [v, name] of thresholds) {
       g.strokeStyle = "#555";
       line(g, x0, Y(v), x1, Y(v));
-      g.fillStyle = "#555";
-      g.fillText(`${name} ${fmt(v)}${panel.feature_unit ? ` ${panel.feature_unit}` : ""}`, x0 + 4, Y(v) - 2);
+      labels.push({y: Y(v), text: `${name} ${fmt(v)}${panel.feature_unit ? ` ${panel.feature_unit}` : ""}`, colour: "#444"});
     }
     for (const r of panel.references) {
       g.strokeStyle = r.colour;
       line(g, x0, Y(r.value), x1, Y(r.value));
-      g.fillStyle = r.colour;
-      g.fillText(r.label, x1 - 90, Y(r.value) - 2);
+      labels.push({y: Y(r.value), text: r.label, colour: r.colour});
     }
     g.setLineDash([]);
     // series
@@ -144,6 +170,16 @@ export class Plots {
       }
       g.stroke();
     }
+    // labels on a white box at the right edge, stacked apart, over the curves
+    const tops = spreadLabels(labels.map((l) => l.y - 10), y0 + 1, y1 - 11);
+    canvas.dataset.labels = JSON.stringify(labels.map((l, i) => [l.text, Math.round(tops[i])]));
+    labels.forEach((l, i) => {
+      const w = g.measureText(l.text).width + 6;
+      g.fillStyle = "rgba(255, 255, 255, 0.88)";
+      g.fillRect(x1 - w - 2, tops[i], w, 12);
+      g.fillStyle = l.colour;
+      g.fillText(l.text, x1 - w + 1, tops[i] + 10);
+    });
   }
 }
 

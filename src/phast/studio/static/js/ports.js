@@ -6,6 +6,13 @@ import {h} from "./dom.js";
 const NUMBER = /^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$/;
 const INTEGER = /^[+-]?\d+$/;
 
+/** The comparison operators as symbols (the file writes lt, le, gt, ge). */
+export const OP_SYMBOL = {lt: "<", le: "≤", gt: ">", ge: "≥"};
+const OP_WORDS = {lt: "less than", le: "at most", gt: "more than", ge: "at least"};
+
+/** A choice as the form shows it: ``≤  at most`` for ``le``; other choices as written. */
+export const choiceLabel = (port, c) => (port.kind === "enum" && OP_SYMBOL[c] ? `${OP_SYMBOL[c]}  ${OP_WORDS[c]}` : c);
+
 /** The port's range in words, as the palette says it ("[0, 100] m", "one of lt, le"). */
 export const rangeText = (port) => port.range || "";
 
@@ -22,7 +29,7 @@ export function validate(port, text, names = null) {
     case "enum":
       return port.choices.includes(raw)
         ? {ok: true, value: raw}
-        : {ok: false, error: `${port.name} is one of ${port.choices.join(", ")}`};
+        : {ok: false, error: `${port.name} is one of ${port.choices.map((c) => OP_SYMBOL[c] || c).join(", ")}`};
     case "float":
     case "int": {
       const pattern = port.kind === "int" ? INTEGER : NUMBER;
@@ -70,7 +77,7 @@ export function portField(port, ports, scene, onChange) {
   const choices = choicesFor(port, ports, scene);
   let input;
   if (choices) {
-    const opts = [["", port.required ? "choose…" : `default (${port.default})`], ...choices.map((c) => [c, c])];
+    const opts = [["", port.required ? "choose…" : `default (${choiceLabel(port, port.default)})`], ...choices.map((c) => [c, choiceLabel(port, c)])];
     if (value && !choices.includes(value)) opts.push([value, `${value} (not in the scene)`]);
     input = h("select", {id, name: port.name}, ...opts.map(([v, label]) => h("option", {value: v}, label)));
     input.value = value;

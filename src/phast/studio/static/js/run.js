@@ -17,6 +17,12 @@ const AXIS_KEYS = {KeyW: [0, 1], KeyS: [0, -1], KeyA: [1, 1], KeyD: [1, -1], Key
 const STOP_KEYS = new Set(["KeyQ", "Escape"]);
 const SHIFT_KEYS = new Set(["ShiftLeft", "ShiftRight"]);
 
+/** The operator as a person reads it: "you (keyboard or gamepad)" for the page's own input
+ * (the server names it browser:RUN_ID), a preset by its name. */
+export function operatorLabel(name, browser = "browser") {
+  return String(name).startsWith(`${browser}:`) || name === browser ? "you (keyboard or gamepad)" : `${name} (simulated)`;
+}
+
 /** The share of full speed of a key held ``heldS`` seconds: the keyboard device's ramp. */
 export function keySpeed(heldS, ramp) {
   if (!ramp || ramp.seconds <= 0 || heldS >= ramp.seconds) return 1;
@@ -206,7 +212,12 @@ export class RunView {
       class: `run-node ${n.kind} st-0`, "data-slot": n.slot, "data-name": n.name, "data-kind": n.kind,
     }, h("span", {class: "dot"}), n.kind === "phase" ? h("span", {class: "swatch", style: `color:${m.phase_colours[n.phase]}`}, "■") : null,
     h("span", {}, n.name), n.id && n.kind !== "phase" ? h("span", {class: "nm"}, ` ${n.id}`) : null));
-    this.el.nodes.replaceChildren(h("h2", {}, `${m.controller} · ${m.sim} · ${m.operator}`), ...rows);
+    const legend = h("div", {class: "state-legend", "aria-label": "node states"},
+      ...[["st-1", "succeeded"], ["st-2", "failed"], ["st-3", "running"], ["st-0", "not ticked"]].map(([cls, text]) =>
+        h("span", {class: `legend-item ${cls}`, "data-state": text}, h("span", {class: "dot"}), text)),
+      h("span", {class: "legend-item legend-active", "data-state": "active phase"}, "active phase"));
+    this.el.nodes.replaceChildren(h("h2", {}, `${m.controller} · ${m.sim} · ${operatorLabel(m.operator, this.options.browser)}`),
+      legend, ...rows);
     this.nodeRows = rows;
   }
 

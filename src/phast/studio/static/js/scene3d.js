@@ -1,6 +1,7 @@
 // The run view's 3D scene with three.js (served from an installed package, see
-// docs/design.md §13): the table, the scene's objects from their shapes, the arm, the end
-// effector and the task's markers (a stream of liquid), moved by the run's frames.
+// docs/design.md §13): the table, the scene's objects from their shapes, the arm (in MuJoCo,
+// the JACO's own meshes as the model loads them; else a schematic arm), the end effector and
+// the task's markers (a stream of liquid), moved by the run's frames.
 // World frame: x forward, y left, z up, metres.
 
 import * as THREE from "/vendor/three.module.min.js";
@@ -175,11 +176,17 @@ export class SceneView {
       this.content.add(link);
       this.links.push(link);
     }
-    const base = new THREE.Mesh(new THREE.CylinderGeometry(0.06, 0.07, 0.16, 24), material(0x3d4350));
-    base.rotateX(Math.PI / 2);
-    base.position.set(0, 0, 0.08);
-    this.content.add(base);
-    this.armKind = start.arm;
+    this.armBodies = start.arm_meshes ? this.buildArm(start.arm_meshes) : null;
+    if (this.armBodies) {
+      hand.visible = false; // the JACO's own hand is drawn
+    } else {
+      const base = new THREE.Mesh(new THREE.CylinderGeometry(0.06, 0.07, 0.16, 24), material(0x3d4350));
+      base.rotateX(Math.PI / 2);
+      base.position.set(0, 0, 0.08);
+      this.content.add(base);
+    }
+    this.armKind = this.armBodies ? "meshes" : start.arm;
+    this.canvas.dataset.arm = this.armKind;
     this.markers = new THREE.InstancedMesh(new THREE.SphereGeometry(1, 8, 6), material(0x4aa3ff, {transparent: true, opacity: 0.85, emissive: 0x103a66}), MAX_MARKERS);
     this.markers.count = 0;
     this.markers.frustumCulled = false; // its bounds change every frame
@@ -190,6 +197,31 @@ export class SceneView {
       this.orbit.update();
     }
     this.requestRender();
+  }
+
+  /** The arm as MuJoCo draws it: a group per body, the compiled model's meshes in it. */
+  buildArm(arm) {
+    const geometries = arm.meshes.map((m) => {
+      const g = new THREE.BufferGeometry();
+      g.setAttribute("position", new THREE.Float32BufferAttribute(m.vertices, 3));
+      g.setIndex(m.faces);
+      g.computeVertexNormals();
+      return g;
+    });
+    const bodies = arm.bodies.map(() => {
+      const group = new THREE.Group();
+      this.content.add(group);
+      return group;
+    });
+    for (const geom of arm.geoms) {
+      const [r, g, b, a] = geom.rgba;
+      const mat = material(new THREE.Color(r, g, b), {metalness: 0.25, roughness: 0.45, transparent: a < 1, opacity: a});
+      const mesh = new THREE.Mesh(geometries[geom.mesh], mat);
+      mesh.position.set(...geom.pos);
+      mesh.quaternion.set(geom.quat[1], geom.quat[2], geom.quat[3], geom.quat[0]);
+      bodies[geom.body].add(mesh);
+    }
+    return bodies;
   }
 
   place(obj, pose) {
@@ -203,7 +235,10 @@ export class SceneView {
       const obj = this.objects.get(name);
       if (obj) this.place(obj, pose);
     }
-    const points = frame.arm || (frame.poses.ee ? this.schematicArm(frame.poses.ee) : []);
+    if (this.armBodies && frame.arm_bodies) {
+      frame.arm_bodies.forEach((pose, k) => { if (this.armBodies[k]) this.place(this.armBodies[k], pose); });
+    }
+    const points = this.armBodies ? [] : frame.arm || (frame.poses.ee ? this.schematicArm(frame.poses.ee) : []);
     this.links.forEach((link, k) => {
       const a = points[k];
       const b = points[k + 1];

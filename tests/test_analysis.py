@@ -430,6 +430,7 @@ def conj(tree: PhastTree, report: CoverageReport, k: int, p: Sequence[float],
 
 @settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(spec=trees, seed=st.integers(0, 2**16))
+@pytest.mark.slow
 def test_findings_agree_with_brute_force(spec, seed):
     phases = []
     for k, conds in enumerate(spec):
@@ -501,6 +502,7 @@ def test_phase_map_of_pour_paper(tmp_path, pour_paper_path):
     assert w > 600 and h > 400
 
 
+@pytest.mark.slow
 def test_phase_map_with_three_features_has_a_panel_per_pair(tmp_path):
     rep = report_of([d("le", 0.5), '<Tilt object="cup" op="lt" value="10"/>'], [t("le", 30)])
     assert len(rep.space) == 3

@@ -143,6 +143,7 @@ def _differential(trials: int, seed: int) -> None:
     assert not report, f"{len(report)} of {len(batched)} trials differ:\n" + "\n".join(report)
 
 
+@pytest.mark.slow
 def test_every_shipped_controller_and_preset_matches_the_reference():
     _differential(trials=3, seed=11)
 
@@ -185,6 +186,7 @@ VARIANTS = {
 }
 
 
+@pytest.mark.slow
 def test_scenes_that_differ_per_trial_in_one_batch():
     """One batch mixing scenes (other cup position, bottle shape, grasp, limits, time
     limit), two rates and a shorter duration: per-trial arrays, not constants."""
@@ -205,6 +207,7 @@ def test_scenes_that_differ_per_trial_in_one_batch():
     assert not report, "\n".join(report)
 
 
+@pytest.mark.slow
 def test_virtual_participants_with_their_own_plans_in_one_batch():
     """Operators drawn as participants: their own delays, noise and plan settings, each a
     row of the batch's operator and task records."""
@@ -230,6 +233,7 @@ def test_virtual_participants_with_their_own_plans_in_one_batch():
             PRESETS.remove(p.name)
 
 
+@pytest.mark.slow
 def test_the_studys_virtual_participants_match_the_reference():
     """Participants drawn from the shipped distributions (perception errors, judged fill and
     onset, lognormal and failed mode switches, unmeant switches, lapses, fatigue) on the
@@ -258,6 +262,7 @@ SHARED_AUTONOMY_SCENES = {"default": None, "obstacle": VARIANTS["obstacle"]}
 stance velocity lifts the bottle over it."""
 
 
+@pytest.mark.slow
 def test_shared_autonomy_baselines_match_the_reference():
     """``blend`` and ``auto`` (and both without the lift over obstacles) in the kernels, on
     the default scene and with a box on the way, every operator preset."""
@@ -277,6 +282,7 @@ def test_shared_autonomy_baselines_match_the_reference():
     assert not report, f"{len(report)} of {len(specs)} trials differ:\n" + "\n".join(report)
 
 
+@pytest.mark.slow
 def test_the_operator_and_the_direct_baselines_match_the_reference_in_short_trials():
     """Short trials of every pouring controller and direct baseline (modal in the hand frame,
     six-axis in the world frame, automatic switching) × every preset, and participants with
@@ -352,6 +358,7 @@ def test_the_plan_is_handed_the_participants_settings_as_the_reference_hands_the
     assert len({f["fill_error"] for f in filled[:3]}) == 3  # per participant and seed
 
 
+@pytest.mark.slow
 def test_chunk_and_batch_sizes_do_not_change_rows():
     specs = plan(_controllers(), ["bci", "space"], 2, 5)
     a = run_batch(specs, chunk_ticks=1, max_trials=3).rows

@@ -42,6 +42,7 @@ def chunked(preset: OperatorPreset, seed: int, n: int, dt: float, chunk: int) ->
 @pytest.mark.parametrize("name", PRESETS.names())
 @pytest.mark.parametrize(("seed", "n", "chunk"), [(0, 1201, 100), (12345, 6001, 500),
                                                   (99, 333, 1)])
+@pytest.mark.slow
 def test_chunks_reproduce_the_whole_trials_noise(name, seed, n, chunk):
     preset = PRESETS.get(name)
     dt = 0.01

@@ -84,6 +84,7 @@ def _value(port_low: float, port_high: float) -> st.SearchStrategy[float]:
 @settings(max_examples=60, deadline=None)
 @given(distance=_value(0.0, 100.0), tilt=_value(0.0, 180.0), speed=_value(1e-6, 2.0),
        rate=_value(1e-6, 360.0), op=st.sampled_from(["lt", "le", "gt", "ge"]))
+@pytest.mark.slow
 def test_any_tree_built_in_python_validates(distance: float, tilt: float, speed: float,
                                             rate: float, op: str) -> None:
     tree = PhastTree("Any", [

@@ -18,6 +18,7 @@ def phast(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess[str]:
                           timeout=300, cwd=cwd)
 
 
+@pytest.mark.slow
 def test_check_passes_the_shipped_activities_without_coverage_gaps():
     proc = phast("check", *ACTIVITIES, "--json")
     assert proc.returncode == 0, proc.stderr
@@ -33,6 +34,7 @@ def test_check_passes_the_shipped_activities_without_coverage_gaps():
 
 
 @pytest.mark.parametrize("activity", ["serve", "pour_choice"])
+@pytest.mark.slow
 def test_run_an_activity_with_the_joystick(activity):
     proc = phast("run", f"activities/{activity}.xml", "--operator", "joystick", "--json")
     assert proc.returncode == 0, proc.stderr
@@ -42,6 +44,7 @@ def test_run_an_activity_with_the_joystick(activity):
     assert data["phase_time_s"]["none"] == 0.0
 
 
+@pytest.mark.slow
 def test_direct_runs_each_activity_in_its_scene():
     for activity in ("serve", "pour_choice"):
         proc = phast("run", "direct", "--scene", f"activities/{activity}.toml", "--operator",
@@ -50,6 +53,7 @@ def test_direct_runs_each_activity_in_its_scene():
         assert json.loads(proc.stdout)["task"] == activity
 
 
+@pytest.mark.slow
 def test_a_follow_path_whose_path_the_scene_lacks_is_an_error(tmp_path):
     tree = tmp_path / "lost.xml"
     tree.write_text('<root BTCPP_format="4"><BehaviorTree ID="Lost"><Fallback name="r">'
@@ -67,6 +71,7 @@ def test_a_follow_path_whose_path_the_scene_lacks_is_an_error(tmp_path):
     assert phast("check", str(tree)).returncode == 1
 
 
+@pytest.mark.slow
 def test_a_bad_scene_beside_a_tree_is_invalid_input(tmp_path):
     tree = tmp_path / "t.xml"
     tree.write_text((ROOT / "activities" / "serve.xml").read_text())
@@ -78,6 +83,7 @@ def test_a_bad_scene_beside_a_tree_is_invalid_input(tmp_path):
     assert proc.returncode == 1 and "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 def test_eval_compares_a_tree_with_direct_on_an_activity(tmp_path):
     proc = phast("eval", "--trees", "activities/serve.xml", "--baselines", "direct",
                  "--operators", "ideal", "--trials", "2", "--scene", "activities/serve.toml",

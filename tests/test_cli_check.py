@@ -162,6 +162,7 @@ def test_show_lists_phases_conditions_and_scans():
     assert "RotateAbout(object=bottle, point=neck" in out
 
 
+@pytest.mark.slow
 def test_no_traceback_in_a_real_process(tmp_path):
     """The installed command, not the test runner: user errors never print a traceback."""
     bad = tmp_path / "bad.xml"

@@ -127,6 +127,7 @@ def test_invalid_trees_are_not_analysed(tmp_path):
     assert "coverage" not in json.loads(r.output)
 
 
+@pytest.mark.slow
 def test_map_writes_a_png(tmp_path):
     out = tmp_path / "map.png"
     r = check(POUR_PAPER, "--map", str(out), "--features", "distance,tilt")
@@ -138,6 +139,7 @@ def test_map_writes_a_png(tmp_path):
     assert data["map"] == str(out)
 
 
+@pytest.mark.slow
 def test_map_for_several_trees_writes_one_file_each(tmp_path):
     out = tmp_path / "map.png"
     r = check(POUR_PAPER, POUR, "--map", str(out))
@@ -151,12 +153,14 @@ def test_map_for_several_trees_writes_one_file_each(tmp_path):
     ["--map", "map.png", "--features", "height"],
     ["--map", "no/such/dir/map.png"],
 ])
+@pytest.mark.slow
 def test_map_usage_errors_exit_2(tmp_path, args, monkeypatch):
     monkeypatch.chdir(tmp_path)
     r = check(POUR_PAPER, *args)
     assert r.exit_code == 2, r.output
 
 
+@pytest.mark.slow
 def test_map_in_a_real_process(tmp_path):
     out = tmp_path / "m.png"
     proc = subprocess.run([sys.executable, "-m", "phast", "check", POUR_PAPER, "--map", str(out)],

@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from phast.cli import run_command
 from phast.cli.common import package_version
 from phast.formats.btcpp import load_tree_string
@@ -34,6 +36,7 @@ def test_phast_version_prints_the_installed_version(capsys):
     assert out == f"phast {package_version()}\n" and re.match(r"phast \d+\.\d+", out)
 
 
+@pytest.mark.slow
 def test_help_shows_flags_without_a_value_and_options_with_theirs():
     out = subprocess.run([sys.executable, "-m", "phast", "eval", "--help"], capture_output=True,
                          text=True, env={"COLUMNS": "120", "PATH": "/usr/bin:/bin"},

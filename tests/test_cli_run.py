@@ -81,6 +81,7 @@ def test_replay_csv_with_bad_samples(tmp_path):
     assert data["operator"] == f"replay:{csv}"
 
 
+@pytest.mark.slow
 def test_record_and_replay(tmp_path):
     rec = tmp_path / "trial.mcap"
     res = run("run", POUR, "--operator", "tremor", "--record", str(rec), "--json")

@@ -10,6 +10,8 @@ import sys
 import urllib.request
 from pathlib import Path
 
+import pytest
+
 from studio_live import LINE, live_studio
 
 
@@ -22,6 +24,7 @@ def _get(url: str, token: str | None = None) -> int:
         return exc.code
 
 
+@pytest.mark.slow
 def test_prints_one_line_serves_on_a_free_loopback_port_and_ends_on_ctrl_c(tmp_path: Path):
     with live_studio(tmp_path) as studio:
         assert LINE.match(f"studio: {studio.url}")
@@ -34,12 +37,14 @@ def test_prints_one_line_serves_on_a_free_loopback_port_and_ends_on_ctrl_c(tmp_p
     assert out == "" and "warning" not in err
 
 
+@pytest.mark.slow
 def test_a_second_studio_has_another_token(tmp_path: Path):
     with live_studio(tmp_path) as a, live_studio(tmp_path) as b:
         assert a.token != b.token and a.port != b.port
         assert _get(f"{b.base}/api/palette", a.token) == 401
 
 
+@pytest.mark.slow
 def test_binding_beyond_loopback_warns(tmp_path: Path):
     with live_studio(tmp_path, "--host", "0.0.0.0") as studio:
         assert studio.host == "0.0.0.0"
@@ -54,6 +59,7 @@ def run(*args: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=60)
 
 
+@pytest.mark.slow
 def test_usage_errors_exit_2_with_one_line(tmp_path: Path):
     res = run("--workspace", str(tmp_path / "missing"))
     assert res.returncode == 2 and "phast studio: error: --workspace" in res.stderr

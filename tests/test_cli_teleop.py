@@ -54,6 +54,7 @@ def test_devices_prints_a_kinds_defaults_as_a_file_to_start_from(tmp_path):
     assert res.exit_code == 2 and "unknown device 'joypad'" in res.stderr
 
 
+@pytest.mark.slow
 def test_a_session_from_the_command_line_with_the_json_summary(tmp_path):
     record = tmp_path / "s.mcap"
     done = threading.Event()
@@ -92,6 +93,7 @@ def test_a_session_from_the_command_line_with_the_json_summary(tmp_path):
     assert json.loads(res.stdout)["operator"] == f"replay:{record}"
 
 
+@pytest.mark.slow
 def test_the_text_summary_has_the_device_counts():
     with VirtualGamepad() as pad:
         pad.set_axis("leftx", 0.5)
@@ -140,6 +142,7 @@ def test_teleop_help_shows_the_keys():
         assert text in res.stdout
 
 
+@pytest.mark.slow
 def test_a_device_is_an_input_of_phast_run_too_and_runs_in_real_time():
     with VirtualGamepad() as pad:
         pad.set_axis("lefty", -1.0)
@@ -150,6 +153,7 @@ def test_a_device_is_an_input_of_phast_run_too_and_runs_in_real_time():
     assert data["path_m"] > 0.0 and data["held_ticks"] == 0
 
 
+@pytest.mark.slow
 def test_a_session_with_a_report(tmp_path):
     with VirtualGamepad() as pad:
         pad.set_axis("lefty", -1.0)

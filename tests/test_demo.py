@@ -33,6 +33,7 @@ def test_demo_pours_and_writes_the_report(tmp_path):
     assert all(f.name in page for f in frames)
 
 
+@pytest.mark.slow
 def test_demo_with_a_missing_tree_is_a_usage_error(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "phast", "demo", "--tree",
                            str(tmp_path / "nope.xml"), "--out", str(tmp_path)],

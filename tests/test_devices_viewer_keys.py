@@ -35,6 +35,7 @@ def test_glfw_key_names():
     assert glfw_key_name(290) is None  # F1 stays the viewer's
 
 
+@pytest.mark.slow
 def test_keys_in_the_viewer_window_are_exact_and_do_not_toggle_its_shortcuts(monkeypatch):
     from PIL import ImageChops, ImageGrab
 

@@ -67,3 +67,19 @@ def test_the_readme_layout_names_every_part_of_the_package():
              and p.name != "data"]
     assert [p for p in parts if p not in layout] == []
     assert "docs/design.md" in text
+
+
+def test_ci_runs_the_readmes_test_command_and_the_readme_names_the_fast_lane():
+    import tomllib
+
+    root = Path(__file__).resolve().parents[1]
+    readme = (root / "README.md").read_text(encoding="utf-8")
+    after = readme[readme.index("Set up and run the tests:"):]
+    blocks = re.findall(r"```bash\n(.*?)\n```", after, re.S)
+    full, fast = blocks[0].strip(), blocks[1].strip()
+    ci = [ln for ln in (root / ".ci" / "run").read_text().splitlines() if ln.strip()]
+    assert ci[-1].strip() == full and full.endswith("&& pytest")
+    assert fast == 'pytest -m "not slow"'
+    markers = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"][
+        "markers"]
+    assert any(m.startswith("slow:") for m in markers)

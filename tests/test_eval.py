@@ -50,6 +50,7 @@ def test_trial_seeds_are_derived_from_the_base_seed_and_index_only():
 
 # --- a sweep end to end ----------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_tiny_sweep_writes_every_output(tmp_path, capsys):
     out = tmp_path / "ev"
     code = main(["--trees", POUR, PAPER, "--baselines", "direct,sct", "--operators", "ideal",

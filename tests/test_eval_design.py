@@ -52,6 +52,7 @@ def test_a_larger_random_study_keeps_the_smaller_ones_trials():
     assert small.fingerprint(base, 1) == large.fingerprint(base, 1)
 
 
+@pytest.mark.slow
 def test_a_small_study_writes_its_comparisons_and_page_with_the_hypotheses_first(tmp_path):
     import json
 

@@ -6,6 +6,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
+
 from phast.eval import EvalOptions, run_eval
 from phast.eval.figures import strip_labels
 from phast.eval.hypotheses import NOT_TESTED, REFUTED, SUPPORTED, Results, hypotheses, verdicts
@@ -71,6 +73,7 @@ def test_the_study_markdown_is_rendered_as_html_tables_and_text_never_as_markup(
     assert '<img src="c.png" alt="c"' in html
 
 
+@pytest.mark.slow
 def test_a_study_has_one_readable_report_with_verdicts_and_comparisons(tmp_path):
     out = tmp_path / "study"
     outcome = run_eval(EvalOptions(

@@ -134,3 +134,26 @@ def test_the_newcomers_study_runs_72_trials_after_saying_so(tmp_path, capsys):
     assert len((out / "trials.csv").read_text().splitlines()) == 73
     assert not (out / LOCK_NAME).exists()
     assert "report:" in text and str(out / "report.html") in text
+
+
+@pytest.mark.parametrize("live", [False, True])
+def test_the_progress_display_shows_the_kernels_loading_as_a_step_of_its_own(live):
+    import io
+
+    from phast.eval.executors import ProgressView
+
+    stream = io.StringIO()
+    with ProgressView(2, live=live, stream=stream) as view:
+        with view.stage("loading the batch kernels (compiled on a first run: up to a minute)"):
+            pass
+        view.update({"success": True})
+        view.update({"success": False})
+    text = stream.getvalue()
+    assert "loading the batch kernels" in text
+    assert view.count == 2 and view.successes == 1
+    if not live:
+        lines = text.splitlines()
+        assert lines[0] == "eval: 2 trials to run"
+        assert lines[1].startswith("eval: loading the batch kernels") and \
+            lines[2].startswith("eval: ready after ")
+        assert lines[-1].startswith("eval: 2/2 trials (100 %)")

@@ -32,6 +32,7 @@ def _opts(out: Path, **kw) -> EvalOptions:
     return EvalOptions(**base)
 
 
+@pytest.mark.slow
 def test_same_rows_in_process_in_workers_and_on_dask(tmp_path):
     distributed = pytest.importorskip("distributed")
     serial = run_eval(_opts(tmp_path / "serial", workers=1))
@@ -68,6 +69,7 @@ def _count_rows(path: Path) -> int:
         return 0
 
 
+@pytest.mark.slow
 def test_a_killed_sweep_resumes_without_lost_or_repeated_trials(tmp_path):
     out = tmp_path / "killed"
     args = ["--trees", POUR, "--baselines", "direct", "--operators", "ideal", "bci", "tremor",
@@ -108,6 +110,7 @@ def test_a_killed_sweep_resumes_without_lost_or_repeated_trials(tmp_path):
     assert resumed.summary == fresh.summary
 
 
+@pytest.mark.slow
 def test_a_terminated_parallel_sweep_stops_cleanly_and_resumes(tmp_path):
     """SIGTERM (like Ctrl-C) stops the worker processes and keeps every finished trial."""
     out = tmp_path / "stopped"

@@ -112,6 +112,7 @@ def _lines_without_engine(path: Path) -> list[str]:
                   for r in rows)
 
 
+@pytest.mark.slow
 def test_both_engines_give_the_same_sweep(tmp_path):
     batch = run_eval(_opts(tmp_path / "batch", batch_size=5))
     reference = run_eval(_opts(tmp_path / "reference", engine=REFERENCE))
@@ -127,6 +128,7 @@ def test_both_engines_give_the_same_sweep(tmp_path):
     assert meta["reference_because"] == {}
 
 
+@pytest.mark.slow
 def test_a_sweep_says_which_trials_ran_where(tmp_path, monkeypatch, capsys):
     out = tmp_path / "mixed"
     real_resolve = sweep_module.resolve_trees
@@ -179,6 +181,7 @@ def _interrupted(opts: EvalOptions, after_rows: int, monkeypatch: pytest.MonkeyP
 
 
 @pytest.mark.parametrize("after_rows", [0, 3, 5, 11, 23])
+@pytest.mark.slow
 def test_a_sweep_cut_inside_a_batch_resumes_without_lost_or_repeated_rows(tmp_path, after_rows,
                                                                          monkeypatch):
     out = tmp_path / "cut"
@@ -197,6 +200,7 @@ def test_a_sweep_cut_inside_a_batch_resumes_without_lost_or_repeated_rows(tmp_pa
     assert resumed.summary == fresh.summary
 
 
+@pytest.mark.slow
 def test_the_batch_engine_works_through_worker_processes(tmp_path):
     serial = run_eval(_opts(tmp_path / "one", workers=1, batch_size=4))
     pool = run_eval(_opts(tmp_path / "two", workers=2, batch_size=4))

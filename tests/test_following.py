@@ -30,6 +30,7 @@ coord = st.floats(-1.0, 1.0)
                                       st.floats(-0.1, 0.5)),
        st.lists(st.tuples(coord, coord, coord), min_size=1, max_size=20),
        st.sampled_from([0.001, 0.01, 0.05]))
+@pytest.mark.slow
 def test_follow_path_never_leaves_the_path_by_more_than_the_tolerance(tol, start, inputs, dt):
     w = world()
     step = FollowPath(object="cup", path="route", tolerance=tol).compile(w)

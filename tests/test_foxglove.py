@@ -81,6 +81,7 @@ def check_every_message(path: Path) -> dict[str, list[tuple[int, Any]]]:
 
 
 @pytest.mark.mujoco
+@pytest.mark.slow
 def test_mujoco_views_read_back(tmp_path: Path) -> None:
     from phast.sim.mujoco_robot import MujocoRobot
 

@@ -122,6 +122,7 @@ def _reader_args(reader: str, special: Path, tmp_path: Path) -> tuple[list[objec
 
 
 @pytest.mark.parametrize("kind", ["zero", "urandom", "fifo", "full", "socket", "dir"])
+@pytest.mark.slow
 def test_a_special_file_in_an_include_is_refused(specials, kind, tmp_path):
     args, code = _reader_args("include", specials[kind], tmp_path)
     before = hashes(tmp_path)
@@ -134,6 +135,7 @@ def test_a_special_file_in_an_include_is_refused(specials, kind, tmp_path):
 @pytest.mark.parametrize("reader", ["tree", "check-scene", "run-scene", "eval-scene",
                                     "replay-csv"])
 @pytest.mark.parametrize("kind", ["zero", "fifo", "socket"])
+@pytest.mark.slow
 def test_special_files_are_refused_by_every_reader(specials, reader, kind, tmp_path):
     args, code = _reader_args(reader, specials[kind], tmp_path)
     before = hashes(tmp_path)
@@ -143,6 +145,7 @@ def test_special_files_are_refused_by_every_reader(specials, reader, kind, tmp_p
 
 
 @pytest.mark.parametrize("kind", ["zero", "fifo", "socket", "dir"])
+@pytest.mark.slow
 def test_a_device_config_or_robot_settings_that_is_a_special_file(specials, kind, tmp_path):
     path = specials[kind]
     code = f"""
@@ -187,6 +190,7 @@ def _doubling(levels: int, refs: int) -> str:
 
 
 @pytest.mark.parametrize(("levels", "refs"), [(30, 2), (20, 3), (12, 7)])
+@pytest.mark.slow
 def test_exponential_subtree_inlining_is_bounded(tmp_path, levels, refs):
     path = tmp_path / "bomb.xml"
     path.write_text(_doubling(levels, refs))
@@ -199,6 +203,7 @@ def test_exponential_subtree_inlining_is_bounded(tmp_path, levels, refs):
 
 
 @pytest.mark.parametrize("depth", [40, 490, 3000])
+@pytest.mark.slow
 def test_deeply_nested_subtrees_are_a_located_error(tmp_path, depth):
     trees = [f'<BehaviorTree ID="N{k}"><Fallback><SubTree ID="N{k + 1}"/></Fallback></BehaviorTree>'
              for k in range(depth)]
@@ -211,6 +216,7 @@ def test_deeply_nested_subtrees_are_a_located_error(tmp_path, depth):
 
 
 @pytest.mark.parametrize("length", [40, 600])
+@pytest.mark.slow
 def test_chained_includes_are_a_located_error(tmp_path, length):
     for k in range(length):
         (tmp_path / f"c{k}.xml").write_text(
@@ -247,6 +253,7 @@ NAME_CASES = {
 
 
 @pytest.mark.parametrize("case", sorted(NAME_CASES))
+@pytest.mark.slow
 def test_names_the_scene_lacks_are_located_errors(tmp_path, case):
     old, new, needle = NAME_CASES[case]
     text = POUR.read_text()
@@ -278,6 +285,7 @@ def test_a_path_the_scene_lacks_is_an_error_beside_its_scene(tmp_path):
     ("radius_m = 0.04", "radius_m = " + "1" * 40, "radius_m"),
     ("time_limit_s = 60.0", "time_limit_s = 60.0\nx = " + "[" * 5000 + "]" * 5000, "TOML"),
 ])
+@pytest.mark.slow
 def test_numbers_too_large_in_a_scene(tmp_path, old, new, needle):
     text = DEFAULT_SCENE.read_text()
     assert old in text
@@ -297,12 +305,14 @@ def test_numbers_too_large_in_a_scene(tmp_path, old, new, needle):
     ("run", POUR, "--rate", "1e309"),
     ("run", POUR, "--duration", "nan"),
 ])
+@pytest.mark.slow
 def test_out_of_range_numbers_on_the_command_line_are_usage_errors(tmp_path, args):
     res = phast(*args, cwd=tmp_path, timeout=60)
     assert_clean(res, 2, "error")
 
 
 @pytest.mark.parametrize("value", ["1_0", "+0.3", "0x1p-2", "0.3 m", "٣", "1e400", "nan"])
+@pytest.mark.slow
 def test_port_numbers_are_read_as_btcpp_reads_them(tmp_path, value):
     text = POUR.read_text()
     old = 'op="gt" value="0.30"'
@@ -330,6 +340,7 @@ POUR_SCENES = {
 
 
 @pytest.mark.parametrize("case", sorted(POUR_SCENES))
+@pytest.mark.slow
 def test_impossible_pouring_scenes_name_file_and_key(tmp_path, case):
     old, new, needle = POUR_SCENES[case]
     text = DEFAULT_SCENE.read_text()
@@ -357,6 +368,7 @@ OTHER_SCENES = {
 
 
 @pytest.mark.parametrize("case", sorted(OTHER_SCENES))
+@pytest.mark.slow
 def test_impossible_scenes_of_other_tasks(tmp_path, case):
     source, old, new, needle = OTHER_SCENES[case]
     text = source.read_text()
@@ -368,6 +380,7 @@ def test_impossible_scenes_of_other_tasks(tmp_path, case):
     assert_clean(res, 1, "scene.toml", needle)
 
 
+@pytest.mark.slow
 def test_a_goal_of_pour_choice_off_the_table(tmp_path):
     text = CHOICE_SCENE.read_text()
     assert "position_m = [0.70, 0.40]" in text  # cup_c
@@ -387,6 +400,7 @@ def test_a_goal_of_pour_choice_off_the_table(tmp_path):
     ("t,ux,uy,uz", "0.1,1_0,0,0", "is not a number"),
     ("t,ux,uy,uz", "0x1,0,0,0", "is not a number"),
 ])
+@pytest.mark.slow
 def test_replay_rows_must_match_the_header(tmp_path, header, row, needle):
     csv = tmp_path / "in.csv"
     csv.write_text(f"{header}\n0.0,0,0,0{',0,0,0' if header.count(',') == 6 else ''}\n{row}\n")
@@ -396,6 +410,7 @@ def test_replay_rows_must_match_the_header(tmp_path, header, row, needle):
     assert hashes(tmp_path) == before
 
 
+@pytest.mark.slow
 def test_a_large_replay_csv_is_read_in_about_its_size(tmp_path):
     """40 MB of samples: read as arrays of doubles, not a tuple a row (18 times the file)."""
     csv = tmp_path / "big.csv"
@@ -420,6 +435,7 @@ print(len(source.rows), before // 1024, after // 1024, source.rows[-1][0])
     assert int(after_mb) - int(before_mb) < 3 * size_mb, res.stdout
 
 
+@pytest.mark.slow
 def test_a_replay_csv_over_the_limit_is_refused(tmp_path):
     csv = tmp_path / "huge.csv"
     with open(csv, "wb") as f:
@@ -433,6 +449,7 @@ def test_a_replay_csv_over_the_limit_is_refused(tmp_path):
 # --- an object's distance to itself --------------------------------------------------------
 
 @pytest.mark.parametrize("obj", ["bottle", "cup"])
+@pytest.mark.slow
 def test_a_distance_to_itself_warns_and_invents_no_witness(tmp_path, obj):
     path = tmp_path / "self.xml"
     path.write_text(POUR.read_text().replace('a="bottle" b="cup"', f'a="{obj}" b="{obj}"'))
@@ -451,6 +468,7 @@ def test_a_distance_to_itself_warns_and_invents_no_witness(tmp_path, obj):
     (":smile:", ":smile:"),
     ("[red]loud[/red]", "[red]loud[/red]"),
 ])
+@pytest.mark.slow
 def test_node_names_reach_the_terminal_as_written(tmp_path, name, shown):
     text = POUR.read_text().replace('name="far_from_cup"', f'name="{name}"')
     path = tmp_path / "names.xml"
@@ -463,6 +481,7 @@ def test_node_names_reach_the_terminal_as_written(tmp_path, name, shown):
 
 
 @pytest.mark.parametrize("folder", [":smile:", ":thumbs_up:", "[bold]x"])
+@pytest.mark.slow
 def test_paths_with_emoji_codes_and_markup_stay_as_written(tmp_path, folder):
     (tmp_path / folder).mkdir()
     path = tmp_path / folder / "t.xml"
@@ -496,6 +515,7 @@ def _phases(n: int, features: int) -> str:
     return "".join(out)
 
 
+@pytest.mark.slow
 def test_thirty_thousand_phases_are_a_located_error(tmp_path):
     path = tmp_path / "many.xml"
     path.write_text(tree_xml(_phases(30_000, 1)))
@@ -514,6 +534,7 @@ def test_phases_split_over_subtrees_count_too(tmp_path):
     assert_clean(res, 1, "more than 1000 phases once its SubTrees are inlined")
 
 
+@pytest.mark.slow
 def test_the_coverage_of_a_fragmenting_tree_is_bounded(tmp_path):
     path = tmp_path / "frag.xml"
     path.write_text(tree_xml(_phases(1000, 3)))

@@ -76,6 +76,7 @@ def inputs(tmp_path: Path) -> dict[str, Path]:
 
 # --- outputs that must not be written -----------------------------------------------------
 
+@pytest.mark.slow
 def test_record_never_overwrites_an_input_or_an_existing_file(tmp_path, inputs):
     before = digest(*inputs.values())
     tree, scene, replay = inputs["tree"], inputs["scene"], inputs["replay"]
@@ -108,6 +109,7 @@ def test_record_to_a_fifo_is_refused_without_blocking(tmp_path, inputs):
     assert proc.returncode == 2 and "FIFO" in proc.stderr
 
 
+@pytest.mark.slow
 def test_force_overwrites_an_old_recording_with_a_readable_one(tmp_path, inputs):
     old = inputs["old"]
     proc = phast("run", inputs["tree"], "--duration", "1", "--record", old, "--force")
@@ -115,6 +117,7 @@ def test_force_overwrites_an_old_recording_with_a_readable_one(tmp_path, inputs)
     assert read_recording(old).messages("/tree/status")
 
 
+@pytest.mark.slow
 def test_teleop_record_and_report_are_checked_before_a_device_opens(tmp_path, inputs):
     before = digest(*inputs.values())
     proc = phast("teleop", inputs["tree"], "--view", "none", "--record", inputs["old"],
@@ -126,6 +129,7 @@ def test_teleop_record_and_report_are_checked_before_a_device_opens(tmp_path, in
     assert digest(*inputs.values()) == before
 
 
+@pytest.mark.slow
 def test_report_and_out_directories_that_cannot_be_written(tmp_path, inputs):
     before = digest(*inputs.values())
     proc = phast("run", inputs["tree"], "--duration", "1", "--report", inputs["old"])
@@ -151,12 +155,14 @@ def test_report_and_out_directories_that_cannot_be_written(tmp_path, inputs):
 # --- write errors while the trial runs ------------------------------------------------------
 
 @pytest.mark.parametrize("target", ["/dev/full", "/proc/version"])
+@pytest.mark.slow
 def test_a_recording_that_cannot_be_written_ends_the_trial_cleanly(target, inputs):
     proc = phast("run", inputs["tree"], "--duration", "2", "--record", target, timeout=60)
     assert proc.returncode == 1, proc.stderr
     assert "cannot write the recording" in proc.stderr and "robot held" in proc.stderr
 
 
+@pytest.mark.slow
 def test_a_disk_that_fills_mid_run_leaves_a_readable_file(tmp_path, inputs):
     """RLIMIT_FSIZE makes the disk 'full' after 40 KB: well into the trial."""
     path = tmp_path / "full.mcap"
@@ -240,6 +246,7 @@ def test_sigkill_leaves_a_file_both_readers_read_to_its_last_commit(tmp_path):
 
 # --- concurrent sweeps -------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_a_second_sweep_on_the_same_directory_is_refused(tmp_path):
     out = tmp_path / "sweep"
     out.mkdir()
@@ -352,6 +359,7 @@ def test_a_billion_trials_stream_and_stop_on_sigterm(tmp_path):
     ("local:0", "local:N"),
     ("http://example.org:80", "unknown protocol"),
 ])
+@pytest.mark.slow
 def test_a_bad_dask_address_is_a_clean_usage_error(tmp_path, address, said):
     t0 = time.monotonic()
     proc = phast("eval", "--trials", "1", "--operators", "ideal", "--duration", "1",
@@ -388,6 +396,7 @@ def _variants(good: bytes) -> dict[str, tuple[bytes, int, str]]:
     }
 
 
+@pytest.mark.slow
 def test_replay_says_where_a_file_breaks(tmp_path, recording):
     good = recording.read_bytes()
     for name, (data, code, said) in _variants(good).items():
@@ -401,6 +410,7 @@ def test_replay_says_where_a_file_breaks(tmp_path, recording):
     assert "recovered" in proc.stderr and "ticks" in proc.stdout
 
 
+@pytest.mark.slow
 def test_replay_input_of_a_damaged_recording_is_a_clear_error(tmp_path, recording):
     good = recording.read_bytes()
     path = tmp_path / "bad.mcap"

@@ -9,6 +9,7 @@ import tomllib
 from importlib import resources
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
@@ -61,6 +62,7 @@ def _distance(addr, pose, off):  # type: ignore[no-untyped-def]
 
 @settings(max_examples=80, deadline=None)
 @given(shapes, shapes, poses, poses)
+@pytest.mark.slow
 def test_a_pair_distance_is_the_querys(a, b, qa, qb):
     query = ClearanceQuery(a, b)
     pa, pb = _pose(*qa), _pose(*qb)
@@ -104,6 +106,7 @@ def _watch(tp, ts, poses, out):  # type: ignore[no-untyped-def]
 @settings(max_examples=60, deadline=None)
 @given(st.sampled_from([(), ("box",), ("box", "ball", "jar")]),
        st.lists(poses, min_size=1, max_size=60))
+@pytest.mark.slow
 def test_the_watch_measures_like_the_tasks(extra, path):
     scene = _scene(extra)
     ours = PourTask(scene, scene.build_world())

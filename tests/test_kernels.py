@@ -153,6 +153,7 @@ component = st.one_of(st.floats(-1.2, 1.2), st.sampled_from([math.nan, math.inf,
 @given(st.lists(st.tuples(st.booleans(), st.sampled_from([3, 6, 6, 3, 4]),
                           st.lists(component, min_size=6, max_size=6),
                           st.sampled_from([0.01, 0.01, 0.3])), min_size=1, max_size=50))
+@pytest.mark.slow
 def test_input_stage_validates_deadbands_and_watches_like_the_reference(ticks):
     tr = Trial()
     tr.start(compile_controller(DirectController(), tr.layout))
@@ -189,6 +190,7 @@ wild = st.one_of(st.floats(-2.0, 2.0), st.sampled_from([math.nan, math.inf, -mat
 
 @settings(max_examples=300, deadline=None)
 @given(st.lists(wild, min_size=7, max_size=7), st.floats(-0.1, 0.1), quats)
+@pytest.mark.slow
 def test_safety_stage_bounds_commands_like_the_reference(cmd, shift, q):
     tr = Trial()
     tr.start(compile_controller(DirectController(), tr.layout))
@@ -254,6 +256,7 @@ CONTROLLERS = {
                           st.floats(0.0, 2.0), st.floats(-math.pi, math.pi),
                           st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6),
                           st.sampled_from([3, 6])), min_size=1, max_size=25))
+@pytest.mark.slow
 def test_controllers_tick_like_the_reference(name, states):
     tr = Trial()
     controller = CONTROLLERS[name]()
@@ -441,6 +444,7 @@ def _axes(state, oper, t, obj, c, switch_s, switch_fails):
                                                          max_size=3),
                           st.floats(-math.pi, math.pi), st.floats(0.0, 0.3)),
                 min_size=1, max_size=30))
+@pytest.mark.slow
 def test_modal_device_switches_modes_like_the_reference(intents):
     tr = Trial("modal")
     tr.start(compile_controller(DirectController(), tr.layout))

@@ -264,6 +264,7 @@ OPERATORS = {
 
 @pytest.mark.parametrize("interface", INTERFACES)
 @pytest.mark.parametrize("name", list(OPERATORS))
+@pytest.mark.slow
 def test_the_kernel_operator_reads_like_the_reference(name, interface):
     compare(OPERATORS[name](), interface, seed=sum(map(ord, name + interface)))
 

@@ -58,6 +58,7 @@ def glfw_done() -> None:
 
 
 @pytest.mark.parametrize("sim", ["kinematic", pytest.param("mujoco", marks=pytest.mark.mujoco)])
+@pytest.mark.slow
 def test_the_viewer_window_shows_the_session_and_takes_the_keys(monkeypatch, tmp_path, sim):
     with xvfb_display() as display:
         monkeypatch.setenv("DISPLAY", display)
@@ -86,6 +87,7 @@ def test_the_viewer_window_shows_the_session_and_takes_the_keys(monkeypatch, tmp
     assert low < 90 and high > 220
 
 
+@pytest.mark.slow
 def test_closing_the_window_stops_the_session(monkeypatch):
     class CloseWindow(Observer):
         """Presses a key in the window (which hands PHAST the GLFW window), then closes it as a

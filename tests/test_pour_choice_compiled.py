@@ -163,6 +163,7 @@ def _step_alike(path: list[Pose], seed: int = 0) -> tuple[list[bool], Choice, Ch
     return want, c, ref
 
 
+@pytest.mark.slow
 def test_pouring_into_another_cup_ends_the_trial_as_the_task_does():
     pose = _into_other_cup_pose(Choice(seed=0))
     over, _, ref = _step_alike([pose] * 3000)
@@ -210,6 +211,7 @@ def _fits(controller: object, scene: Scene) -> bool:
     return True
 
 
+@pytest.mark.slow
 def test_every_baseline_and_preset_on_the_studys_scenes_matches_the_reference():
     scenes = [("pour_any", POUR_ANY), *_random_scenes()]
     specs: list[TrialSpec] = []
@@ -236,6 +238,7 @@ def test_every_baseline_and_preset_on_the_studys_scenes_matches_the_reference():
     assert {r["goal_index"] for r in run.rows} == {0, 1, 2}
 
 
+@pytest.mark.slow
 def test_trials_that_pour_into_the_wrong_cup_match_the_reference():
     """The cup meant next to another, seen off towards it: the operator fills the other cup
     (the trial ends, failed) or misses too much; in the kernels as on the reference engine."""
@@ -263,6 +266,7 @@ def test_trials_that_pour_into_the_wrong_cup_match_the_reference():
     assert all(r["goal_index"] == 0 for r in run.rows)
 
 
+@pytest.mark.slow
 def test_a_tree_of_built_in_nodes_on_the_studys_scenes_matches_the_reference(tmp_path):
     """The pouring tree aimed at ``cup_a`` (whichever cup the operator means) on the
     ``pour_any`` scene and on random scenes of one and three cups: a tree of built-in nodes

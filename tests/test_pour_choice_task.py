@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import pytest
+
 from phast.baselines.registry import load_controller
 from phast.geometry import Pose, quat_from_axis_angle
 from phast.runtime.trial import TrialConfig, run_trial
@@ -23,6 +25,7 @@ def test_the_goal_is_drawn_from_the_seed_alone():
     assert set(draws) == {0, 1, 2}
 
 
+@pytest.mark.slow
 def test_the_tree_infers_the_cup_meant_and_pours_there():
     for seed in (0, 1, 2, 3, 4, 5):
         r = run_trial(TrialConfig(load_controller(TREE), SCENE, "joystick", seed=seed))

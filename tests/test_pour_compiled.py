@@ -83,6 +83,7 @@ def _liquid(tp, ts, poses, dts, data, out):
 
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.tuples(poses, st.sampled_from([0.0, 0.01, 0.02])), min_size=1, max_size=60))
+@pytest.mark.slow
 def test_liquid_pours_and_spills_like_the_liquid_model(steps):
     p = Pour()
     model = p.task.liquid
@@ -113,6 +114,7 @@ def _steps(tp, ts, poses, dt, data, over):
 
 @settings(max_examples=60, deadline=None)
 @given(st.lists(poses, min_size=1, max_size=80))
+@pytest.mark.slow
 def test_task_step_and_metrics_like_the_pouring_task(path):
     p = Pour()
     ref = Pour()
@@ -145,6 +147,7 @@ def _observation(row: np.ndarray) -> Observation:
 
 @settings(max_examples=40, deadline=None)
 @given(poses)
+@pytest.mark.slow
 def test_the_operator_sees_what_the_task_shows(q):
     p = Pour()
     pose = _pose(*q)
@@ -230,6 +233,7 @@ def _decides_alike(p: Pour, seen: Sequence[Observation]) -> list[str]:
 @pytest.mark.parametrize("settings_", [{}, {"stance_margin_m": 0.03, "tilt_slow": 0.4}])
 @settings(max_examples=60, deadline=None)
 @given(st.lists(observations, min_size=1, max_size=40))
+@pytest.mark.slow
 def test_the_plan_decides_like_the_pouring_plan(settings_, seen):
     p = Pour(settings_)
     _decides_alike(p, [_seen(_pose(*q), *rest) for q, *rest in seen])
@@ -284,6 +288,7 @@ SCENES = {"default": SCENE, "cluttered": CLUTTERED, **RANDOM}
 @pytest.mark.parametrize("name", list(SCENES))
 @settings(max_examples=60, deadline=None)
 @given(data=st.data())
+@pytest.mark.slow
 def test_the_plan_sees_judges_and_lifts_like_the_pouring_plan(name, data):
     # The seen offset, the judged fill and onset, and the obstacles of the scene (the cups not
     # meant among them).

@@ -24,6 +24,7 @@ def test_mujoco_pour_with_the_ideal_operator_succeeds(pour_path):
 
 
 @pytest.mark.mujoco
+@pytest.mark.slow
 def test_phast_run_sim_mujoco_json(pour_path):
     out = CliRunner().invoke(app, ["run", str(pour_path), "--sim", "mujoco", "--operator",
                                    "ideal", "--json"])

@@ -315,6 +315,7 @@ def test_benchmark_json_has_every_engine_and_tree():
         assert 0 < r["median_us"] <= r["p99_us"]
 
 
+@pytest.mark.slow
 def test_benchmark_selects_engines_and_trees():
     out = run_benchmark("--json", "--impl", "phast,behaviortreepy", "--tree", "pour",
                         "--ticks", "20", "--warmup", "0")

@@ -62,6 +62,7 @@ def test_every_tick_is_recorded_on_foxglove_and_json_schema_channels(recorded):
         assert counts[topics["/scene"].id] == 1
 
 
+@pytest.mark.slow
 def test_log_times_are_wall_clock_and_trial_times_are_kept(recorded):
     path, _ = recorded
     with open(path, "rb") as f:
@@ -75,6 +76,7 @@ def test_log_times_are_wall_clock_and_trial_times_are_kept(recorded):
     assert rec.metadata["trial"]["start_ns"] == str(rec.start_ns)
 
 
+@pytest.mark.slow
 def test_reading_back_matches_the_result(recorded):
     path, result = recorded
     rec = read_recording(path)
@@ -192,6 +194,7 @@ def test_a_run_killed_with_sigkill_leaves_a_readable_file(tmp_path):
 
 
 @pytest.mark.mujoco
+@pytest.mark.slow
 def test_a_mujoco_trial_recorded_for_foxglove(tmp_path):
     """The arm, the table, the cup and the bottle in Foxglove's 3D panel: every body's frame,
     the scene's entities, joint states, the phase changes in the log; every message valid

@@ -15,6 +15,7 @@ from phast.runtime import TrialConfig, run_trial
 from phast.scene import load_scene
 
 
+@pytest.mark.slow
 def test_trace_and_report_of_a_kinematic_trial(tmp_path, pour_path):
     trace = TraceObserver()
     result = run_trial(TrialConfig(load_controller(pour_path), operator="ideal", seed=0),
@@ -71,6 +72,7 @@ def test_stream_points_follow_the_ballistic_arc(world):
     assert max(steps) - min(steps) < 1e-9
 
 
+@pytest.mark.slow
 def test_phast_run_writes_a_report(tmp_path, pour_path):
     from typer.testing import CliRunner
 
@@ -95,6 +97,7 @@ def test_the_start_sample_takes_the_first_ticks_phase(world, pour_path):
     assert trace.trace.arrays()["phase"][0] == tr.phase[1]
 
 
+@pytest.mark.slow
 def test_a_trial_stopped_on_purpose_is_reported_as_stopped_not_failed(tmp_path):
     from dataclasses import replace as _replace
 

@@ -62,6 +62,7 @@ def test_specs() -> None:
             make_source(bad)
 
 
+@pytest.mark.slow
 def test_joy_messages_become_samples_and_bad_ones_are_counted(router: ZenohRouter) -> None:
     src = JoySource("/joy", axes=("1", "-0", "4"), endpoint=router.endpoint)
     src.start(view(), seed=0)

@@ -98,6 +98,7 @@ def capture(raw: zenoh.Session, key: str) -> tuple[list[zenoh.Sample], Any]:
 
 
 @pytest.mark.parametrize(("codec", "value"), SAMPLES, ids=[c.name for c, _ in SAMPLES])
+@pytest.mark.slow
 def test_every_type_goes_over_the_wire_as_rmw_zenoh_sends_it(
         nodes: Callable[..., Ros2Node], raw: zenoh.Session, codec: MessageCodec, value: object) -> None:
     talker, listener = nodes("talker"), nodes("listener")
@@ -189,6 +190,7 @@ def test_latched_samples_reach_late_subscriptions(nodes: Callable[..., Ros2Node]
     assert late.latest().value.pose.position[0] == 0.55  # type: ignore[union-attr]
 
 
+@pytest.mark.slow
 def test_faults_are_rejected_with_their_reason_and_counted(
         nodes: Callable[..., Ros2Node], raw: zenoh.Session) -> None:
     node = nodes("phast")
@@ -247,6 +249,7 @@ def test_wrong_type_details_name_both_types(nodes: Callable[..., Ros2Node], raw:
         "wrong type: /phast/ee_pose carries sensor_msgs/msg/Joy, expected geometry_msgs/msg/PoseStamped")
 
 
+@pytest.mark.slow
 def test_no_router_is_a_clear_error() -> None:
     endpoint = free_loopback_endpoint()  # nothing listens there
     with Ros2Node("lonely", endpoint=endpoint) as node:
@@ -263,6 +266,7 @@ def _start_router(endpoint: str) -> subprocess.Popen[str]:
     return proc
 
 
+@pytest.mark.slow
 def test_the_router_goes_away_and_comes_back() -> None:
     endpoint = free_loopback_endpoint()
     router = _start_router(endpoint)

@@ -180,6 +180,7 @@ def test_a_silent_arm_ends_the_trial_with_a_hold(router: ZenohRouter, world) -> 
         arm.close()
 
 
+@pytest.mark.slow
 def test_no_state_at_all_is_a_clear_fault(router: ZenohRouter, world) -> None:
     robot = Ros2Robot(settings(router.endpoint), connect_timeout_s=0.3)
     with pytest.raises(RobotFault, match=r"no end-effector state from /phast/ee_pose within 0\.3 s"):
@@ -187,6 +188,7 @@ def test_no_state_at_all_is_a_clear_fault(router: ZenohRouter, world) -> None:
     assert robot.node is None  # closed again
 
 
+@pytest.mark.slow
 def test_no_router_is_a_clear_fault(world) -> None:
     endpoint = free_loopback_endpoint()
     robot = Ros2Robot(settings(endpoint), connect_timeout_s=0.3)
@@ -194,6 +196,7 @@ def test_no_router_is_a_clear_fault(world) -> None:
         robot.connect(world)
 
 
+@pytest.mark.slow
 def test_bad_states_are_refused_and_named_in_the_fault(router: ZenohRouter, world) -> None:
     arm = FakeArm(router.endpoint, frame="map")  # the wrong frame
     robot = Ros2Robot(settings(router.endpoint), connect_timeout_s=0.5)

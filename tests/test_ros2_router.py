@@ -23,6 +23,7 @@ def test_in_process_router_serves_nodes() -> None:
     router.close()  # idempotent
 
 
+@pytest.mark.slow
 def test_router_process_announces_itself_and_stops_on_sigterm() -> None:
     endpoint = free_loopback_endpoint()
     proc = subprocess.Popen([sys.executable, "-m", "phast", "zenoh-router", "--listen", endpoint],
@@ -41,6 +42,7 @@ def test_router_process_announces_itself_and_stops_on_sigterm() -> None:
         proc.wait()
 
 
+@pytest.mark.slow
 def test_router_process_refuses_a_bad_endpoint() -> None:
     done = subprocess.run([sys.executable, "-m", "phast", "zenoh-router", "--listen", "nonsense"],
                           capture_output=True, text=True, timeout=60)

@@ -240,6 +240,7 @@ def test_the_pour_succeeds_with_the_mujoco_arm_behind_the_bridge(router: ZenohRo
     check_every_sample(wire)
 
 
+@pytest.mark.slow
 def test_command_line_errors() -> None:
     def phast(*args: str) -> subprocess.CompletedProcess[str]:
         return subprocess.run([sys.executable, "-m", "phast", *args], capture_output=True, text=True,
@@ -256,6 +257,7 @@ def test_command_line_errors() -> None:
     assert "Traceback" not in done.stderr
 
 
+@pytest.mark.slow
 def test_bad_robot_settings_are_located(tmp_path: Path) -> None:
     scene = tmp_path / "lab.toml"
     text = (ROOT / "src/phast/data/default_scene.toml").read_text()
@@ -269,6 +271,7 @@ def test_bad_robot_settings_are_located(tmp_path: Path) -> None:
         assert "Traceback" not in done.stderr
 
 
+@pytest.mark.slow
 def test_no_router_ends_the_run_with_the_reason() -> None:
     endpoint = free_loopback_endpoint()
     done = subprocess.run([sys.executable, "-m", "phast", "run", POUR, "--robot", "ros2", "--zenoh", endpoint,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -57,6 +58,7 @@ def assert_bounded(cmd: Pose, current: Pose, stage: SafetyStage) -> None:
 
 @settings(max_examples=400, deadline=None)
 @given(wild_pose, inside_pose())
+@pytest.mark.slow
 def test_every_command_is_finite_bounded_and_in_the_box(command, current):
     stage = SafetyStage(LIMITS, DT)
     assert_bounded(stage.apply(command, current), current, stage)
@@ -143,6 +145,7 @@ sample_values = st.lists(wild, min_size=2, max_size=7)
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(wild_pose, min_size=1, max_size=25), st.lists(sample_values, min_size=1,
                                                                 max_size=25))
+@pytest.mark.slow
 def test_no_input_and_no_scan_output_escapes_the_bounds(outputs, rows):
     scene = load_scene()
     tree = PhastTree("hostile", [Phase("anything", [], [Hostile(outputs, object="bottle")])])

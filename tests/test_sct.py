@@ -326,6 +326,7 @@ def test_growth_with_phases(pour_path):
     assert [b[3] - a[3] for a, b in itertools.pairwise(rows)] == [4, 4, 4]
 
 
+@pytest.mark.slow
 def test_every_baseline_runs_with_phast_run_in_a_fresh_process():
     """No baseline depends on a module someone else imported first."""
     import json

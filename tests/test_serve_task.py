@@ -28,6 +28,7 @@ def task() -> ServeTask:
     return t
 
 
+@pytest.mark.slow
 def test_the_tree_and_direct_teleoperation_serve_with_the_joystick():
     for controller in (load_controller(TREE), load_controller("direct")):
         r = run_trial(TrialConfig(controller, SCENE, "joystick", seed=1))

@@ -137,6 +137,7 @@ def messages(ws, until: str = "report", limit: int = 20000) -> list[dict]:
     return out
 
 
+@pytest.mark.slow
 def test_a_run_streams_its_trial_and_ends_with_the_report(client):
     run_id = client.post("/api/runs", json={"tree": "trees/pour.xml", "operator": "ideal",
                                             "duration": 1.5}).json()["id"]
@@ -183,6 +184,7 @@ def _frames_until(ws, pred) -> dict:
         assert m["type"] not in ("end", "error"), m
 
 
+@pytest.mark.slow
 def test_the_page_s_input_moves_the_bottle_and_stop_ends_the_run(client):
     run_id = _browser_run(client)
     with client.websocket_connect(f"/api/runs/{run_id}") as ws:
@@ -207,6 +209,7 @@ def test_the_page_s_input_moves_the_bottle_and_stop_ends_the_run(client):
     assert 0 < end["result"]["time_s"] < 8.0
 
 
+@pytest.mark.slow
 def test_without_input_the_watchdog_holds_and_bad_values_are_rejected(client):
     run_id = _browser_run(client, duration=3.0)
     with client.websocket_connect(f"/api/runs/{run_id}") as ws:
@@ -221,6 +224,7 @@ def test_without_input_the_watchdog_holds_and_bad_values_are_rejected(client):
     assert end["result"]["rejected_inputs"] >= 1 and end["result"]["held_ticks"] > 50
 
 
+@pytest.mark.slow
 def test_a_paused_run_stands_still_and_goes_on_when_resumed(client):
     run_id = client.post("/api/runs", json={"tree": "trees/pour.xml", "operator": "ideal",
                                             "duration": 20}).json()["id"]
@@ -242,6 +246,7 @@ def test_a_paused_run_stands_still_and_goes_on_when_resumed(client):
         messages(ws, until="end")
 
 
+@pytest.mark.slow
 def test_the_editor_s_unsaved_tree_runs_from_its_xml(client):
     xml = (ROOT / "activities" / "pour.xml").read_text().replace('name="free_motion"',
                                                                'name="roam"')
@@ -253,6 +258,7 @@ def test_the_editor_s_unsaved_tree_runs_from_its_xml(client):
     assert got[-1]["result"]["controller"] == "draft"
 
 
+@pytest.mark.slow
 def test_input_to_a_simulated_operator_s_run_is_refused(client):
     run_id = client.post("/api/runs", json={"tree": "trees/pour.xml", "operator": "ideal",
                                             "duration": 5}).json()["id"]

@@ -84,6 +84,7 @@ def _run(client) -> str:
     return res.json()["id"]
 
 
+@pytest.mark.slow
 def test_a_websocket_needs_the_token_and_the_studio_s_own_origin(client):
     run_id = _run(client)
     with pytest.raises(WebSocketDenialResponse) as denied, \
@@ -137,6 +138,7 @@ def _raw(port: int, request: bytes) -> tuple[int, bytes]:
     return int(head.split(b" ")[1]), body
 
 
+@pytest.mark.slow
 def test_a_served_studio_refuses_dot_dot_sent_as_is_and_a_3_mib_body(workspace: Path):
     with live_studio(workspace) as studio:
         body = b'{"xml": "<root/>"}'

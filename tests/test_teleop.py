@@ -82,6 +82,7 @@ class UnplugAt(Observer):
             self.pad.set_axis("lefty", -1.0)
 
 
+@pytest.mark.slow
 def test_unplugging_holds_within_one_tick_and_resumes(pad):
     source = DeviceSource(open_device("gamepad"))
     unplug = UnplugAt(pad, k=20, gap=15)
@@ -101,6 +102,7 @@ def test_unplugging_holds_within_one_tick_and_resumes(pad):
     assert session.result.source_holds == 15
 
 
+@pytest.mark.slow
 def test_the_stop_button_and_ctrl_c_end_the_session_with_a_result(pad):
     class PressStart(Observer):
         def on_tick(self, trial):
@@ -134,6 +136,7 @@ def test_the_stop_button_and_ctrl_c_end_the_session_with_a_result(pad):
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
+@pytest.mark.slow
 def test_direct_teleoperation_switches_modes_with_the_mode_button(pad):
     class Jaco(Observer):
         """Translate, press mode, rotate."""

@@ -28,12 +28,11 @@ INPUT_HINTS: Mapping[str, str] = {
                   "forward or back",
     "BlendTo": "moves the {object} with your translation, blended with a motion to its "
                "{pose} by the {target}",
-    "PourGate": "tips the {object} only once you push towards the {target} past the pour "
-                "threshold, and rights it when you pull back",
     "KeepOut": "keeps the {object} clear of the {obstacle}: it moves round it, never into it",
     "HoldUpright": "keeps the {object} upright (tilted at most {max_tilt}°)",
 }
-"""What input each built-in SCAN answers to, with ``{port}`` filled in from the node."""
+"""What input built-in SCANs answer to, with ``{port}`` filled in from the node (the others, a
+user's among them, say it with their docstring's first paragraph)."""
 
 
 def scan_hint(node: Node) -> str:

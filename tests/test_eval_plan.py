@@ -61,13 +61,13 @@ def test_engine_counts_ask_support_once_per_controller_scene_and_operator():
     asked = []
 
     def support(batch):
-        asked.append(batch[0])
-        return ["a reason" if batch[0].controller == "b" else None]
+        asked.append(list(batch))
+        return ["a reason" if s.controller == "b" else None for s in batch]
 
     engines, reasons = engine_counts(specs, "batch", support)
     assert engines == {"batch": 10, "reference": 10}
     assert reasons == {"a reason": 10}
-    assert len(asked) == 4
+    assert len(asked) == 1 and len(asked[0]) == 4  # one call, a spec per cell
     assert engine_counts(specs, "reference") == ({"reference": 20}, {})
 
 

@@ -134,14 +134,20 @@ def engine_counts(specs: Iterable[TrialSpec], engine: str,
         from phast.eval.batch import support as batch_support
 
         support = batch_support
-    verdicts: dict[tuple[int, str, str], str | None] = {}
+    counts: dict[tuple[int, str, str], int] = {}
+    first: dict[tuple[int, str, str], TrialSpec] = {}
     for spec in specs:
         key = (id(spec.policy), spec.scene_id, spec.operator)
-        if key not in verdicts:
-            verdicts[key] = support([spec])[0]
-        why = verdicts[key]
+        if key not in counts:
+            counts[key] = 0
+            first[key] = spec
+        counts[key] += 1
+    keys = list(first)
+    # one call: support compiles each controller once for all the scenes it is asked about
+    for key, why in zip(keys, support([first[k] for k in keys]), strict=True):
+        n = counts[key]
         where = BATCH if why is None else REFERENCE
-        engines[where] = engines.get(where, 0) + 1
+        engines[where] = engines.get(where, 0) + n
         if why is not None:
-            reasons[why] = reasons.get(why, 0) + 1
+            reasons[why] = reasons.get(why, 0) + n
     return engines, reasons

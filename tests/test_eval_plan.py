@@ -55,20 +55,38 @@ def test_the_rough_time_scales_the_measured_rates_to_the_trial_length_and_worker
         estimate_s({"reference": 1000}, 6000, 1)
 
 
-def test_engine_counts_ask_support_once_per_controller_scene_and_operator():
+def test_engine_counts_ask_support_once_for_a_spec_of_every_cell():
     ctrl, other = DirectController(), DirectController()
-    specs = plan([("a", ctrl), ("b", other)], ["ideal", "bci"], 5, 0)
+    cells = [(s, 5) for s in plan([("a", ctrl), ("b", other)], ["ideal", "bci"], 1, 0)]
+    cells[0] = (cells[0][0], 0)  # a cell already done is not asked about
     asked = []
 
     def support(batch):
         asked.append(list(batch))
         return ["a reason" if s.controller == "b" else None for s in batch]
 
-    engines, reasons = engine_counts(specs, "batch", support)
-    assert engines == {"batch": 10, "reference": 10}
+    engines, reasons = engine_counts(cells, "batch", support)
+    assert engines == {"batch": 5, "reference": 10}
     assert reasons == {"a reason": 10}
-    assert len(asked) == 1 and len(asked[0]) == 4  # one call, a spec per cell
-    assert engine_counts(specs, "reference") == ({"reference": 20}, {})
+    assert len(asked) == 1 and len(asked[0]) == 3  # one call, a spec per cell to run
+    assert engine_counts(cells, "reference") == ({"reference": 15}, {})
+
+
+def test_a_billion_trials_are_planned_without_going_through_them(tmp_path):
+    seen: list[SweepPlan] = []
+
+    def never(spec):
+        raise AssertionError("no trial runs: the plan stops the sweep first")
+
+    def stop(plan: SweepPlan) -> None:
+        seen.append(plan)
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_eval(EvalOptions(trees=[], baselines=["direct"], operators=["ideal", "bci"],
+                             trials=1_000_000_000, workers=1, out=tmp_path / "ev",
+                             figures=False, progress=False, on_plan=stop, trial_fn=never))
+    assert seen[0].total == 2_000_000_000 and seen[0].engines == {"reference": 2_000_000_000}
 
 
 def test_a_sweep_hands_its_plan_over_before_the_first_trial_and_leaves_no_lock(tmp_path):

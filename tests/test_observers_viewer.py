@@ -77,7 +77,8 @@ def test_the_viewer_window_shows_the_session_and_takes_the_keys(monkeypatch, tmp
     # Space and W held in the window moved the bottle forward (+x), through the tree and the
     # safety stage; before, without the clutch, nothing moved.
     assert person.seen_at is not None, "the keys never reached the keyboard"
-    assert person.x_when_released > person.x_when_pressed + 0.03  # 0.5 s at up to 0.1 m/s
+    # 0.5 s held, ramping from a quarter to five eighths of 0.1 m/s: about 2 cm
+    assert person.x_when_released > person.x_when_pressed + 0.015
     assert session.result.reason == "the test is done"
     shot = Image.open(person.shot_path).convert("RGB")
     assert shot.size == (person.box[2] - person.box[0], person.box[3] - person.box[1])

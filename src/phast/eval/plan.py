@@ -119,33 +119,28 @@ def estimate_s(engines: dict[str, int], trial_ticks: int, workers: int) -> float
     return 60.0 * minutes
 
 
-def engine_counts(specs: Iterable[TrialSpec], engine: str,
+def engine_counts(cells: Iterable[tuple[TrialSpec, int]], engine: str,
                   support: Callable[[Sequence[TrialSpec]], list[str | None]] | None = None
                   ) -> tuple[dict[str, int], dict[str, int]]:
-    """How many of ``specs`` run on each engine when ``engine`` is asked for, and why trials
-    go to the reference engine (reason → trials). ``support`` is
-    :func:`phast.eval.batch.support`, asked once per controller, scene and operator."""
+    """How many trials run on each engine when ``engine`` is asked for, and why trials go to
+    the reference engine (reason → trials). ``cells`` are ``(spec, n)``: a spec of each
+    controller, scene and operator and how many of the sweep's trials still to run are like
+    it (the batch engine's reasons depend on nothing else), so a sweep of a billion trials is
+    planned without going through them. ``support`` is :func:`phast.eval.batch.support`,
+    asked once for all the cells."""
     engines: dict[str, int] = {}
     reasons: dict[str, int] = {}
+    todo = [(spec, n) for spec, n in cells if n > 0]
     if engine == REFERENCE:
-        n = sum(1 for _ in specs)
-        return ({REFERENCE: n} if n else {}), reasons
+        total = sum(n for _, n in todo)
+        return ({REFERENCE: total} if total else {}), reasons
     if support is None:
         from phast.eval.batch import support as batch_support
 
         support = batch_support
-    counts: dict[tuple[int, str, str], int] = {}
-    first: dict[tuple[int, str, str], TrialSpec] = {}
-    for spec in specs:
-        key = (id(spec.policy), spec.scene_id, spec.operator)
-        if key not in counts:
-            counts[key] = 0
-            first[key] = spec
-        counts[key] += 1
-    keys = list(first)
     # one call: support compiles each controller once for all the scenes it is asked about
-    for key, why in zip(keys, support([first[k] for k in keys]), strict=True):
-        n = counts[key]
+    verdicts = support([spec for spec, _ in todo]) if todo else []
+    for (_, n), why in zip(todo, verdicts, strict=True):
         where = BATCH if why is None else REFERENCE
         engines[where] = engines.get(where, 0) + n
         if why is not None:

@@ -20,7 +20,7 @@ import hashlib
 import json
 import os
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
@@ -426,8 +426,8 @@ def _run_locked(opts: EvalOptions, out: Path, scene: Scene, task: Any,
     workers = opts.workers if opts.workers is not None else (os.cpu_count() or 1)
     workers = max(1, min(workers, total - already))
     engine = opts.engine if opts.trial_fn is run_spec else REFERENCE
-    sweep_plan = _sweep_plan(opts, design, names, operators, total, already, engine, workers,
-                             remaining(), scene)
+    sweep_plan = _sweep_plan(opts, design, controllers, operators, total, already, engine,
+                             workers, scene, [r for r in store.rows if wanted(r)])
     if opts.on_plan is not None:
         opts.on_plan(sweep_plan)
     units = UnitStream(remaining(), engine, workers=workers, size=opts.batch_size)
@@ -509,11 +509,27 @@ def _run_locked(opts: EvalOptions, out: Path, scene: Scene, task: Any,
     return outcome
 
 
-def _sweep_plan(opts: EvalOptions, design: Design, names: Sequence[str],
+def _sweep_plan(opts: EvalOptions, design: Design, controllers: Sequence[tuple[str, Controller]],
                 operators: Sequence[str], total: int, already: int, engine: str, workers: int,
-                todo: Iterator[TrialSpec], scene: Scene) -> SweepPlan:
-    """What the sweep will do (:mod:`phast.eval.plan`)."""
-    engines, reasons = engine_counts(todo, engine)
+                scene: Scene, done: Sequence[dict[str, Any]]) -> SweepPlan:
+    """What the sweep will do (:mod:`phast.eval.plan`): a spec of each controller, scene and
+    operator (the first participant's, the first repetition's), with the number of trials
+    like it still to run (those of its cell less the rows ``done``)."""
+    names = [n for n, _ in controllers]
+    study = _study(design)
+    one = replace(design, participants={op: people[:1] for op, people in
+                                        design.participants.items()}) if study else design
+    per_key = (total // max(1, len(names) * len(operators) * len(design.scenes)) if study
+               else opts.trials)
+    finished: dict[tuple[str, str, str], int] = {}
+    for r in done:
+        key = (str(r["controller"]), str(r["scene"]) if study else "default", str(r["operator"]))
+        finished[key] = finished.get(key, 0) + 1
+    cells = [(s, per_key - finished.get((s.controller, s.scene_id, s.operator), 0))
+             for s in iter_plan(controllers, operators, 1, opts.seed, sim=opts.sim,
+                                rate_hz=opts.rate_hz, duration_s=opts.duration_s, scene=scene,
+                                design=one)]
+    engines, reasons = engine_counts(cells, engine)
     limit_s = max((sc.time_limit_s for _, sc in design.scenes), default=scene.time_limit_s)
     ticks = max(1, round((limit_s if opts.duration_s is None else opts.duration_s)
                          * opts.rate_hz))

@@ -429,6 +429,10 @@ export class Editor {
     for (const el of document.querySelectorAll(".drop-target, .drop-before")) {
       el.classList.remove("drop-target", "drop-before");
     }
+    if (this.treePending) {
+      this.treePending = false;
+      this.renderTree();
+    }
   }
 
   /** Make ``el`` a drop target: ``accepts(dragging)`` says whether, ``drop(event)`` does it. */
@@ -474,6 +478,12 @@ export class Editor {
   }
 
   renderTree() {
+    if (this.dragging) {
+      // a check that answers during a drag must not replace the lanes under the pointer (the
+      // drop would land on an element that saw no dragover): drawn when the drag ends
+      this.treePending = true;
+      return;
+    }
     const tree = this.tree;
     const out = [];
     if (this.unsupported) {

@@ -10,6 +10,7 @@ import tomllib
 from importlib import resources
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
@@ -61,6 +62,7 @@ def _distance(addr, pose, off):  # type: ignore[no-untyped-def]
 
 @settings(max_examples=80, deadline=None)
 @given(shapes, shapes, poses, poses)
+@pytest.mark.slow
 def test_a_pair_distance_is_the_querys_compiled_and_in_python(a, b, qa, qb):
     query = ClearanceQuery(a, b)
     pa, pb = _pose(*qa), _pose(*qb)
@@ -104,6 +106,7 @@ def _watch(wp, ws, poses, out):  # type: ignore[no-untyped-def]
 @settings(max_examples=60, deadline=None)
 @given(st.sampled_from([(), ("box",), ("box", "ball", "jar")]),
        st.lists(poses, min_size=1, max_size=60))
+@pytest.mark.slow
 def test_the_watch_that_skips_far_pairs_reports_what_asking_every_pair_does(extra, path):
     scene = _scene(extra)
     task = PourTask(scene, scene.build_world())

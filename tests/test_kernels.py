@@ -127,7 +127,7 @@ def test_the_kernels_count_no_references():
     def allocates(n):
         return np.zeros(n).sum()
 
-    with pytest.raises(Exception, match="(?i)nrt|allocat|Only accept returning"):
+    with pytest.raises(Exception, match=r"(?i)nrt|allocat|Only accept returning"):
         allocates(3)
 
 
@@ -185,6 +185,7 @@ component = st.one_of(st.floats(-1.2, 1.2), st.sampled_from([math.nan, math.inf,
 @given(st.lists(st.tuples(st.booleans(), st.sampled_from([3, 6, 6, 3, 4]),
                           st.lists(component, min_size=6, max_size=6),
                           st.sampled_from([0.01, 0.01, 0.3])), min_size=1, max_size=50))
+@pytest.mark.slow
 def test_input_stage_validates_deadbands_and_watches_like_the_reference(ticks):
     tr = Trial()
     tr.start(compile_controller(DirectController(), tr.layout))
@@ -221,6 +222,7 @@ wild = st.one_of(st.floats(-2.0, 2.0), st.sampled_from([math.nan, math.inf, -mat
 
 @settings(max_examples=300, deadline=None)
 @given(st.lists(wild, min_size=7, max_size=7), st.floats(-0.1, 0.1), quats)
+@pytest.mark.slow
 def test_safety_stage_bounds_commands_like_the_reference(cmd, shift, q):
     tr = Trial()
     tr.start(compile_controller(DirectController(), tr.layout))
@@ -285,6 +287,7 @@ CONTROLLERS = {
                           st.floats(0.0, 2.0), st.floats(-math.pi, math.pi),
                           st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6),
                           st.sampled_from([3, 6])), min_size=1, max_size=25))
+@pytest.mark.slow
 def test_controllers_tick_like_the_reference(name, states):
     tr = Trial()
     controller = CONTROLLERS[name]()

@@ -21,7 +21,7 @@ from phast.devices.source import DeviceSource
 from phast.files import describe, is_regular_file
 from phast.inputs.base import SourceError
 from phast.inputs.registry import PRESETS, SOURCES
-from phast.robots.registry import ROBOTS, RobotUnavailable
+from phast.robots.registry import ROBOTS, RobotUnavailable, simulation_names
 from phast.runtime.observer import Observer
 from phast.runtime.result import TrialResult
 from phast.runtime.sources import input_kinds, make_source
@@ -85,10 +85,13 @@ def run(
     scene: Annotated[str | None, typer.Option(help="scene file (TOML); default: the tree's own "
                                               "(the .toml beside it), else the packaged "
                                               "scene")] = None,
-    sim: Annotated[str, typer.Option(help=f"simulation: {ROBOTS.listing()}")] = "kinematic",
+    sim: Annotated[str, typer.Option(
+        help=f"the simulated robot: {', '.join(simulation_names())} (an arm on a ROS 2 "
+        "system is --robot ros2)")] = "kinematic",
     robot: Annotated[str | None, typer.Option(
-        help=f"the robot to drive, simulated or real: {ROBOTS.listing()} (default: --sim's; "
-        "ros2 runs in real time, see [robot.ros2] in the scene)")] = None,
+        help=f"the robot to drive, simulated or real: {ROBOTS.listing()} (default: --sim's). "
+        "Use --robot ros2 for an arm on a ROS 2 system: it runs in real time, see "
+        "[robot.ros2] in the scene")] = None,
     zenoh: Annotated[str | None, typer.Option(
         help="Zenoh router of the ROS 2 system, e.g. tcp/localhost:7447 (for --robot ros2 and "
         "--input ros2-joy; default: the scene's [robot.ros2] zenoh)")] = None,
@@ -305,7 +308,11 @@ def print_summary(out: Any, result: TrialResult, record: str | None = None) -> N
               f"commands; tick {result.tick_us['median']:.0f} µs median, "
               f"{result.tick_us['p99']:.0f} µs p99", markup=False)
     if result.realtime:
-        out.print(f"  real time: {result.missed_deadlines} missed deadlines, lateness "
+        share = result.missed_deadlines / result.ticks if result.ticks else 0.0
+        out.print(f"  real time: {result.missed_deadlines} of {result.ticks} ticks "
+                  f"({100 * share:.1f} %) missed their deadline (started later than their "
+                  f"slot of {1e3 / result.rate_hz:g} ms: the machine was busy; the trial's "
+                  f"numbers are the same, the robot moved a little late), lateness "
                   f"{result.lateness_us['median']:.0f} µs median", markup=False)
     for part, counted in result.counts.items():
         shown = ", ".join(

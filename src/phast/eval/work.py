@@ -144,3 +144,11 @@ def load_batch_kernels() -> None:
     from phast.eval.batch import warm_up
 
     warm_up()
+
+
+def batch_kernels_cached() -> bool:
+    """Whether the disk cache holds the batch kernels of this installation (else the first
+    sweep compiles them)."""
+    from phast.kernels import cached
+
+    return cached()

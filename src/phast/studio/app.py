@@ -46,6 +46,7 @@ from pydantic import BaseModel, Field
 from phast.analysis.check import TreeCheck, check_tree, check_tree_text
 from phast.baselines.registry import BASELINES
 from phast.colours import NO_PHASE, PHASE_CYCLE
+from phast.devices.keyboard import KEYS, RAMP_S, RAMP_START
 from phast.formats.btcpp import tree_nodes_model
 from phast.inputs.browser import LINKS
 from phast.inputs.registry import PRESETS
@@ -249,6 +250,8 @@ def create_app(settings: StudioSettings) -> Any:
                    for n in PRESETS.names()]
         return {"sims": simulation_names(), "operators": presets, "browser": BROWSER,
                 "baselines": BASELINES.names(), "three": three_version(),
+                "keys": [list(row) for row in KEYS],
+                "key_ramp": {"start": RAMP_START, "seconds": RAMP_S},
                 "phase_colours": list(PHASE_CYCLE), "no_phase_colour": NO_PHASE}
 
     # --- runs ----------------------------------------------------------------------------
@@ -320,7 +323,10 @@ def _page_headers() -> dict[str, str]:
 def _scene_entry(path: str, scene: Scene) -> dict[str, Any]:
     world = scene.build_world()
     return {"path": path, "name": scene.name, "task": scene.task, "grasped": scene.grasped,
-            "objects": [{"name": n, "keypoints": sorted(world.get(n).keypoints)}
+            "goals": list(scene.goals), "paths": [p.name for p in scene.paths],
+            "obstacles": [o.name for o in scene.obstacles()],
+            "objects": [{"name": n, "keypoints": sorted(world.get(n).keypoints),
+                         "position": list(world.get(n).pose.position)}
                         for n in world.names()]}
 
 

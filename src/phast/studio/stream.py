@@ -7,15 +7,22 @@ never changes the trial. It publishes, as JSON text:
     once, before the first tick: the controller and its nodes (slot, name, kind, phase,
     node type), the phases and their colours, the scene (:func:`~phast.studio.scene_view.
     scene_json`), the task's series and panels with the tree's thresholds per feature, the
-    tick rate, the duration and the input interface;
+    tick rate, the duration and the input interface, and the ``targets`` the readouts give the
+    direction and offset to;
 ``frame``
     every ``stride`` ticks (about ``frame_hz`` a second of trial time): the tick's index
     ``k`` and time ``t`` (s), the active phase (index, ``-1`` none, and name), every node's
     status (:class:`~phast.bt.status.Status` as ints, in the nodes' order), the poses of the
-    world's objects (the end effector ``ee`` among them), the arm's chain when the simulation has one,
+    world's objects (the end effector ``ee`` among them), the arm's chain when the simulation
+    has one and the poses of its meshed bodies (``arm_bodies``; the ``start`` message's
+    ``arm_meshes`` holds the JACO's meshes, :func:`~phast.studio.scene_view.arm_meshes`),
     the task's markers (a stream of liquid: ``[x, y, z, radius]``), the task's series now and
     its state (``task``: what recordings write on the task's channel, pouring's liquid), the
-    filtered input ``u`` and whether it was usable (``ok``; false: the robot held);
+    filtered input ``u`` and whether it was usable (``ok``; false: the robot held), and
+    ``ignored``: the input has been given for :data:`IGNORED_TICKS` ticks or more while the
+    controlled object stayed where it was (the active phase turns it into no motion; the
+    ``start`` message's ``phase_hints`` say what each phase answers to,
+    :mod:`~phast.studio.hints`);
 ``event``
     every event of the trial (``phase``, ``input_rejected``, ``watchdog_hold``, ...).
 
@@ -34,10 +41,17 @@ from phast.colours import phase_colours
 from phast.geometry import Vec3
 from phast.observers.trace import tree_thresholds
 from phast.runtime.observer import Observer, RunningTrial
-from phast.studio.scene_view import arm_reader, pose_list, scene_json
+from phast.studio.hints import phase_hints
+from phast.studio.scene_view import arm_meshes, arm_reader, pose_list, scene_json
 
 FRAME_HZ = 30.0
 """Frames a second of trial time the stream aims at (the run view's target is ≥ 20 Hz)."""
+IGNORED_TICKS = 10
+"""Ticks of input without motion before a frame says the input is ignored."""
+INPUT_GIVEN = 0.2
+"""The input's norm above which it counts as given (full deflection is 1 per axis)."""
+STILL_M = 1e-6
+"""A controlled object that moved less than this in a tick (m, and rad of rotation) stayed."""
 
 
 def _finite(x: float) -> float | None:
@@ -56,6 +70,9 @@ class FrameStream(Observer):
         """The trial time of the newest frame (s)."""
         self._names: tuple[str, ...] = ()
         self._arm: Callable[[], list[Vec3]] | None = None
+        self._arm_bodies: Callable[[], list[list[float]]] | None = None
+        self._last_pose: tuple[float, ...] = ()
+        self._still = 0
 
     def on_start(self, trial: RunningTrial) -> None:
         config = trial.config
@@ -63,6 +80,8 @@ class FrameStream(Observer):
         world = trial.world
         self._names = tuple(world.names())
         self._arm = arm_reader(trial.robot)
+        meshes = arm_meshes(trial.robot)
+        self._arm_bodies = meshes[1] if meshes is not None else None
         policy = trial.policy
         ids: list[str] = []
         if policy.tree is not None:
@@ -93,7 +112,9 @@ class FrameStream(Observer):
             "no_phase_colour": colours[None],
             "scene": scene_json(trial.scene),
             "controlled": world.controlled,
+            "targets": _targets(trial.scene),
             "arm": "links" if self._arm is not None else "schematic",
+            "arm_meshes": meshes[0] if meshes is not None else None,
             "task": task.NAME,
             "task_channel": task.CHANNEL,
             "series": [{"name": s.name, "label": s.label, "unit": s.unit,
@@ -101,12 +122,14 @@ class FrameStream(Observer):
             "panels": panels,
             "thresholds": {k: [[v, name] for v, name in items]
                            for k, items in tree_thresholds(policy).items()},
+            "phase_hints": phase_hints(policy.tree),
             "deadband": trial.inputs.deadband,
             "watchdog_s": trial.inputs.timeout_s,
         }))
         self._frame(trial, -1, [])
 
     def on_tick(self, trial: RunningTrial) -> None:
+        self._watch_input(trial)
         if trial.k % self.stride == 0 and trial.tick is not None:
             self._frame(trial, trial.tick.active, trial.tick.statuses)
 
@@ -117,6 +140,19 @@ class FrameStream(Observer):
     def on_end(self, trial: RunningTrial, result: Any) -> None:
         if trial.tick is not None:
             self._frame(trial, trial.tick.active, trial.tick.statuses)
+
+    def _watch_input(self, trial: RunningTrial) -> None:
+        """Count the ticks in a row with input given and the controlled object still."""
+        pose = trial.world.get(trial.world.controlled).pose
+        now = (*pose.position, *pose.quat)
+        last, self._last_pose = self._last_pose, now
+        u = trial.u
+        given = trial.ok and math.sqrt(sum(float(c) * c for c in u)) > INPUT_GIVEN
+        if not given or not last:
+            self._still = 0
+            return
+        moved = max(abs(a - b) for a, b in zip(now, last, strict=True))
+        self._still = self._still + 1 if moved < STILL_M else 0
 
     def _frame(self, trial: RunningTrial, active: int, statuses: list[int]) -> None:
         world = trial.world
@@ -134,12 +170,23 @@ class FrameStream(Observer):
             "status": list(statuses),
             "poses": poses,
             "arm": self._arm() if self._arm is not None else None,
+            "arm_bodies": self._arm_bodies() if self._arm_bodies is not None else None,
             "markers": markers,
             "sample": [_finite(float(v)) for v in trial.task.sample()],
             "task": trial.task.channel_state(),
             "u": [_finite(float(v)) for v in trial.u],
             "ok": trial.ok,
+            "ignored": self._still >= IGNORED_TICKS,
         }, default=float))
+
+
+def _targets(scene: Any) -> list[str]:
+    """What the readouts give the direction and offset to: the scene's goals, else the first
+    object that is not held."""
+    if scene.goals:
+        return list(scene.goals)
+    others = [o.name for o in scene.objects if o.name != scene.grasped]
+    return others[:1]
 
 
 def _digits(fmt: str) -> int:

@@ -413,6 +413,29 @@ def test_every_shipped_tree_and_baseline_runs_on_the_batch_engine():
     assert support(specs) == [None] * len(specs)
 
 
+def test_trees_fitted_to_randomised_scenes_run_on_the_batch_engine_like_the_reference():
+    """A study's tree is fitted to each randomised scene (one to three cups; what a scene
+    lacks is left out of the tree, docs/design.md §16): the kernels run the fitted tree with
+    the reference's rows."""
+    from phast.eval.design import make_design
+    from phast.eval.fitting import FittedTree
+    from phast.tasks.pour_choice import PourChoiceTask
+
+    (name, tree, _), = resolve_trees([str(ROOT / "activities" / "pour_any.xml")])
+    base = load_scene(ROOT / "activities" / "pour_any.toml")
+    design = make_design(base, PourChoiceTask, "random:8", None, ["joystick", "bci"], 3)
+    cups = {sum(o.startswith("cup") for o in (x.name for x in sc.objects))
+            for _, sc in design.scenes}
+    assert len(cups) > 1  # scenes with different numbers of cups: different fitted trees
+    fitted = FittedTree(tree.tree, name)
+    specs = [TrialSpec(name, op, 0, 50 + j, policy=fitted, scene=sc, scene_id=sid)
+             for j, (sid, sc) in enumerate(design.scenes) for op in ("joystick", "bci")]
+    run = run_batch(specs)
+    assert run.engines == [BATCH] * len(specs), run.reasons
+    report = differences(specs, run.rows)
+    assert not report, f"{len(report)} of {len(specs)} trials differ:\n" + "\n".join(report)
+
+
 class _Mine(Condition):
     """A user's own condition (compiled in Python only)."""
 

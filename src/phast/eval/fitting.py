@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import TypeVar
+from typing import Protocol, TypeVar
 
 from phast.controller import Interface, Policy
 from phast.palette.base import Condition, Node, NodeError, Scan
@@ -33,7 +33,14 @@ from phast.world import World, WorldError
 N = TypeVar("N", bound=Node)
 
 
-def _fit_node(node: N, world: World) -> N | None:
+class Names(Protocol):
+    """What fitting asks of a world: whether it has an object of a name (a :class:`World`, or
+    the batch engine's layout of one)."""
+
+    def has(self, name: str) -> bool: ...
+
+
+def _fit_node(node: N, world: Names) -> N | None:
     """``node`` fitted to ``world`` (rules 1-2), ``None`` when it names what is absent."""
     changed = False
     for port in node.PORTS:
@@ -57,7 +64,7 @@ def _fit_node(node: N, world: World) -> N | None:
     return type(node)(node.name, line=node.line, **ports)
 
 
-def fit_tree(tree: PhastTree, world: World) -> PhastTree:
+def fit_tree(tree: PhastTree, world: Names) -> PhastTree:
     """``tree`` with what ``world`` lacks left out (see the module docstring)."""
     phases: list[Phase] = []
     for phase in tree.phases:

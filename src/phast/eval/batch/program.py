@@ -39,6 +39,7 @@ from phast.baselines.direct import DirectController
 from phast.baselines.fsm import StateMachine
 from phast.baselines.sct import SCTController
 from phast.controller import TreeController
+from phast.eval.fitting import FittedTree, fit_tree
 from phast.kernels.assist import AUTO, BLEND
 from phast.kernels.policy import (
     CLEARANCE,
@@ -115,6 +116,11 @@ class Layout:
 
     def index(self, name: str) -> int:
         return self.objects.index(name)
+
+    def has(self, name: str) -> bool:
+        """Whether the world has an object ``name`` (what fitting a tree asks,
+        :func:`~phast.eval.fitting.fit_tree`)."""
+        return name in self.objects
 
     def keypoint(self, obj: str, name: str) -> int:
         return self.keypoints[self.index(obj)].index(name)
@@ -408,6 +414,8 @@ def compile_controller(controller: Any, layout: Layout) -> Program:
     kind = type(controller)
     if kind is TreeController:
         return compile_tree(controller.tree, layout, controller.name)
+    if kind is FittedTree:  # fitted to the objects the world has, as its bind does
+        return compile_tree(fit_tree(controller.tree, layout), layout, controller.name)
     if kind is DirectController:
         frame = HAND_FRAME if controller.frame == "hand" else WORLD_FRAME
         return compile_tree(controller.tree(layout.controlled), layout, controller.name, frame)

@@ -63,6 +63,15 @@ WATCH_STATE = RecordType("WatchState", [
 
 
 @jitable
+def geom_centre(pose: Any, off: float) -> tuple[float, float, float]:
+    """The centre of the geom of a body at ``pose`` whose geom centre is ``off`` along the
+    body z axis (:func:`place_geom`'s first part)."""
+    (px, py, pz), (w, x, y, z) = pose
+    return (px + off * (2.0 * (x * z + w * y)), py + off * (2.0 * (y * z - w * x)),
+            pz + off * (1.0 - 2.0 * (x * x + y * y)))
+
+
+@jitable
 def place_geom(pose: Any, off: float) -> tuple[tuple[float, float, float],
                                               tuple[float, float, float, float, float, float,
                                                     float, float, float]]:
@@ -260,17 +269,22 @@ def watch_step(wp: Any, ws: Any, pose: Any) -> bool:
     which = -1
     n = wp.n_obst
     if n > 0:
-        pos, mat = place_geom(pose, wp.geom_off)
+        centre = geom_centre(pose, wp.geom_off)
+        placed = False
+        pos, mat = place_geom(((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)), 0.0)
         floor = ws.min_clearance_m
         floor = 0.0 if floor < 0.0 else floor
         for j in range(n):
             if not wp.report_now:
                 oc = wp.obst_centre[j]
-                dx, dy, dz = pos[0] - oc[0], pos[1] - oc[1], pos[2] - oc[2]
+                dx, dy, dz = centre[0] - oc[0], centre[1] - oc[1], centre[2] - oc[2]
                 apart = (math.sqrt(dx * dx + dy * dy + dz * dz) - wp.geom_bound
                          - wp.obst_bound[j])
                 if apart > floor + SKIP_MARGIN_M:
                     continue
+            if not placed:  # the geom's matrix only for a pair that is measured
+                pos, mat = place_geom(pose, wp.geom_off)
+                placed = True
             a = wp.obst_addr[j]
             d = pair_distance(a[0], a[1], a[2], a[3], pos, mat)
             if d < now:

@@ -20,6 +20,9 @@ from phast.arith.liquid import liquid_step
 RIM_ANGLES = tuple(math.radians(a) for a in (-30.0, -15.0, 0.0, 15.0, 30.0, 180.0))
 """Where the rim is sampled (rad from the point facing the bottle): where the bottle can
 touch it."""
+RIM_COS = tuple(math.cos(a) for a in RIM_ANGLES)
+RIM_SIN = tuple(math.sin(a) for a in RIM_ANGLES)
+N_RIM = len(RIM_ANGLES)
 
 
 @jitable
@@ -35,13 +38,21 @@ def rim_clearance(pose: Any, half_h: float, radius: float, cup: Any, cup_r: floa
     ax = 2.0 * (x * z + w * y)
     ay = 2.0 * (y * z - w * x)
     az = 1.0 - 2.0 * (x * x + y * y)
-    face = math.atan2(p1 - cup[1], p0 - cup[0])
+    # The unit vector from the cup's axis towards the bottle (the point facing it), turned by
+    # each sample's angle.
+    fx, fy = p0 - cup[0], p1 - cup[1]
+    fn = math.sqrt(fx * fx + fy * fy)
+    if fn > 0.0:
+        fx, fy = fx / fn, fy / fn
+    else:
+        fx, fy = 1.0, 0.0
     bx, by, bz = p0 - half_h * ax, p1 - half_h * ay, p2 - half_h * az
     length = 2.0 * half_h
     best = math.inf
-    for off in RIM_ANGLES:
-        qx = cup[0] + cup_r * math.cos(face + off) - bx
-        qy = cup[1] + cup_r * math.sin(face + off) - by
+    for j in range(N_RIM):
+        c, sn = RIM_COS[j], RIM_SIN[j]
+        qx = cup[0] + cup_r * (fx * c - fy * sn) - bx
+        qy = cup[1] + cup_r * (fy * c + fx * sn) - by
         qz = cup[2] - bz
         s = qx * ax + qy * ay + qz * az
         s = 0.0 if s < 0.0 else (length if s > length else s)

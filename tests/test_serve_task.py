@@ -78,6 +78,26 @@ def test_the_plan_follows_the_path_and_slows_at_its_end():
         t.operator_plan({"hurry": 1.0})
 
 
+def test_a_participants_perception_errors_the_serving_plan_has_no_use_for_are_left_out():
+    """A drawn participant's judged fill and onset errors are the pouring plan's; the serving
+    plan takes what it has of them (nothing), and the participant's trial runs."""
+    from phast.inputs.participants import draw_participants
+    from phast.inputs.person import person_settings, plan_settings
+    from phast.inputs.presets import PRESETS
+
+    person = draw_participants(PRESETS.get("bci"), 1, seed=3)[0]
+    drawn = dict(person_settings(person, 1))
+    assert {"fill_error", "onset_error_deg"} <= set(drawn)
+    settings = plan_settings(person, 1, ServeTask.PLAN_SETTINGS)
+    assert settings == dict(person.plan)  # none of them is the serving plan's
+    t = ServeTask(SCENE, SCENE.build_world())
+    t.start()
+    t.operator_plan(settings)
+    tree = ROOT / "activities" / "serve.xml"
+    r = run_trial(TrialConfig(load_controller(tree), SCENE, person, seed=1, duration_s=2.0))
+    assert r.ticks > 0 and not r.reason.startswith("controller error")
+
+
 def test_a_scene_without_a_path_or_a_cup_is_refused():
     with pytest.raises(TaskError, match="needs a path"):
         ServeTask.check_scene(dataclasses.replace(SCENE, paths=()))

@@ -102,25 +102,24 @@ def to_body(q: Any, vx: float, vy: float, vz: float) -> tuple[float, float, floa
             vz + w * tz + (x * ty - y * tx))
 
 
-@jitable(inline=True)
-def _noise_axis(s: Any, op: Any, k: int, j: int, motor: Any, signal: Any, decoder: Any,
-                tremor: Any) -> tuple[float, float, float]:
-    """Axis ``j`` of :func:`noise_tick`."""
+@jitable
+def _noise_axis(s: Any, op: Any, k: int, j: int, motor: float, signal: float, decoder: float,
+                tremor: float) -> tuple[float, float, float]:
+    """Axis ``j`` of :func:`noise_tick` from its unit draws (a stream the operator lacks is
+    not read)."""
     m = 0.0
     if op.motor:
-        e = motor[j]
         if op.motor_filtered:
-            y = s.motor_z[j] + op.motor_a * e
+            y = s.motor_z[j] + op.motor_a * motor
             s.motor_z[j] = y * op.motor_c
             m = y * op.motor_scale
         else:
-            m = op.motor_sigma * e
-    additive = m + (tremor[j] if op.tremor else 0.0)
-    scaled = signal[j] * op.signal_noise if op.signal else 0.0
+            m = op.motor_sigma * motor
+    additive = m + (tremor if op.tremor else 0.0)
+    scaled = signal * op.signal_noise if op.signal else 0.0
     d = 0.0
     if op.decoder:
-        e = decoder[j]
-        drive = op.decoder_sigma * e if k == 0 else op.decoder_drive * e
+        drive = op.decoder_sigma * decoder if k == 0 else op.decoder_drive * decoder
         d = s.decoder_z[j] + drive
         s.decoder_z[j] = d * op.decoder_phi
     return additive, scaled, d
@@ -130,12 +129,12 @@ def _noise_axis(s: Any, op: Any, k: int, j: int, motor: Any, signal: Any, decode
 def noise_tick(s: Any, op: Any, k: int, motor: Any, signal: Any, decoder: Any,
                tremor: Any) -> tuple[float, float, float, float, float, float, float, float,
                                      float]:
-    """Tick ``k``'s noise from its unit draws (rows of 3; a stream the operator lacks is not
-    read), advancing the filters: the hand's additive noise and tremor (3), the scaled
-    signal-dependent draws (3), the decoder's noise (3)."""
-    a0, g0, d0 = _noise_axis(s, op, k, 0, motor, signal, decoder, tremor)
-    a1, g1, d1 = _noise_axis(s, op, k, 1, motor, signal, decoder, tremor)
-    a2, g2, d2 = _noise_axis(s, op, k, 2, motor, signal, decoder, tremor)
+    """Tick ``k``'s noise from its unit draws (rows of 3), advancing the filters: the hand's
+    additive noise and tremor (3), the scaled signal-dependent draws (3), the decoder's
+    noise (3)."""
+    a0, g0, d0 = _noise_axis(s, op, k, 0, motor[0], signal[0], decoder[0], tremor[0])
+    a1, g1, d1 = _noise_axis(s, op, k, 1, motor[1], signal[1], decoder[1], tremor[1])
+    a2, g2, d2 = _noise_axis(s, op, k, 2, motor[2], signal[2], decoder[2], tremor[2])
     return (a0, a1, a2, g0, g1, g2, d0, d1, d2)
 
 

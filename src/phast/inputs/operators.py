@@ -52,7 +52,7 @@ from phast.arith.operator import (
 from phast.inputs.base import Sample, TrialView
 from phast.inputs.interfaces import interface_constants, operator_switches
 from phast.inputs.noise import TrialNoise, first_order_alpha, noise_constants
-from phast.inputs.person import SWITCH_DRAWS, TrialPerson, draw_trial_person, person_settings
+from phast.inputs.person import SWITCH_DRAWS, TrialPerson, draw_trial_person, plan_settings
 from phast.inputs.presets import PRESETS, OperatorPreset
 
 DECISION_PERIOD_S = 0.02
@@ -126,7 +126,7 @@ class SimulatedOperator:
         self.state = OPERATOR_STATE.new()
         self.person: TrialPerson = draw_trial_person(p, seed, n, dt,
                                                      operator_switches(view.interface))
-        task.operator_plan(dict(p.plan) | dict(person_settings(p, seed)))
+        task.operator_plan(plan_settings(p, seed, getattr(task, "PLAN_SETTINGS", ())))
         self.task = task
         self._controlled = view.world.get(view.world.controlled)
         self._obs = [[0.0] * task.OBS_FIELDS for _ in range(self.op.see + 1)]

@@ -8,6 +8,7 @@ attention lapses. A built-in preset draws nothing of it.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,6 +46,15 @@ def person_settings(preset: OperatorPreset, seed: int) -> tuple[tuple[str, float
         if p.onset_sigma_deg > 0.0:
             settings.append(("onset_error_deg", float(p.onset_sigma_deg * judge[1])))
     return tuple(settings)
+
+
+def plan_settings(preset: OperatorPreset, seed: int,
+                  known: Iterable[str]) -> dict[str, float]:
+    """The settings a trial's plan gets: the preset's own, and the participant's perception
+    errors (:func:`person_settings`) that the task's plan has (``known``: a plan that judges
+    no fill takes no fill error)."""
+    names = set(known)
+    return dict(preset.plan) | {k: v for k, v in person_settings(preset, seed) if k in names}
 
 
 @dataclass(frozen=True)

@@ -49,7 +49,7 @@ from phast.eval.trials import BATCH, REFERENCE, TrialSpec, run_spec
 from phast.inputs.interfaces import operator_switches
 from phast.inputs.noise import TrialNoise
 from phast.inputs.operators import operator_constants
-from phast.inputs.person import TrialPerson, draw_trial_person, person_settings
+from phast.inputs.person import TrialPerson, draw_trial_person, plan_settings
 from phast.inputs.presets import PRESETS, OperatorPreset
 from phast.kernels.loop import run_chunk, work_space
 from phast.kernels.records import ENDED_BY_TASK, FAULT, STATE_TYPE, TRIAL, Record
@@ -278,11 +278,11 @@ def _run_group(specs: Sequence[TrialSpec], prepared: _Prepared,
             by_scene[task_key] = task
         task = by_scene[task_key]
         tasks.append(task)
-        settings = person_settings(preset, spec.seed)
-        plan_first = plans.setdefault((id(task), id(preset), settings), i)
+        settings = plan_settings(preset, spec.seed, task_type.PLAN_SETTINGS)
+        plan_first = plans.setdefault((id(task), id(preset), tuple(settings.items())), i)
         if plan_first == i:
             # as SimulatedOperator.start hands them to the task's plan
-            task.operator_plan(dict(preset.plan) | dict(settings))
+            task.operator_plan(settings)
             task_type.PARAMS.put(task.params, task_params[i])
             task_type.STATE.put(task.state, task_state[i])
             for name, offset in task.place_tables(bank).items():

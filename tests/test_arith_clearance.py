@@ -94,6 +94,25 @@ def test_a_bounding_sphere_holds_the_shape(shape, q):
         assert d >= bound - 1e-9
 
 
+@settings(max_examples=150, deadline=None)
+@given(shapes, shapes, poses, poses, poses, st.floats(0.0, 0.2))
+def test_keep_out_returns_what_asking_returns_when_it_leaves_a_far_pair_unasked(a, b, qs, qn,
+                                                                                qo, margin):
+    """``KeepOut`` leaves the clearance of a pair whose bounding spheres are further apart
+    than the margin unasked: the pose it returns is the one of asking (``bound`` infinite)."""
+    from phast.arith.clearance import doubles_at
+    from phast.arith.nodes import keep_out_step
+
+    query = ClearanceQuery(a, b)
+    bound = query.bound_a + query.bound_b
+    pose, now, obstacle = (_pose(*q) for q in (qs, qn, qo))
+    fromto = doubles_at(query.fromto, 6)  # the pair's closest points
+    args = (query.addresses, query.offset_a, query.offset_b)
+    skipped = keep_out_step(pose, now, obstacle, margin, *args, bound, fromto, query.fromto)
+    asked = keep_out_step(pose, now, obstacle, margin, *args, math.inf, fromto, query.fromto)
+    assert skipped == asked
+
+
 @njit(cache=False)
 def _watch(wp, ws, poses, out):  # type: ignore[no-untyped-def]
     for k in range(poses.shape[0]):

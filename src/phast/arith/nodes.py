@@ -17,7 +17,7 @@ import math
 from typing import Any
 
 from phast.arith import jitable
-from phast.arith.clearance import clearance, outward
+from phast.arith.clearance import SKIP_MARGIN_M, clearance, geom_centre, outward
 from phast.arith.paths import path_at, path_closest
 from phast.geometry import quat_from_axis_angle, quat_from_rotvec, quat_mul, quat_normalize
 
@@ -203,13 +203,24 @@ def follow_path_step(pose: Any, u: Any, dt: float, table: Any, at: int, n: int, 
 
 @jitable
 def keep_out_step(pose: Any, now: Any, obstacle: Any, margin: float, addr: Any,
-                  off_a: float, off_b: float, fromto: Any, fromto_at: int) -> Any:
+                  off_a: float, off_b: float, bound: float, fromto: Any,
+                  fromto_at: int) -> Any:
     """``KeepOut``: the composed pose changed as little as it can so that the clearance to
     the obstacle stays at least ``min(margin, c(now))``: unchanged if it does; else slid out
     along the outward direction (up to three times); else the largest fraction of the step
     from ``now`` that does (bisection; ``now`` itself always does). ``addr`` is the pair's
     (:func:`~phast.arith.clearance.clearance`); the closest points go to ``fromto_at`` (the
-    address of the 6 doubles ``fromto``)."""
+    address of the 6 doubles ``fromto``).
+
+    ``bound`` is the sum of the two geoms' bounding radii: when their centres are further
+    apart than it and ``margin`` by :data:`~phast.arith.clearance.SKIP_MARGIN_M`, the clearance
+    is more than ``margin`` whatever the shapes, and the pose is returned without asking it
+    (what asking would return; ``math.inf`` asks always)."""
+    ca = geom_centre(pose, off_a)
+    cb = geom_centre(obstacle, off_b)
+    dx, dy, dz = ca[0] - cb[0], ca[1] - cb[1], ca[2] - cb[2]
+    if math.sqrt(dx * dx + dy * dy + dz * dz) - bound > margin + SKIP_MARGIN_M:
+        return pose
     c = clearance(addr, off_a, off_b, pose, obstacle, 0)[0]
     if c >= margin:
         return pose

@@ -1,16 +1,17 @@
 """Compiled kernels: the closed loop of a kinematic trial for many trials at once (numba).
 
 The batch evaluator (:mod:`phast.eval.batch`, docs/design.md §17) runs its trials here. The
-components' arithmetic is :mod:`phast.arith`'s, the same functions the reference engine
-calls (the liquid, :mod:`phast.arith.liquid`), compiled when this package loads
-(:func:`phast.arith.register_marked`); what is still written here: the kinematic arm
-(:mod:`~phast.kernels.robot`), the input and safety stages (:mod:`~phast.kernels.stages`),
-controllers as tables (:mod:`~phast.kernels.policy`; the shared-autonomy baselines'
-goal belief and arbitration, :mod:`~phast.kernels.assist`), the simulated operator's interface,
-noise and delays (:mod:`~phast.kernels.operator`) and the loop (:mod:`~phast.kernels.loop`).
-The loop is generic: a task joins through the hooks of :mod:`~phast.kernels.task`, which its
-compiled form implements for its own record type. Trials are rows of structured arrays
-(:mod:`~phast.kernels.records`); nothing here knows Python objects.
+arithmetic is :mod:`phast.arith`'s and :mod:`phast.geometry`'s, the functions the reference
+engine calls, compiled when this package loads (:func:`phast.arith.register_marked`); what is
+written here is how the batch holds and steps its trials: the loop (:mod:`~phast.kernels.loop`),
+the interpreter of controllers as tables (:mod:`~phast.kernels.policy`; the shared-autonomy
+baselines' input, :mod:`~phast.kernels.assist`; the nodes of a user's own, called through
+their addresses, :mod:`~phast.kernels.user`), the arm and the stages on the trial's rows
+(:mod:`~phast.kernels.robot`, :mod:`~phast.kernels.stages`). The loop is generic: a task joins
+through the hooks of :mod:`phast.arith.tasks`, which it implements for its own record type.
+Trials are rows of structured arrays (:mod:`~phast.kernels.records`); nothing here knows
+Python objects. Everything here is compiled without numba's reference counts
+(:mod:`~phast.kernels.compiled`).
 
 Kernels are compiled once and cached on disk. Numba's cache notices a change to the file of
 a cached function but not to the files of the functions it calls, so the cache lives in a

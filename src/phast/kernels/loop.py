@@ -2,7 +2,7 @@
 
 :func:`run_chunk` advances every live trial from tick ``k0`` to tick ``k1`` (or to its end):
 per tick the operator's noise, its reading (the task's perception and plan through the hooks
-of :mod:`phast.kernels.task`, the participant's draws), the input stage, the controller, the
+of :mod:`phast.arith.tasks`, the participant's draws), the input stage, the controller, the
 safety stage, the arm, the task's step and the loop's metrics (path, effort, phase time and
 phase transitions), in the reference loop's order. Trials run one after
 another inside the chunk (each trial's state stays in the cache); a trial that ends is

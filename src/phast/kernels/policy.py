@@ -84,7 +84,8 @@ class NodeArrays(NamedTuple):
 
     ``pairs`` ``[i, p]`` the pair model of clearance slot ``p`` (model, data, geom_xpos,
     geom_xmat and the closest points' addresses), ``pair_off`` ``[i, p]`` the two geoms'
-    centres up their body z axes, ``fromto`` ``[i, p]`` the closest points (6);
+    centres up their body z axes and the sum of their bounding radii, ``fromto`` ``[i, p]``
+    the closest points (6);
     ``paths`` ``[i, q]`` path slot ``q``'s table (offset in the data, points); ``hints``
     ``[i, h]`` the segments the path searches found last; ``beliefs`` ``[i, b]`` the goal
     beliefs (:data:`~phast.arith.belief.BELIEF`); ``board`` ``[i, k]`` the blackboard's
@@ -244,8 +245,8 @@ def _keep_out(p: int, margin: float, pose, now, t: int, obj: np.ndarray,  # type
     """``KeepOut`` of object ``t`` through pair model ``p`` on ``pose``."""
     off = pair_off[p]
     addr = pairs[p]
-    return keep_out_step(pose, now, pose_at(obj[t]), margin, addr, off[0], off[1], fromto[p],
-                         addr[P_FROMTO])
+    return keep_out_step(pose, now, pose_at(obj[t]), margin, addr, off[0], off[1], off[2],
+                         fromto[p], addr[P_FROMTO])
 
 
 @kernel(inline=True)

@@ -77,12 +77,13 @@ class KeepOut(Scan):
         margin = float(self.params["margin"])
         addr = query.addresses
         off_a, off_b = query.offset_a, query.offset_b
+        bound = query.bound_a + query.bound_b
         fromto_at = query.fromto
         fromto = doubles_at(fromto_at, 6)
 
         def keep_out(pose: Pose, u: Sequence[float], dt: float) -> Pose:
             moved = keep_out_step(pose, obj.pose, obstacle.pose, margin, addr, off_a, off_b,
-                                  fromto, fromto_at)
+                                  bound, fromto, fromto_at)
             return moved if moved is pose else _new(Pose, moved)
 
         keep_out.query = query  # type: ignore[attr-defined]  # its pair model's memory, alive

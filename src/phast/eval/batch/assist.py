@@ -7,7 +7,7 @@ cups (or the ones the controller names), the obstacle boxes are computed by the 
 own :func:`~phast.baselines.blend.obstacle_boxes` from the trial's world, as the policy does
 when it is bound (or, for ``auto``, when it locks its goal: the objects other than the
 controlled one do not move), and go into the batch's ``data`` array
-(:class:`~phast.kernels.task.DataBank`, each distinct table once) with their offset and count
+(:class:`~phast.tasks.base.DataBank`, each distinct table once) with their offset and count
 in the trial record.
 """
 

@@ -4,7 +4,7 @@
 their ``trials.csv`` rows in the same order, each the row the reference engine
 (:func:`~phast.eval.trials.run_spec`) gives for that spec. Specs the kernels cannot run
 (:func:`unsupported_reason`: another robot, an input that is not an operator preset, a
-controller or node that is not built in, a task without a compiled form) and trials the
+controller or node the tables cannot hold, a scene they cannot do) and trials the
 kernels gave up on (a robot fault) run on the reference engine; :class:`BatchRun` says which
 ran where and why.
 
@@ -18,7 +18,7 @@ How a group of specs with the same controller runs:
    ``SimulatedOperator.start`` hands them to the plan), its tables placed in the batch's data
    array — and its world arrays;
 2. time advances in chunks of ``chunk_ticks``: the noise of the chunk is drawn for the
-   trials still running (:class:`~phast.eval.batch.noise.TrialNoise`), then
+   trials still running (:class:`~phast.inputs.noise.TrialNoise`), then
    :func:`~phast.kernels.loop.run_chunk` steps them; finished trials drop out of the live
    list;
 3. the final states become rows (:mod:`~phast.eval.batch.rows`): the task object, handed

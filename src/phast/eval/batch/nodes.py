@@ -47,7 +47,7 @@ def node_arrays(program: Program, n: int) -> NodeArrays:
     pairs = max(1, len(needs.pairs))
     return NodeArrays(
         pairs=np.zeros((n, pairs, 5), dtype=np.int64),
-        pair_off=np.zeros((n, pairs, 2)),
+        pair_off=np.zeros((n, pairs, 3)),
         fromto=np.zeros((n, pairs, 6)),
         paths=np.zeros((n, max(1, len(needs.paths)), 2), dtype=np.int64),
         hints=np.full((n, max(1, needs.hints)), -1, dtype=np.int64),
@@ -87,7 +87,7 @@ def fill_nodes(nodes: NodeArrays, i: int, program: Program, scene: Scene, bank: 
         query = models.query(sa, sb)
         nodes.pairs[i, p, :4] = query.addresses
         nodes.pairs[i, p, 4] = nodes.fromto[i, p].ctypes.data
-        nodes.pair_off[i, p] = (query.offset_a, query.offset_b)
+        nodes.pair_off[i, p] = (query.offset_a, query.offset_b, query.bound_a + query.bound_b)
     for q, name in enumerate(needs.paths):
         path = next(x for x in scene.paths if x.name == name)
         at = bank.offset(("path", path.name, path.points), _table(path))
